@@ -1,0 +1,50 @@
+# Warning flags and helpers shared by every hmc target.
+add_library(hmc_warnings INTERFACE)
+target_compile_options(hmc_warnings INTERFACE -Wall -Wextra -Werror -Wno-deprecated-enum-enum-conversion)
+if(HMC_SANITIZE)
+  target_compile_options(hmc_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                                -fno-sanitize-recover=undefined)
+  target_link_options(hmc_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+# hmc_library(NAME SOURCES ... DEPS ...): a library target for one src/ folder.
+function(hmc_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_library(${name} ${ARG_SOURCES})
+  target_include_directories(${name} PUBLIC ${CMAKE_SOURCE_DIR}/src)
+  target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE hmc_warnings)
+  set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+
+# hmc_test(NAME SOURCES ... DEPS ...): a gtest executable registered with CTest.
+# Tests run from the source tree root so relative paths to config/ work.
+function(hmc_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main
+                                        hmc_warnings)
+  target_compile_definitions(${name} PRIVATE HMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                                             HMC_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                       PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}"
+                       DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# hmc_tool(NAME SOURCES ... DEPS ...): a thin executable in tools/.
+function(hmc_tool name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} hmc_warnings)
+  target_compile_definitions(${name} PRIVATE HMC_SOURCE_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config")
+endfunction()
+
+# hmc_bench(NAME SOURCES ... DEPS ...): a Google Benchmark executable.
+function(hmc_bench name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} benchmark::benchmark hmc_warnings)
+  target_compile_definitions(${name} PRIVATE HMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endfunction()

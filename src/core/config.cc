@@ -1,0 +1,142 @@
+#include "core/config.h"
+
+#include <algorithm>
+#include <fstream>
+
+namespace hmc::config {
+
+Loader::Loader(const YAML::Node& node, std::string source, std::string prefix,
+               const std::set<std::string>* overridden)
+    : node_(node), source_(std::move(source)), prefix_(std::move(prefix)), overridden_(overridden) {}
+
+YAML::Node Loader::find(std::string_view key) {
+  claimed_.emplace_back(key);
+  const YAML::Node& const_node = node_;
+  return const_node[std::string(key)];
+}
+
+std::string Loader::join(std::string_view key) const {
+  return prefix_.empty() ? std::string(key) : prefix_ + "." + std::string(key);
+}
+
+std::string Loader::where(const std::string& path) const {
+  if (overridden_ != nullptr && overridden_->count(path) > 0) {
+    return source_ + ": key '" + path + "' (set with --set)";
+  }
+  return source_ + ": key '" + path + "'";
+}
+
+void Loader::fail(const YAML::Node& node, const std::string& path, const std::string& what) const {
+  std::string line;
+  if (node && node.Mark().line >= 0 && (overridden_ == nullptr || !overridden_->count(path))) {
+    line = " (line " + std::to_string(node.Mark().line + 1) + ")";
+  }
+  throw ConfigError(where(path) + line + " " + what);
+}
+
+void Loader::check_range(const YAML::Node& node, const std::string& path, double v,
+                         Range r) const {
+  if (v < r.min || v > r.max) {
+    std::ostringstream msg;
+    msg << "= " << v << " is out of range; allowed: [" << r.min << ", " << r.max << "]";
+    fail(node, path, msg.str());
+  }
+}
+
+void Loader::reject_unknown_keys() const {
+  for (auto it = node_.begin(); it != node_.end(); ++it) {
+    const std::string key = it->first.as<std::string>();
+    if (std::find(claimed_.begin(), claimed_.end(), key) != claimed_.end()) continue;
+    std::string allowed;
+    for (const auto& k : claimed_) allowed += (allowed.empty() ? "" : ", ") + k;
+    fail(it->first, join(key), "is not a known key (misspelt?); allowed here: " + allowed);
+  }
+}
+
+void Loader::read(const YAML::Node& node, const std::string& path, bool& value) {
+  if (!node.IsScalar()) fail(node, path, "must be true or false");
+  const std::string& s = node.Scalar();
+  if (s == "true" || s == "True" || s == "yes" || s == "on") {
+    value = true;
+  } else if (s == "false" || s == "False" || s == "no" || s == "off") {
+    value = false;
+  } else {
+    fail(node, path, "must be true or false, got '" + s + "'");
+  }
+}
+
+void Loader::read(const YAML::Node& node, const std::string& path, std::string& value) {
+  if (!node.IsScalar()) fail(node, path, "must be a string");
+  value = node.Scalar();
+}
+
+Override parse_override(std::string_view text) {
+  const auto eq = text.find('=');
+  if (eq == std::string_view::npos || eq == 0) {
+    throw ConfigError("--set '" + std::string(text) + "': expected key.path=value");
+  }
+  Override o;
+  std::string_view key = text.substr(0, eq);
+  o.text = std::string(text.substr(eq + 1));
+  std::size_t start = 0;
+  while (start <= key.size()) {
+    const auto dot = key.find('.', start);
+    const auto part = key.substr(start, dot == std::string_view::npos ? key.size() - start
+                                                                      : dot - start);
+    if (part.empty()) {
+      throw ConfigError("--set '" + std::string(text) + "': empty component in key path");
+    }
+    o.path.emplace_back(part);
+    if (dot == std::string_view::npos) break;
+    start = dot + 1;
+  }
+  return o;
+}
+
+std::set<std::string> apply_overrides(YAML::Node& root, const std::vector<std::string>& sets) {
+  std::set<std::string> paths;
+  for (const auto& s : sets) {
+    const Override o = parse_override(s);
+    YAML::Node value;
+    try {
+      value = YAML::Load(o.text);
+    } catch (const YAML::Exception& e) {
+      throw ConfigError("--set '" + s + "': value is not valid YAML: " + e.what());
+    }
+    // Walk with fresh handles: yaml-cpp node assignment rebinds, so copy-and-descend is safe
+    // only through operator[] on a map we own.
+    std::vector<YAML::Node> chain{root};
+    std::string dotted;
+    for (std::size_t i = 0; i + 1 < o.path.size(); ++i) {
+      YAML::Node parent = chain.back();
+      dotted += (dotted.empty() ? "" : ".") + o.path[i];
+      if (!parent[o.path[i]] || !parent[o.path[i]].IsMap()) {
+        if (parent[o.path[i]] && !parent[o.path[i]].IsNull()) {
+          throw ConfigError("--set '" + s + "': '" + dotted + "' is not a map");
+        }
+        parent[o.path[i]] = YAML::Node(YAML::NodeType::Map);
+      }
+      chain.push_back(parent[o.path[i]]);
+      paths.insert(dotted);
+    }
+    chain.back()[o.path.back()] = value;
+    dotted += (dotted.empty() ? "" : ".") + o.path.back();
+    paths.insert(dotted);
+  }
+  return paths;
+}
+
+YAML::Node read_yaml_file(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) {
+    throw ConfigError(file.string() + ": cannot open config file (does it exist? check the path)");
+  }
+  try {
+    return YAML::Load(in);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(file.string() + ": YAML syntax error at line " +
+                      std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+}
+
+}  // namespace hmc::config

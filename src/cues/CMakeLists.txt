@@ -1,0 +1,1 @@
+# hmc_cues: see ../../../shared/DESIGN.md

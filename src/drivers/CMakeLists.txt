@@ -1,0 +1,1 @@
+# hmc_drivers: see ../../../shared/DESIGN.md

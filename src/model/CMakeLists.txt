@@ -1,0 +1,1 @@
+# hmc_model: see ../../../shared/DESIGN.md

@@ -1,0 +1,1 @@
+# hmc_pf: see ../../../shared/DESIGN.md

@@ -1,0 +1,1 @@
+# hmc_pipeline: see ../../../shared/DESIGN.md

@@ -1,0 +1,1 @@
+# hmc_sim: see ../../../shared/DESIGN.md

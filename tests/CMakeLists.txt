@@ -1,0 +1,3 @@
+foreach(module core model cues pf drivers sim pipeline)
+  add_subdirectory(${module})
+endforeach()

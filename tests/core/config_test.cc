@@ -1,0 +1,141 @@
+#include "core/config.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace hmc::config {
+namespace {
+
+enum class Mode { kFast, kSlow };
+constexpr std::array<EnumName<Mode>, 2> kModeNames{{{"fast", Mode::kFast}, {"slow", Mode::kSlow}}};
+
+struct Inner {
+  /// Gain, unitless.
+  double gain = 1.5;
+  std::vector<double> weights{1.0, 2.0};
+  template <typename A>
+  void serialize(A& a) {
+    a("gain", gain, Range{0.0, 10.0});
+    a("weights", weights, Range{0.0, 100.0});
+  }
+};
+
+struct Outer {
+  int particles = 400;
+  bool enabled = true;
+  std::string name = "default";
+  Mode mode = Mode::kFast;
+  std::array<double, 3> offset{0.0, 0.0, 0.0};
+  Inner inner;
+  template <typename A>
+  void serialize(A& a) {
+    a("particles", particles, Range{1, 100000});
+    a("enabled", enabled);
+    a("name", name);
+    a("mode", mode, kModeNames);
+    a("offset", offset);
+    a("inner", inner);
+  }
+  void validate() const {
+    if (name.empty()) throw ConfigError("name must not be empty");
+  }
+};
+
+std::string error_of(const std::string& yaml) {
+  try {
+    load_string<Outer>(yaml, "test.yaml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Config, DefaultsWhenEmpty) {
+  const Outer o = load_string<Outer>("{}");
+  EXPECT_EQ(o.particles, 400);
+  EXPECT_DOUBLE_EQ(o.inner.gain, 1.5);
+}
+
+TEST(Config, ReadsEveryType) {
+  const Outer o = load_string<Outer>(
+      "particles: 1000\nenabled: false\nname: x\nmode: slow\noffset: [1, 2, 3]\n"
+      "inner: {gain: 2.5, weights: [3]}\n");
+  EXPECT_EQ(o.particles, 1000);
+  EXPECT_FALSE(o.enabled);
+  EXPECT_EQ(o.name, "x");
+  EXPECT_EQ(o.mode, Mode::kSlow);
+  EXPECT_DOUBLE_EQ(o.offset[2], 3.0);
+  EXPECT_DOUBLE_EQ(o.inner.gain, 2.5);
+  ASSERT_EQ(o.inner.weights.size(), 1u);
+}
+
+TEST(Config, UnknownKeyNamesPathFileAndAllowed) {
+  const std::string e = error_of("inner:\n  gian: 2\n");
+  EXPECT_NE(e.find("test.yaml"), std::string::npos) << e;
+  EXPECT_NE(e.find("'inner.gian'"), std::string::npos) << e;
+  EXPECT_NE(e.find("line 2"), std::string::npos) << e;
+  EXPECT_NE(e.find("gain"), std::string::npos) << e;
+}
+
+TEST(Config, WrongTypeIsAnError) {
+  EXPECT_NE(error_of("particles: many").find("must be an integer"), std::string::npos);
+  EXPECT_NE(error_of("particles: 2.5").find("must be an integer"), std::string::npos);
+  EXPECT_NE(error_of("enabled: maybe").find("true or false"), std::string::npos);
+  EXPECT_NE(error_of("offset: [1, 2]").find("exactly 3"), std::string::npos);
+  EXPECT_NE(error_of("inner: 3").find("must be a map"), std::string::npos);
+}
+
+TEST(Config, OutOfRangeNamesRange) {
+  const std::string e = error_of("particles: 0");
+  EXPECT_NE(e.find("'particles'"), std::string::npos) << e;
+  EXPECT_NE(e.find("[1, 100000]"), std::string::npos) << e;
+  EXPECT_NE(error_of("inner: {weights: [1, -1]}").find("out of range"), std::string::npos);
+}
+
+TEST(Config, EnumListsAllowedNames) {
+  const std::string e = error_of("mode: medium");
+  EXPECT_NE(e.find("fast, slow"), std::string::npos) << e;
+}
+
+TEST(Config, ValidateMessageNamesFile) {
+  const std::string e = error_of("name: ''");
+  EXPECT_NE(e.find("test.yaml"), std::string::npos) << e;
+  EXPECT_NE(e.find("name must not be empty"), std::string::npos) << e;
+}
+
+TEST(Config, OverridesApplyAndUnknownOverrideIsNamed) {
+  const auto dir = std::filesystem::temp_directory_path() / "hmc_config_test";
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "c.yaml";
+  std::ofstream(file) << "particles: 10\ninner: {gain: 3}\n";
+  const Outer o = load<Outer>(file, {"particles=20", "inner.weights=[5, 6, 7]", "mode=slow"});
+  EXPECT_EQ(o.particles, 20);
+  EXPECT_DOUBLE_EQ(o.inner.gain, 3.0);
+  EXPECT_EQ(o.inner.weights.size(), 3u);
+  EXPECT_EQ(o.mode, Mode::kSlow);
+  try {
+    load<Outer>(file, {"inner.gainz=1"});
+    FAIL() << "expected an error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("--set"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("inner.gainz"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(load<Outer>(file, {"novalue"}), ConfigError);
+  EXPECT_THROW(load<Outer>(dir / "missing.yaml"), ConfigError);
+}
+
+TEST(Config, DumpRoundTrips) {
+  Outer o;
+  o.particles = 77;
+  o.mode = Mode::kSlow;
+  o.inner.weights = {9.0, 8.0, 7.0};
+  const Outer back = load_string<Outer>(dump(o));
+  EXPECT_EQ(back.particles, 77);
+  EXPECT_EQ(back.mode, Mode::kSlow);
+  EXPECT_EQ(back.inner.weights, o.inner.weights);
+}
+
+}  // namespace
+}  // namespace hmc::config
