@@ -1,1 +1,9 @@
-# hmc_drivers: see ../../../shared/DESIGN.md
+# hmc_drivers is the umbrella target of this folder. Each area of the folder adds its own part
+# library in a <area>.cmake file beside this one and links it into the umbrella, so areas build
+# and test independently.
+add_library(hmc_drivers INTERFACE)
+file(GLOB hmc_drivers_parts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+list(SORT hmc_drivers_parts)
+foreach(part ${hmc_drivers_parts})
+  include(${part})
+endforeach()

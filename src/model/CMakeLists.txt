@@ -1,1 +1,3 @@
-# hmc_model: see ../../../shared/DESIGN.md
+hmc_library(hmc_model
+  SOURCES state.cc body_model.cc calibration.cc stereo_rig.cc projector.cc
+  DEPS hmc_core Eigen3::Eigen opencv_core opencv_calib3d)

@@ -1,0 +1,171 @@
+// The tracker's articulated body: a kinematic tree torso -> head, torso -> upper arm ->
+// forearm -> hand (x2), fleshed out with truncated cones of elliptical cross-section.
+// Units: metres, radians. Frames: see state.h. Thread-safety: BodyModel is immutable after
+// construction; pose() is const and may be called from many threads at once.
+#pragma once
+
+#include <Eigen/Geometry>
+
+#include <array>
+#include <string_view>
+
+#include "core/config.h"
+#include "model/state.h"
+
+namespace hmc::model {
+
+/// Rigid parts, each carrying one truncated cone. Segment frame S: origin at the proximal
+/// end; the cone runs along the segment's y axis; cross-section semi-axes along S's x and z.
+enum Segment : int {
+  kTorsoSeg = 0,
+  kHeadSeg,
+  kUpperArmL,
+  kForearmL,
+  kHandL,
+  kUpperArmR,
+  kForearmR,
+  kHandR,
+  kSegmentCount
+};
+inline constexpr std::array<std::string_view, kSegmentCount> kSegmentNames{
+    "torso", "head", "upper_arm_l", "forearm_l", "hand_l", "upper_arm_r", "forearm_r", "hand_r"};
+
+/// The scored joints, in the order of every output (DESIGN.md).
+enum Joint : int {
+  kHeadJoint = 0,
+  kShoulderL,
+  kElbowLJoint,
+  kWristL,
+  kShoulderR,
+  kElbowRJoint,
+  kWristR,
+  kTorsoJoint,
+  kJointCount
+};
+inline constexpr std::array<std::string_view, kJointCount> kJointNames{
+    "head", "shoulder_l", "elbow_l", "wrist_l", "shoulder_r", "elbow_r", "wrist_r", "torso"};
+
+/// Which parts to project: the torso+head alone (first partition) or everything.
+enum class PartMask { kTorsoHead, kFullBody };
+constexpr bool segment_in_mask(int segment, PartMask mask) {
+  return mask == PartMask::kFullBody || segment == kTorsoSeg || segment == kHeadSeg;
+}
+
+/// A truncated cone in its segment frame: axis from y = y0 to y = y1, elliptical sections.
+struct Cone {
+  double y0 = 0.0;   ///< proximal end along segment y, m
+  double y1 = 0.0;   ///< distal end along segment y, m
+  double rx0 = 0.0;  ///< semi-axis along x at y0, m
+  double rz0 = 0.0;  ///< semi-axis along z at y0, m
+  double rx1 = 0.0;  ///< semi-axis along x at y1, m
+  double rz1 = 0.0;  ///< semi-axis along z at y1, m
+};
+
+/// Segment lengths and radii of the average adult (config/body/average.yaml has sources).
+struct BodyShape {
+  /// Pelvis centre to the shoulder (glenohumeral) line, vertical, m.
+  double pelvis_to_shoulder = 0.47;
+  /// Pelvis centre to the base of the neck (C7), m; the torso cone ends here.
+  double pelvis_to_neck = 0.52;
+  /// Half the distance between the glenohumeral centres, m.
+  double shoulder_half_width = 0.18;
+  /// Neck base to the head centre, m.
+  double neck_to_head_centre = 0.16;
+  /// Head semi-axes: width, height, depth, m.
+  double head_half_width = 0.078;
+  double head_half_height = 0.115;
+  double head_half_depth = 0.095;
+  /// Torso semi-axes at the pelvis and at the neck base: width and depth, m.
+  double torso_bottom_half_width = 0.16;
+  double torso_bottom_half_depth = 0.11;
+  double torso_top_half_width = 0.15;
+  double torso_top_half_depth = 0.10;
+  /// Shoulder to elbow, m.
+  double upper_arm_length = 0.30;
+  /// Elbow to wrist, m.
+  double forearm_length = 0.25;
+  /// Wrist to fingertip, m.
+  double hand_length = 0.18;
+  /// Radii at the shoulder, elbow, wrist and fingertips, m.
+  double shoulder_radius = 0.050;
+  double elbow_radius = 0.040;
+  double wrist_radius = 0.030;
+  double fingertip_radius = 0.022;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    const config::Range len{0.01, 1.5};
+    const config::Range rad{0.005, 0.5};
+    a("pelvis_to_shoulder", pelvis_to_shoulder, len);
+    a("pelvis_to_neck", pelvis_to_neck, len);
+    a("shoulder_half_width", shoulder_half_width, len);
+    a("neck_to_head_centre", neck_to_head_centre, len);
+    a("head_half_width", head_half_width, rad);
+    a("head_half_height", head_half_height, rad);
+    a("head_half_depth", head_half_depth, rad);
+    a("torso_bottom_half_width", torso_bottom_half_width, rad);
+    a("torso_bottom_half_depth", torso_bottom_half_depth, rad);
+    a("torso_top_half_width", torso_top_half_width, rad);
+    a("torso_top_half_depth", torso_top_half_depth, rad);
+    a("upper_arm_length", upper_arm_length, len);
+    a("forearm_length", forearm_length, len);
+    a("hand_length", hand_length, len);
+    a("shoulder_radius", shoulder_radius, rad);
+    a("elbow_radius", elbow_radius, rad);
+    a("wrist_radius", wrist_radius, rad);
+    a("fingertip_radius", fingertip_radius, rad);
+  }
+  void validate() const;
+};
+
+/// The model config: shape and limits.
+struct BodyModelConfig {
+  BodyShape shape;
+  JointLimits limits;
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("shape", shape);
+    a("limits", limits);
+  }
+};
+
+/// Forward kinematics result. All in W.
+struct Pose {
+  std::array<Eigen::Isometry3d, kSegmentCount> T_W_S;  ///< segment frames
+  std::array<Eigen::Vector3d, kJointCount> joints;     ///< scored joints, m
+  Eigen::Vector3d hand_centre_l = Eigen::Vector3d::Zero();  ///< palm centre (skin blob), m
+  Eigen::Vector3d hand_centre_r = Eigen::Vector3d::Zero();
+};
+
+class BodyModel {
+ public:
+  explicit BodyModel(const BodyModelConfig& config = {});
+
+  /// Forward kinematics into caller-owned `out` (no allocation).
+  void pose(const State& x, Pose& out) const;
+  Pose pose(const State& x) const {
+    Pose p;
+    pose(x, p);
+    return p;
+  }
+
+  /// The cone of each segment, in its segment frame.
+  const std::array<Cone, kSegmentCount>& cones() const { return cones_; }
+  const BodyModelConfig& config() const { return config_; }
+  const JointLimits& limits() const { return config_.limits; }
+
+  /// A plausible upright standing pose, arms hanging, facing a camera at the W origin from
+  /// `distance_m` along +z.
+  State neutral_state(double distance_m = 2.5) const;
+
+ private:
+  BodyModelConfig config_;
+  std::array<Cone, kSegmentCount> cones_{};
+};
+
+/// Elementary rotations (right-handed, radians).
+Eigen::Matrix3d rot_x(double a);
+Eigen::Matrix3d rot_y(double a);
+Eigen::Matrix3d rot_z(double a);
+
+}  // namespace hmc::model

@@ -1,0 +1,92 @@
+// Projection of a posed body into the rectified stereo pair: occluding-contour sample points
+// of every cone (closed form for a cone seen from a camera centre) with hidden-part removal,
+// head and hand points in 2D and 3D, and per-segment image footprints for colour ROIs.
+// Units: pixels of the processed image; metres in W.
+// Thread-safety: Projector is immutable after construction; project() is const and writes
+// only into the caller's ModelView, so one Projector serves all threads, one ModelView each.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+
+#include "core/config.h"
+#include "model/body_model.h"
+#include "model/stereo_rig.h"
+
+namespace hmc::model {
+
+struct ProjectorConfig {
+  /// Spacing of contour sample points along each cone, m.
+  double contour_spacing_m = 0.04;
+  /// Drop contour points hidden by a nearer segment.
+  bool hidden_part_removal = true;
+  /// Also project into the right camera (off saves time when no cue uses it).
+  bool project_right = true;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("contour_spacing_m", contour_spacing_m, config::Range{0.005, 0.5});
+    a("hidden_part_removal", hidden_part_removal);
+    a("project_right", project_right);
+  }
+};
+
+/// The image footprint of one segment in one camera.
+struct SegmentView {
+  Eigen::Vector2f a = Eigen::Vector2f::Zero();  ///< projected proximal axis point, px
+  Eigen::Vector2f b = Eigen::Vector2f::Zero();  ///< projected distal axis point, px
+  float half_width_px = 0.0f;                   ///< mean projected radius, px
+  float depth_m = 0.0f;                         ///< depth of the midpoint in C, m
+  bool in_front = false;                        ///< both ends in front of the camera
+};
+
+/// One camera's view of the model.
+struct CameraView {
+  static constexpr int kMaxContourPoints = 512;
+  /// Visible contour sample points, px; only the first `contour_count` are valid.
+  std::array<Eigen::Vector2f, kMaxContourPoints> contour;
+  /// Segment each contour point belongs to.
+  std::array<uint8_t, kMaxContourPoints> contour_segment;
+  int contour_count = 0;
+  /// Contour points before hidden-part removal (visible + hidden), for normalisation.
+  int contour_total = 0;
+  Eigen::Vector2f head = Eigen::Vector2f::Zero();    ///< head centre, px
+  Eigen::Vector2f hand_l = Eigen::Vector2f::Zero();  ///< left hand centre, px
+  Eigen::Vector2f hand_r = Eigen::Vector2f::Zero();  ///< right hand centre, px
+  std::array<SegmentView, kSegmentCount> segments;
+};
+
+/// What a cue needs of one particle.
+struct ModelView {
+  std::array<CameraView, 2> cameras;  ///< [0] left, [1] right (right valid if projected)
+  bool has_right = false;
+  PartMask mask = PartMask::kFullBody;
+  Eigen::Vector3d head_W = Eigen::Vector3d::Zero();    ///< head centre in W, m
+  Eigen::Vector3d hand_l_W = Eigen::Vector3d::Zero();  ///< left hand centre in W, m
+  Eigen::Vector3d hand_r_W = Eigen::Vector3d::Zero();  ///< right hand centre in W, m
+};
+
+class Projector {
+ public:
+  Projector(const BodyModel& model, const StereoRig& rig, const ProjectorConfig& config = {});
+
+  /// Projects `pose` with the head at `T_W_C` (from StereoRig::T_W_C at the frame's pan/tilt).
+  /// Writes into `out`; allocates nothing.
+  void project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMask mask,
+               ModelView& out) const;
+
+  const StereoRig& rig() const { return rig_; }
+  const BodyModel& model() const { return model_; }
+  /// Contour samples per side of each segment's cone.
+  int samples_per_side(int segment) const { return samples_[segment]; }
+
+ private:
+  const BodyModel& model_;
+  const StereoRig& rig_;
+  ProjectorConfig config_;
+  std::array<int, kSegmentCount> samples_{};
+};
+
+}  // namespace hmc::model
