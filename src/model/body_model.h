@@ -5,7 +5,6 @@
 #pragma once
 
 #include <Eigen/Geometry>
-
 #include <array>
 #include <string_view>
 
@@ -51,14 +50,16 @@ constexpr bool segment_in_mask(int segment, PartMask mask) {
   return mask == PartMask::kFullBody || segment == kTorsoSeg || segment == kHeadSeg;
 }
 
-/// A truncated cone in its segment frame: axis from y = y0 to y = y1, elliptical sections.
+/// A truncated cone in its segment frame: axis from y = y0 to y = y1; the cross-section is an
+/// ellipse with semi-axes r(y) along x and depth_ratio * r(y) along z, r linear in y. A constant
+/// depth ratio keeps the cone an affine image of a circular cone, so its occluding contours
+/// from any viewpoint are two straight rulings (closed form).
 struct Cone {
-  double y0 = 0.0;   ///< proximal end along segment y, m
-  double y1 = 0.0;   ///< distal end along segment y, m
-  double rx0 = 0.0;  ///< semi-axis along x at y0, m
-  double rz0 = 0.0;  ///< semi-axis along z at y0, m
-  double rx1 = 0.0;  ///< semi-axis along x at y1, m
-  double rz1 = 0.0;  ///< semi-axis along z at y1, m
+  double y0 = 0.0;           ///< proximal end along segment y, m
+  double y1 = 0.0;           ///< distal end along segment y, m
+  double r0 = 0.0;           ///< semi-axis along x at y0, m
+  double r1 = 0.0;           ///< semi-axis along x at y1, m
+  double depth_ratio = 1.0;  ///< semi-axis along z over semi-axis along x
 };
 
 /// Segment lengths and radii of the average adult (config/body/average.yaml has sources).
@@ -75,11 +76,12 @@ struct BodyShape {
   double head_half_width = 0.078;
   double head_half_height = 0.115;
   double head_half_depth = 0.095;
-  /// Torso semi-axes at the pelvis and at the neck base: width and depth, m.
+  /// Torso half-widths at the pelvis and at the neck base, m.
   double torso_bottom_half_width = 0.16;
-  double torso_bottom_half_depth = 0.11;
   double torso_top_half_width = 0.15;
-  double torso_top_half_depth = 0.10;
+  /// Torso depth over width (the same at both ends, so the cone is an affine image of a
+  /// circular one and its contours stay straight), unitless.
+  double torso_depth_ratio = 0.68;
   /// Shoulder to elbow, m.
   double upper_arm_length = 0.30;
   /// Elbow to wrist, m.
@@ -104,9 +106,8 @@ struct BodyShape {
     a("head_half_height", head_half_height, rad);
     a("head_half_depth", head_half_depth, rad);
     a("torso_bottom_half_width", torso_bottom_half_width, rad);
-    a("torso_bottom_half_depth", torso_bottom_half_depth, rad);
     a("torso_top_half_width", torso_top_half_width, rad);
-    a("torso_top_half_depth", torso_top_half_depth, rad);
+    a("torso_depth_ratio", torso_depth_ratio, config::Range{0.2, 1.5});
     a("upper_arm_length", upper_arm_length, len);
     a("forearm_length", forearm_length, len);
     a("hand_length", hand_length, len);
@@ -131,8 +132,8 @@ struct BodyModelConfig {
 
 /// Forward kinematics result. All in W.
 struct Pose {
-  std::array<Eigen::Isometry3d, kSegmentCount> T_W_S;  ///< segment frames
-  std::array<Eigen::Vector3d, kJointCount> joints;     ///< scored joints, m
+  std::array<Eigen::Isometry3d, kSegmentCount> T_W_S;       ///< segment frames
+  std::array<Eigen::Vector3d, kJointCount> joints;          ///< scored joints, m
   Eigen::Vector3d hand_centre_l = Eigen::Vector3d::Zero();  ///< palm centre (skin blob), m
   Eigen::Vector3d hand_centre_r = Eigen::Vector3d::Zero();
 };

@@ -4,7 +4,6 @@
 #pragma once
 
 #include <Eigen/Geometry>
-
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -13,8 +12,8 @@
 namespace hmc::model {
 
 struct CameraCalibration {
-  int width = 0;   ///< image width, px
-  int height = 0;  ///< image height, px
+  int width = 0;                                    ///< image width, px
+  int height = 0;                                   ///< image height, px
   Eigen::Matrix3d K = Eigen::Matrix3d::Identity();  ///< intrinsics, px
   std::vector<double> D;  ///< distortion, OpenCV order (k1, k2, p1, p2[, k3...]); may be empty
 };
@@ -46,8 +45,7 @@ struct StereoCalibration {
 StereoCalibration load_stereo_calibration(const std::filesystem::path& file);
 
 /// Same, from YAML text (`source` names it in messages).
-StereoCalibration parse_stereo_calibration(const std::string& yaml_text,
-                                           const std::string& source);
+StereoCalibration parse_stereo_calibration(const std::string& yaml_text, const std::string& source);
 
 /// Writes rig.yaml (calibration keys only). Throws if the file cannot be written.
 void save_stereo_calibration(const StereoCalibration& calib, const std::filesystem::path& file);

@@ -8,7 +8,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <array>
 #include <string_view>
 
@@ -21,12 +20,12 @@ using State = Eigen::Matrix<double, kStateDim, 1>;
 
 /// Layout of State. Positions in metres (W), angles in radians.
 enum StateIndex : int {
-  kTorsoX = 0,     ///< pelvis centre x in W, m
-  kTorsoY = 1,     ///< pelvis centre y in W, m
-  kTorsoZ = 2,     ///< pelvis centre z in W, m
-  kTorsoYaw = 3,   ///< turn about W's vertical (y) axis, rad; R_W_B = Ry(yaw) Rx(pitch) Rz(roll)
-  kTorsoPitch = 4, ///< lean about the body's left-right (x) axis, rad; positive leans back
-  kTorsoRoll = 5,  ///< lean about the body's front-back (z) axis, rad
+  kTorsoX = 0,      ///< pelvis centre x in W, m
+  kTorsoY = 1,      ///< pelvis centre y in W, m
+  kTorsoZ = 2,      ///< pelvis centre z in W, m
+  kTorsoYaw = 3,    ///< turn about W's vertical (y) axis, rad; R_W_B = Ry(yaw) Rx(pitch) Rz(roll)
+  kTorsoPitch = 4,  ///< lean about the body's left-right (x) axis, rad; positive leans forward
+  kTorsoRoll = 5,   ///< lean about the body's front-back (z) axis, rad
   kShoulderLFlex = 6,  ///< left shoulder flexion: positive raises the arm forwards, rad
   kShoulderLAbd = 7,   ///< left shoulder abduction: positive raises the arm sideways, rad
   kShoulderLRot = 8,   ///< left shoulder internal rotation about the upper-arm axis, rad
@@ -39,9 +38,9 @@ enum StateIndex : int {
 
 /// Names used in logs, CSV headers and config (same order as StateIndex).
 inline constexpr std::array<std::string_view, kStateDim> kStateNames{
-    "torso_x",       "torso_y",        "torso_z",       "torso_yaw",     "torso_pitch",
-    "torso_roll",    "shoulder_l_flex", "shoulder_l_abd", "shoulder_l_rot", "shoulder_r_flex",
-    "shoulder_r_abd", "shoulder_r_rot", "elbow_l",       "elbow_r"};
+    "torso_x",        "torso_y",         "torso_z",        "torso_yaw",      "torso_pitch",
+    "torso_roll",     "shoulder_l_flex", "shoulder_l_abd", "shoulder_l_rot", "shoulder_r_flex",
+    "shoulder_r_abd", "shoulder_r_rot",  "elbow_l",        "elbow_r"};
 
 /// True for the rotational components (indices 3..13).
 constexpr bool is_angle(int index) { return index >= kTorsoYaw; }

@@ -1,0 +1,104 @@
+#include "model/body_model.h"
+
+#include <cmath>
+#include <string>
+
+namespace hmc::model {
+
+Eigen::Matrix3d rot_x(double a) {
+  return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix();
+}
+Eigen::Matrix3d rot_y(double a) {
+  return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix();
+}
+Eigen::Matrix3d rot_z(double a) {
+  return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
+
+void BodyShape::validate() const {
+  if (pelvis_to_shoulder >= pelvis_to_neck) {
+    throw config::ConfigError(
+        "shape.pelvis_to_shoulder must be below shape.pelvis_to_neck (shoulders sit under the "
+        "neck base)");
+  }
+  if (neck_to_head_centre <= head_half_height * 0.5) {
+    throw config::ConfigError(
+        "shape.neck_to_head_centre must exceed half of shape.head_half_height");
+  }
+}
+
+BodyModel::BodyModel(const BodyModelConfig& config) : config_(config) {
+  const BodyShape& s = config_.shape;
+  // Torso runs up from the pelvis: -y in B.
+  cones_[kTorsoSeg] = {0.0, -s.pelvis_to_neck, s.torso_bottom_half_width, s.torso_top_half_width,
+                       s.torso_depth_ratio};
+  // Head frame at the neck base; a slightly tapered cone from chin to crown.
+  cones_[kHeadSeg] = {-(s.neck_to_head_centre - s.head_half_height),
+                      -(s.neck_to_head_centre + s.head_half_height), 0.85 * s.head_half_width,
+                      0.95 * s.head_half_width, s.head_half_depth / s.head_half_width};
+  const Cone upper{0.0, s.upper_arm_length, s.shoulder_radius, s.elbow_radius, 1.0};
+  const Cone fore{0.0, s.forearm_length, s.elbow_radius, s.wrist_radius, 1.0};
+  const Cone hand{0.0, s.hand_length, s.wrist_radius, s.fingertip_radius, 1.0};
+  cones_[kUpperArmL] = cones_[kUpperArmR] = upper;
+  cones_[kForearmL] = cones_[kForearmR] = fore;
+  cones_[kHandL] = cones_[kHandR] = hand;
+}
+
+void BodyModel::pose(const State& x, Pose& out) const {
+  const BodyShape& s = config_.shape;
+  Eigen::Isometry3d T_W_B = Eigen::Isometry3d::Identity();
+  T_W_B.linear() = rot_y(x[kTorsoYaw]) * rot_x(x[kTorsoPitch]) * rot_z(x[kTorsoRoll]);
+  T_W_B.translation() = x.head<3>();
+  out.T_W_S[kTorsoSeg] = T_W_B;
+
+  Eigen::Isometry3d T_B_head = Eigen::Isometry3d::Identity();
+  T_B_head.translation() = Eigen::Vector3d(0.0, -s.pelvis_to_neck, 0.0);
+  out.T_W_S[kHeadSeg] = T_W_B * T_B_head;
+
+  // side = +1 for the left arm (at +x in B), -1 for the right; mirroring keeps positive
+  // abduction outwards and positive rotation internal on both sides.
+  const auto arm = [&](double side, int flex_i, int abd_i, int rot_i, int elbow_i, Segment upper,
+                       Segment fore, Segment hand) {
+    Eigen::Isometry3d T_B_U = Eigen::Isometry3d::Identity();
+    T_B_U.translation() = Eigen::Vector3d(side * s.shoulder_half_width, -s.pelvis_to_shoulder, 0.0);
+    T_B_U.linear() = rot_x(-x[flex_i]) * rot_z(-side * x[abd_i]) * rot_y(side * x[rot_i]);
+    Eigen::Isometry3d T_U_F = Eigen::Isometry3d::Identity();
+    T_U_F.translation() = Eigen::Vector3d(0.0, s.upper_arm_length, 0.0);
+    T_U_F.linear() = rot_x(-x[elbow_i]);
+    Eigen::Isometry3d T_F_H = Eigen::Isometry3d::Identity();
+    T_F_H.translation() = Eigen::Vector3d(0.0, s.forearm_length, 0.0);
+    out.T_W_S[upper] = T_W_B * T_B_U;
+    out.T_W_S[fore] = out.T_W_S[upper] * T_U_F;
+    out.T_W_S[hand] = out.T_W_S[fore] * T_F_H;
+  };
+  arm(+1.0, kShoulderLFlex, kShoulderLAbd, kShoulderLRot, kElbowL, kUpperArmL, kForearmL, kHandL);
+  arm(-1.0, kShoulderRFlex, kShoulderRAbd, kShoulderRRot, kElbowR, kUpperArmR, kForearmR, kHandR);
+
+  // The palm centre sits about 40% of the hand length from the wrist.
+  const Eigen::Vector3d palm(0.0, 0.4 * s.hand_length, 0.0);
+  out.joints[kHeadJoint] = out.T_W_S[kHeadSeg] * Eigen::Vector3d(0.0, -s.neck_to_head_centre, 0.0);
+  out.joints[kShoulderL] = out.T_W_S[kUpperArmL].translation();
+  out.joints[kElbowLJoint] = out.T_W_S[kForearmL].translation();
+  out.joints[kWristL] = out.T_W_S[kHandL].translation();
+  out.joints[kShoulderR] = out.T_W_S[kUpperArmR].translation();
+  out.joints[kElbowRJoint] = out.T_W_S[kForearmR].translation();
+  out.joints[kWristR] = out.T_W_S[kHandR].translation();
+  out.joints[kTorsoJoint] = T_W_B.translation();
+  out.hand_centre_l = out.T_W_S[kHandL] * palm;
+  out.hand_centre_r = out.T_W_S[kHandR] * palm;
+}
+
+State BodyModel::neutral_state(double distance_m) const {
+  State x = State::Zero();
+  // Pelvis about 25 cm below a head-height camera.
+  x[kTorsoY] = 0.25;
+  x[kTorsoZ] = distance_m;
+  x[kShoulderLAbd] = 0.15;
+  x[kShoulderRAbd] = 0.15;
+  x[kElbowL] = 0.2;
+  x[kElbowR] = 0.2;
+  config_.limits.clamp(x);
+  return x;
+}
+
+}  // namespace hmc::model

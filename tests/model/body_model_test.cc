@@ -1,0 +1,141 @@
+#include "model/body_model.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <random>
+
+namespace hmc::model {
+namespace {
+
+constexpr double kTol = 1e-9;
+
+void expect_near(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double tol = kTol) {
+  EXPECT_LT((a - b).norm(), tol) << "got " << a.transpose() << " want " << b.transpose();
+}
+
+class BodyModelTest : public ::testing::Test {
+ protected:
+  BodyModel model_;
+  const BodyShape& s_ = model_.config().shape;
+  State at(double z) const {
+    State x = State::Zero();
+    x[kTorsoZ] = z;
+    return x;
+  }
+};
+
+TEST_F(BodyModelTest, ZeroPoseHangsArmsUnderShoulders) {
+  const Pose p = model_.pose(at(2.0));
+  const double sh_y = -s_.pelvis_to_shoulder;
+  expect_near(p.joints[kTorsoJoint], {0, 0, 2});
+  expect_near(p.joints[kShoulderL], {s_.shoulder_half_width, sh_y, 2});
+  expect_near(p.joints[kShoulderR], {-s_.shoulder_half_width, sh_y, 2});
+  expect_near(p.joints[kElbowLJoint], {s_.shoulder_half_width, sh_y + s_.upper_arm_length, 2});
+  expect_near(p.joints[kWristR],
+              {-s_.shoulder_half_width, sh_y + s_.upper_arm_length + s_.forearm_length, 2});
+  expect_near(p.joints[kHeadJoint], {0, -s_.pelvis_to_neck - s_.neck_to_head_centre, 2});
+}
+
+TEST_F(BodyModelTest, FlexionRaisesForwardAbductionSideways) {
+  State x = at(2.0);
+  x[kShoulderLFlex] = M_PI / 2;  // left arm straight forward: towards -z
+  x[kShoulderRAbd] = M_PI / 2;   // right arm straight out: towards -x
+  const Pose p = model_.pose(x);
+  const double sh_y = -s_.pelvis_to_shoulder;
+  expect_near(p.joints[kElbowLJoint], {s_.shoulder_half_width, sh_y, 2 - s_.upper_arm_length});
+  expect_near(p.joints[kElbowRJoint], {-s_.shoulder_half_width - s_.upper_arm_length, sh_y, 2});
+  State y = at(2.0);
+  y[kShoulderLAbd] = M_PI / 2;
+  expect_near(model_.pose(y).joints[kElbowLJoint],
+              {s_.shoulder_half_width + s_.upper_arm_length, sh_y, 2});
+}
+
+TEST_F(BodyModelTest, ElbowFlexesForwardAndInternalRotationTurnsInwards) {
+  State x = at(2.0);
+  x[kElbowL] = M_PI / 2;
+  x[kElbowR] = M_PI / 2;
+  Pose p = model_.pose(x);
+  expect_near(p.joints[kWristL] - p.joints[kElbowLJoint], {0, 0, -s_.forearm_length});
+  x[kShoulderLRot] = M_PI / 2;
+  x[kShoulderRRot] = M_PI / 2;
+  p = model_.pose(x);
+  // Internal rotation swings both forearms towards the midline (x = 0).
+  expect_near(p.joints[kWristL] - p.joints[kElbowLJoint], {-s_.forearm_length, 0, 0});
+  expect_near(p.joints[kWristR] - p.joints[kElbowRJoint], {s_.forearm_length, 0, 0});
+}
+
+TEST_F(BodyModelTest, TorsoYawTurnsTheBodyAboutVertical) {
+  State x = at(2.0);
+  x[kTorsoYaw] = M_PI / 2;
+  const Pose p = model_.pose(x);
+  // Ry(90deg) maps the person's left (+x) to -z.
+  expect_near(p.joints[kShoulderL], {0, -s_.pelvis_to_shoulder, 2 - s_.shoulder_half_width});
+  State lean = at(2.0);
+  lean[kTorsoPitch] = 0.3;  // leaning forward brings the head towards the camera (-z)
+  EXPECT_LT(model_.pose(lean).joints[kHeadJoint].z(), 2.0 - 0.1);
+}
+
+TEST_F(BodyModelTest, SegmentLengthsHoldForRandomPoses) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    State x;
+    for (int i = 0; i < kStateDim; ++i) {
+      x[i] = model_.limits().min[i] + u(rng) * (model_.limits().max[i] - model_.limits().min[i]);
+    }
+    const Pose p = model_.pose(x);
+    EXPECT_NEAR((p.joints[kElbowLJoint] - p.joints[kShoulderL]).norm(), s_.upper_arm_length, 1e-9);
+    EXPECT_NEAR((p.joints[kWristR] - p.joints[kElbowRJoint]).norm(), s_.forearm_length, 1e-9);
+    EXPECT_NEAR((p.joints[kShoulderL] - p.joints[kShoulderR]).norm(), 2 * s_.shoulder_half_width,
+                1e-9);
+    EXPECT_NEAR(p.T_W_S[kHandL].linear().determinant(), 1.0, 1e-9);
+  }
+}
+
+TEST(JointLimits, ClampContainsValidate) {
+  JointLimits limits;
+  State x = State::Zero();
+  x[kTorsoZ] = 2.0;
+  EXPECT_TRUE(limits.contains(x));
+  x[kElbowL] = -0.5;
+  x[kShoulderRFlex] = 10.0;
+  EXPECT_FALSE(limits.contains(x));
+  limits.clamp(x);
+  EXPECT_TRUE(limits.contains(x));
+  EXPECT_DOUBLE_EQ(x[kElbowL], limits.min[kElbowL]);
+  EXPECT_DOUBLE_EQ(x[kShoulderRFlex], limits.max[kShoulderRFlex]);
+  limits.min[3] = 2.0;
+  EXPECT_THROW(limits.validate(), config::ConfigError);
+}
+
+TEST(BodyModelConfig, AverageBodyFileLoadsAndRoundTrips) {
+  const std::filesystem::path file =
+      std::filesystem::path(HMC_SOURCE_DIR) / "config/body/average.yaml";
+  const BodyModelConfig c = config::load<BodyModelConfig>(file);
+  EXPECT_GT(c.shape.upper_arm_length, 0.2);
+  EXPECT_LT(c.shape.upper_arm_length, 0.4);
+  const BodyModelConfig back = config::load_string<BodyModelConfig>(config::dump(c));
+  EXPECT_DOUBLE_EQ(back.shape.forearm_length, c.shape.forearm_length);
+  EXPECT_EQ(back.limits.max, c.limits.max);
+}
+
+TEST(BodyModelConfig, BadKeysAndValuesNameTheField) {
+  try {
+    config::load_string<BodyModelConfig>("shape: {upper_arm_lenght: 0.3}", "body.yaml");
+    FAIL();
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("shape.upper_arm_lenght"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("upper_arm_length"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(config::load_string<BodyModelConfig>("shape: {forearm_length: -1}"),
+               config::ConfigError);
+  EXPECT_THROW(config::load_string<BodyModelConfig>("limits: {min: [0, 1]}"), config::ConfigError);
+  EXPECT_THROW(
+      config::load_string<BodyModelConfig>("shape: {pelvis_to_shoulder: 0.6, pelvis_to_neck: 0.5}"),
+      config::ConfigError);
+}
+
+}  // namespace
+}  // namespace hmc::model

@@ -1,0 +1,86 @@
+#include "model/calibration.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+namespace hmc::model {
+namespace {
+
+std::string error_of(const std::string& text) {
+  try {
+    parse_stereo_calibration(text, "rig.yaml");
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const char* kRig = R"(
+left:  {width: 640, height: 480, K: [500, 0, 320, 0, 500, 240, 0, 0, 1], D: [0.1, 0, 0, 0, 0]}
+right: {width: 640, height: 480, K: [500, 0, 320, 0, 500, 240, 0, 0, 1], D: [],
+        source: {kind: gige, serial: "RIGHT01"}}
+R: [1, 0, 0, 0, 1, 0, 0, 0, 1]
+T: [-0.12, 0, 0]
+sync: {mode: timestamp, tolerance_ms: 5}
+)";
+
+TEST(Calibration, ParsesAndRoundTrips) {
+  StereoCalibration c = parse_stereo_calibration(kRig, "rig.yaml");
+  EXPECT_EQ(c.left.width, 640);
+  EXPECT_DOUBLE_EQ(c.left.K(0, 0), 500);
+  EXPECT_DOUBLE_EQ(c.left.D[0], 0.1);
+  EXPECT_TRUE(c.right.D.empty());
+  EXPECT_NEAR(c.baseline(), 0.12, 1e-12);
+  EXPECT_FALSE(c.ptu.has_value());
+  PtuMount m;
+  m.T_W_base.translation() = Eigen::Vector3d(0, -1.2, 0);
+  m.T_tilt_cam.translation() = Eigen::Vector3d(0.06, -0.05, 0.02);
+  c.ptu = m;
+  const auto dir = std::filesystem::temp_directory_path() / "hmc_calib_test";
+  std::filesystem::create_directories(dir);
+  save_stereo_calibration(c, dir / "rig.yaml");
+  const StereoCalibration back = load_stereo_calibration(dir / "rig.yaml");
+  EXPECT_TRUE(back.left.K.isApprox(c.left.K));
+  EXPECT_EQ(back.left.D, c.left.D);
+  EXPECT_TRUE(back.T.isApprox(c.T));
+  ASSERT_TRUE(back.ptu.has_value());
+  EXPECT_TRUE(back.ptu->T_tilt_cam.translation().isApprox(m.T_tilt_cam.translation()));
+}
+
+TEST(Calibration, ErrorsNameFileAndKey) {
+  EXPECT_NE(error_of("left: {width: 640}").find("'left.height' is missing"), std::string::npos);
+  std::string text = kRig;
+  EXPECT_NE(error_of(text + "Tx: 1\n").find("'Tx' is not a known key"), std::string::npos);
+  EXPECT_NE(error_of(text.replace(text.find("T: [-0.12, 0, 0]"), 16, "T: [0, 0, 0]"))
+                .find("zero baseline"),
+            std::string::npos);
+  std::string rot = kRig;
+  rot.replace(rot.find("R: [1, 0, 0"), 11, "R: [2, 0, 0");
+  EXPECT_NE(error_of(rot).find("rotation matrix"), std::string::npos);
+  EXPECT_NE(error_of(std::string(kRig) + "ptu: {T_W_bsae: {R: [1,0,0,0,1,0,0,0,1], T: [0,0,0]}}")
+                .find("ptu.T_W_bsae"),
+            std::string::npos);
+  EXPECT_NE(error_of("left: [").find("rig.yaml"), std::string::npos);
+  try {
+    load_stereo_calibration("/nonexistent/rig.yaml");
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/rig.yaml"), std::string::npos);
+  }
+}
+
+TEST(Calibration, ShippedRigsLoad) {
+  const auto dir = std::filesystem::path(HMC_SOURCE_DIR) / "config/rigs";
+  int n = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".yaml") continue;
+    const StereoCalibration c = load_stereo_calibration(entry.path());
+    EXPECT_GT(c.baseline(), 0.01) << entry.path();
+    ++n;
+  }
+  EXPECT_GE(n, 1);
+}
+
+}  // namespace
+}  // namespace hmc::model
