@@ -7,7 +7,10 @@ namespace hmc::config {
 
 Loader::Loader(const YAML::Node& node, std::string source, std::string prefix,
                const std::set<std::string>* overridden)
-    : node_(node), source_(std::move(source)), prefix_(std::move(prefix)), overridden_(overridden) {}
+    : node_(node),
+      source_(std::move(source)),
+      prefix_(std::move(prefix)),
+      overridden_(overridden) {}
 
 YAML::Node Loader::find(std::string_view key) {
   claimed_.emplace_back(key);
@@ -34,8 +37,7 @@ void Loader::fail(const YAML::Node& node, const std::string& path, const std::st
   throw ConfigError(where(path) + line + " " + what);
 }
 
-void Loader::check_range(const YAML::Node& node, const std::string& path, double v,
-                         Range r) const {
+void Loader::check_range(const YAML::Node& node, const std::string& path, double v, Range r) const {
   if (v < r.min || v > r.max) {
     std::ostringstream msg;
     msg << "= " << v << " is out of range; allowed: [" << r.min << ", " << r.max << "]";
@@ -81,8 +83,8 @@ Override parse_override(std::string_view text) {
   std::size_t start = 0;
   while (start <= key.size()) {
     const auto dot = key.find('.', start);
-    const auto part = key.substr(start, dot == std::string_view::npos ? key.size() - start
-                                                                      : dot - start);
+    const auto part =
+        key.substr(start, dot == std::string_view::npos ? key.size() - start : dot - start);
     if (part.empty()) {
       throw ConfigError("--set '" + std::string(text) + "': empty component in key path");
     }

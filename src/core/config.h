@@ -56,10 +56,14 @@ struct EnumName {
 };
 
 template <typename T>
-concept Serializable = requires(T& t) { t.serialize(std::declval<class Loader&>()); };
+concept Serializable = requires(T& t) {
+  t.serialize(std::declval<class Loader&>());
+};
 
 template <typename T>
-concept HasValidate = requires(const T& t) { t.validate(); };
+concept HasValidate = requires(const T& t) {
+  t.validate();
+};
 
 template <typename T>
 struct IsVector : std::false_type {};
@@ -90,7 +94,7 @@ class Loader {
   }
 
   template <typename T>
-    requires std::is_arithmetic_v<T>
+  requires std::is_arithmetic_v<T>
   void operator()(std::string_view key, T& value, Range range) {
     const YAML::Node child = find(key);
     if (!child) return;
@@ -101,8 +105,8 @@ class Loader {
 
   /// Numeric vectors and arrays with an element range.
   template <typename T>
-    requires(IsVector<T>::value || IsArray<T>::value)
-  void operator()(std::string_view key, T& value, Range range) {
+  requires(IsVector<T>::value || IsArray<T>::value) void operator()(std::string_view key, T& value,
+                                                                    Range range) {
     const YAML::Node child = find(key);
     if (!child) return;
     const std::string path = join(key);
@@ -145,8 +149,9 @@ class Loader {
   void read(const YAML::Node& node, const std::string& path, std::string& value);
 
   template <typename T>
-    requires(std::is_arithmetic_v<T> && !std::is_same_v<T, bool>)
-  void read(const YAML::Node& node, const std::string& path, T& value) {
+  requires(std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) void read(const YAML::Node& node,
+                                                                          const std::string& path,
+                                                                          T& value) {
     if (!node.IsScalar()) fail(node, path, "must be a number");
     try {
       if constexpr (std::is_integral_v<T>) {
@@ -167,8 +172,7 @@ class Loader {
   }
 
   template <typename T>
-    requires IsVector<T>::value
-  void read(const YAML::Node& node, const std::string& path, T& value) {
+  requires IsVector<T>::value void read(const YAML::Node& node, const std::string& path, T& value) {
     if (!node.IsSequence()) fail(node, path, "must be a list, e.g. [a, b, c]");
     value.clear();
     value.resize(node.size());
@@ -178,8 +182,7 @@ class Loader {
   }
 
   template <typename T>
-    requires IsArray<T>::value
-  void read(const YAML::Node& node, const std::string& path, T& value) {
+  requires IsArray<T>::value void read(const YAML::Node& node, const std::string& path, T& value) {
     if (!node.IsSequence() || node.size() != value.size()) {
       fail(node, path, "must be a list of exactly " + std::to_string(value.size()) + " values");
     }
@@ -189,8 +192,8 @@ class Loader {
   }
 
   template <typename T>
-    requires IsOptional<T>::value
-  void read(const YAML::Node& node, const std::string& path, T& value) {
+  requires IsOptional<T>::value void read(const YAML::Node& node, const std::string& path,
+                                          T& value) {
     if (node.IsNull()) {
       value.reset();
       return;
@@ -202,7 +205,7 @@ class Loader {
   }
 
   template <typename T>
-    requires Serializable<T>
+  requires Serializable<T>
   void read(const YAML::Node& node, const std::string& path, T& value) {
     if (!node.IsMap()) fail(node, path, "must be a map of keys");
     Loader child(node, source_, path, overridden_);

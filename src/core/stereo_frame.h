@@ -1,10 +1,9 @@
 // The message that flows through the tracker: one synchronised stereo pair.
 #pragma once
 
-#include <opencv2/core.hpp>
-
 #include <array>
 #include <cstdint>
+#include <opencv2/core.hpp>
 #include <string_view>
 
 namespace hmc {
