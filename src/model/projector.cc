@@ -19,6 +19,8 @@ struct PlacedCone {
   /// Each camera's eye in the segment frame with z scaled by 1/depth_ratio, computed once per
   /// call because every occlusion ray starts there.
   std::array<Eigen::Vector3d, 2> eye_S;
+  std::array<double, 2> eye_radius{};  ///< r(y) at the eye's axial coordinate
+  std::array<double, 2> eye_h{};       ///< x^2 + z^2 - r(y)^2 at the eye
   Eigen::Vector3d t_C_S;
   const Cone* cone = nullptr;
   double ymin = 0.0, ymax = 0.0;   ///< axial slab, m
@@ -52,23 +54,22 @@ struct Capsule2 {
   }
 };
 
-/// Does the open segment from the eye to b (C coordinates) pass through the solid cone before
-/// b? `a` is the eye in the cone's circularised frame (see PlacedCone::eye_S).
-bool blocks(const PlacedCone& pc, const Eigen::Vector3d& a, const Eigen::Vector3d& eye_C,
-            const Eigen::Vector3d& b_C) {
+/// Does the open segment from camera k's eye to b (C coordinates) pass through the solid cone
+/// before the parameter t_end (< 1, so a point is not hidden by a surface it lies on)?
+bool blocks(const PlacedCone& pc, int k, const Eigen::Vector3d& b_C, double t_end) {
+  const Eigen::Vector3d& a = pc.eye_S[k];
   Eigen::Vector3d b = pc.R_S_C * (b_C - pc.t_C_S);
   b.z() *= pc.inv_depth_ratio;
   const Eigen::Vector3d d = b - a;
-  const double length = (b_C - eye_C).norm();
   double t0 = 1e-9;
-  double t1 = 1.0 - kOcclusionToleranceM / std::max(length, 1e-9);
-  if (t1 <= t0) return false;
+  double t1 = t_end;
   // Clip to the axial slab.
   if (std::abs(d.y()) < 1e-12) {
     if (a.y() < pc.ymin || a.y() > pc.ymax) return false;
   } else {
-    double ta = (pc.ymin - a.y()) / d.y();
-    double tb = (pc.ymax - a.y()) / d.y();
+    const double inv_dy = 1.0 / d.y();
+    double ta = (pc.ymin - a.y()) * inv_dy;
+    double tb = (pc.ymax - a.y()) * inv_dy;
     if (ta > tb) std::swap(ta, tb);
     t0 = std::max(t0, ta);
     t1 = std::min(t1, tb);
@@ -76,11 +77,11 @@ bool blocks(const PlacedCone& pc, const Eigen::Vector3d& a, const Eigen::Vector3
   }
   // h(t) = x^2 + z^2 - r(y)^2 <= 0 somewhere on [t0, t1]? r >= 0 holds in the slab, so this is
   // exactly "inside the solid". Minimum of a quadratic on an interval: ends and vertex.
-  const double ra = pc.alpha + pc.beta * a.y();
+  const double ra = pc.eye_radius[k];
   const double rd = pc.beta * d.y();
   const double A = d.x() * d.x() + d.z() * d.z() - rd * rd;
   const double B = 2.0 * (a.x() * d.x() + a.z() * d.z() - ra * rd);
-  const double Cq = a.x() * a.x() + a.z() * a.z() - ra * ra;
+  const double Cq = pc.eye_h[k];
   const auto h = [&](double t) { return (A * t + B) * t + Cq; };
   if (h(t0) <= 0.0 || h(t1) <= 0.0) return true;
   if (A > 0.0) {
@@ -133,6 +134,11 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
     pc.ymax = std::max(c.y0, c.y1);
     pc.beta = (c.r1 - c.r0) / (c.y1 - c.y0);
     pc.alpha = c.r0 - pc.beta * c.y0;
+    for (int k = 0; k < 2; ++k) {
+      const Eigen::Vector3d& e = pc.eye_S[k];
+      pc.eye_radius[k] = pc.alpha + pc.beta * e.y();
+      pc.eye_h[k] = e.x() * e.x() + e.z() * e.z() - pc.eye_radius[k] * pc.eye_radius[k];
+    }
     pc.r_max = std::max(c.r0, c.r1) * std::max(1.0, c.depth_ratio);
     const double za = (T_C_S * Eigen::Vector3d(0.0, c.y0, 0.0)).z();
     const double zb = (T_C_S * Eigen::Vector3d(0.0, c.y1, 0.0)).z();
@@ -234,10 +240,14 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
           if (p_C.z() <= kNearPlaneM) continue;
           const Eigen::Vector2f px = project(p_C);
           bool hidden = false;
+          double t_end = -1.0;  // computed on the first candidate occluder
           for (int o = 0; o < occluder_count && !hidden; ++o) {
             const int j = occluders[o];
             if (placed[j].z_min > p_C.z() || !capsules[j].contains(px)) continue;
-            hidden = blocks(placed[j], placed[j].eye_S[k], eye_C, p_C);
+            if (t_end < 0.0) {
+              t_end = std::max(0.0, 1.0 - kOcclusionToleranceM / (p_C - eye_C).norm());
+            }
+            hidden = t_end > 0.0 && blocks(placed[j], k, p_C, t_end);
           }
           if (hidden) continue;
           if (count < CameraView::kMaxContourPoints) {
