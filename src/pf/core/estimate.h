@@ -1,0 +1,65 @@
+// The filter output: MMSE estimate, spread, effective sample size, likelihood summary, status.
+//
+// Mean: weighted arithmetic mean for linear components, weighted circular mean
+// atan2(sum w sin, sum w cos) for angles. Spread: weighted standard deviation for linear
+// components, circular standard deviation sqrt(-2 ln R) for angles (R the mean resultant
+// length), in state units. joint_estimate() gives the same for the scored 3D joints of the body.
+// All sums run serially in particle order, so results do not depend on the thread count.
+// Thread-safety: reentrant functions on caller-owned data.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string_view>
+
+#include "core/config.h"
+#include "model/body_model.h"
+#include "model/state.h"
+#include "pf/core/particle_set.h"
+#include "pf/core/state_space.h"
+
+namespace hmc::pf {
+
+enum class TrackStatus { kSearching, kTracking, kLost };
+inline constexpr std::array<config::EnumName<TrackStatus>, 3> kTrackStatusNames{{
+    {"searching", TrackStatus::kSearching},
+    {"tracking", TrackStatus::kTracking},
+    {"lost", TrackStatus::kLost},
+}};
+
+struct Estimate {
+  int dim = 0;
+  /// MMSE estimate per component, state units.
+  std::array<double, kMaxDim> mean{};
+  /// Spread per component, state units.
+  std::array<double, kMaxDim> spread{};
+  /// RMS of the spread over the linear components (metres for the body), the status uses it.
+  double position_spread = 0.0;
+  /// Effective sample size of the final weights, particles.
+  double ess = 0.0;
+  /// Weighted mean and maximum of the final full-model log-likelihoods.
+  double mean_log_likelihood = 0.0;
+  double max_log_likelihood = 0.0;
+  /// Likelihood evaluations spent in this step.
+  std::int64_t evaluations = 0;
+  /// Particles per layer and likelihood layers per frame of the filter that produced it.
+  int particles = 0;
+  int layers = 0;
+  TrackStatus status = TrackStatus::kSearching;
+  /// Particles drawn from the detection proposals in this step, count.
+  int reinitialised = 0;
+
+  /// The mean as a body state; throws std::logic_error unless dim == 14.
+  model::State state() const;
+};
+
+/// Mean, spread, position spread, ESS and log-likelihood summary of a weighted set.
+void compute_estimate(const ParticleSet& set, const StateSpace& space, Estimate& out);
+
+/// Weighted mean position of each scored joint and its spread (weighted RMS distance to that
+/// mean), metres in W. Runs forward kinematics for every particle (serially, no allocation).
+void joint_estimate(const ParticleSet& set, const model::BodyModel& body,
+                    std::array<Eigen::Vector3d, model::kJointCount>& mean,
+                    std::array<double, model::kJointCount>& spread);
+
+}  // namespace hmc::pf

@@ -1,0 +1,105 @@
+// Configuration of the particle filter (the `filter:` section of the tracker config).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string_view>
+#include <vector>
+
+#include "core/config.h"
+
+namespace hmc::pf {
+
+/// The filters of the paper's comparison (names as in config and on the command line).
+enum class FilterKind { kSir, kQrs, kPartitioned, kQrsPartitioned, kPartitionedQrs, kApf };
+inline constexpr std::array<config::EnumName<FilterKind>, 6> kFilterNames{{
+    {"sir", FilterKind::kSir},
+    {"qrs", FilterKind::kQrs},
+    {"partitioned", FilterKind::kPartitioned},
+    {"qrs-partitioned", FilterKind::kQrsPartitioned},
+    {"partitioned-qrs", FilterKind::kPartitionedQrs},
+    {"apf", FilterKind::kApf},
+}};
+
+/// Resampling scheme of sir, partitioned and apf (the QMC filters resample through their
+/// Sobol points; partitioned-qrs draws multinomial counts as in the paper's Table I).
+enum class Resampling { kSystematic, kMultinomial };
+inline constexpr std::array<config::EnumName<Resampling>, 2> kResamplingNames{{
+    {"systematic", Resampling::kSystematic},
+    {"multinomial", Resampling::kMultinomial},
+}};
+
+struct FilterConfig {
+  /// Filter strategy: sir, qrs, partitioned, qrs-partitioned, partitioned-qrs, apf.
+  FilterKind filter = FilterKind::kPartitionedQrs;
+  /// Particles per layer when `budget` is 0, count.
+  int particles = 400;
+  /// Likelihood evaluations per frame, count; when > 0 it sets the particles per layer as
+  /// budget / layers (layers: 1 for sir/qrs, 2 for the partitioned ones, apf_layers for apf),
+  /// so all filters compare at equal cost. 0 uses `particles`.
+  int budget = 0;
+  /// Resampling scheme: systematic or multinomial.
+  Resampling resampling = Resampling::kSystematic;
+  /// Random-walk standard deviation of the torso position per frame, m.
+  double sigma_translation_m = 0.05;
+  /// Random-walk standard deviation of every angle per frame, rad.
+  double sigma_rotation_rad = 0.2;
+  /// Per-DOF random-walk standard deviation in State order, m or rad; empty uses the two above.
+  std::vector<double> sigma;
+  /// First state index of the second partition (arms) of the partitioned filters, index.
+  int partition_split = 6;
+  /// Annealing layers of the APF, count.
+  int apf_layers = 4;
+  /// Target survival rate of each APF layer (Deutscher & Reid's alpha), fraction of N.
+  double apf_survival_rate = 0.5;
+  /// Largest annealing exponent beta of the APF, unitless (1 = the plain likelihood).
+  double apf_max_beta = 1.0;
+  /// Seed of every random stream, unitless.
+  std::uint64_t seed = 1;
+  /// Share of the particles drawn from the detection proposals when searching or lost, fraction.
+  double reinit_share = 0.2;
+  /// Weighted mean log-likelihood at or above which the filter may lock, log-units.
+  double lock_log_likelihood = -2.0;
+  /// Position spread at or below which the filter may lock, m.
+  double lock_spread_m = 0.15;
+  /// Weighted mean log-likelihood below which a frame counts as bad, log-units.
+  double lost_log_likelihood = -8.0;
+  /// Position spread above which a frame counts as bad, m.
+  double lost_spread_m = 0.5;
+  /// Consecutive bad frames after which a tracking filter is lost, frames.
+  int lost_frames = 5;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("filter", filter, kFilterNames);
+    a("particles", particles, config::Range{2, 1e6});
+    a("budget", budget, config::Range{0, 1e8});
+    a("resampling", resampling, kResamplingNames);
+    a("sigma_translation_m", sigma_translation_m, config::Range{0.0, 1.0});
+    a("sigma_rotation_rad", sigma_rotation_rad, config::Range{0.0, 3.2});
+    a("sigma", sigma, config::Range{0.0, 3.2});
+    a("partition_split", partition_split, config::Range{1, 31});
+    a("apf_layers", apf_layers, config::Range{1, 50});
+    a("apf_survival_rate", apf_survival_rate, config::Range{0.01, 0.99});
+    a("apf_max_beta", apf_max_beta, config::Range{0.001, 1000.0});
+    a("seed", seed);
+    a("reinit_share", reinit_share, config::Range{0.0, 1.0});
+    a("lock_log_likelihood", lock_log_likelihood, config::Range{-1e9, 1e9});
+    a("lock_spread_m", lock_spread_m, config::Range{0.0, 100.0});
+    a("lost_log_likelihood", lost_log_likelihood, config::Range{-1e9, 1e9});
+    a("lost_spread_m", lost_spread_m, config::Range{0.0, 100.0});
+    a("lost_frames", lost_frames, config::Range{1, 10000});
+  }
+  /// Cross-field checks; throws config::ConfigError naming the field.
+  void validate() const;
+
+  /// Likelihood layers per frame of the configured filter.
+  int layers() const;
+  /// Particles per layer implied by particles/budget.
+  int particles_per_layer() const;
+};
+
+/// The filter's config name ("sir", ...).
+std::string_view filter_name(FilterKind kind);
+
+}  // namespace hmc::pf

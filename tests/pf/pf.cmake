@@ -1,0 +1,12 @@
+# Tests of the particle filters: core, Sobol QMC, and every filter on toy likelihoods.
+hmc_test(pf_test
+  SOURCES
+    random_test.cc
+    sobol_test.cc
+    resampling_test.cc
+    estimate_test.cc
+    filter_config_test.cc
+    filter_test.cc
+  DEPS hmc_pf TBB::tbb
+  TIMEOUT 120)
+hmc_test(pf_alloc_test SOURCES filter_alloc_test.cc DEPS hmc_pf TBB::tbb)
