@@ -20,3 +20,35 @@ if(HMC_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   pkg_check_modules(OROCOS_BFL IMPORTED_TARGET orocos-bfl)
 endif()
+
+# The shared data folder (real motion capture for the synthetic sequences), read in place and
+# never copied into the repository. First of: $HMC_DATA_DIR; ../shared/data beside this
+# checkout; ../shared/data beside the checkout this one was cloned from (a CI clone of a
+# workspace checkout); the development workspace's /work/shared/data. Tests and tools take
+# HMC_DATA_DIR from the environment first, then this default.
+if(NOT DEFINED HMC_DATA_DIR)
+  set(_hmc_data_candidates "$ENV{HMC_DATA_DIR}" "${CMAKE_SOURCE_DIR}/../shared/data")
+  find_package(Git QUIET)
+  if(GIT_FOUND)
+    execute_process(COMMAND ${GIT_EXECUTABLE} -C ${CMAKE_SOURCE_DIR} config --get remote.origin.url
+                    OUTPUT_VARIABLE _hmc_origin OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    if(_hmc_origin AND IS_DIRECTORY "${_hmc_origin}")
+      list(APPEND _hmc_data_candidates "${_hmc_origin}/../shared/data")
+    endif()
+  endif()
+  list(APPEND _hmc_data_candidates "/work/shared/data")
+  set(_hmc_data "")
+  foreach(candidate ${_hmc_data_candidates})
+    if(candidate AND IS_DIRECTORY "${candidate}/motions")
+      get_filename_component(_hmc_data "${candidate}" REALPATH)
+      break()
+    endif()
+  endforeach()
+  set(HMC_DATA_DIR "${_hmc_data}" CACHE PATH "Shared data folder (motions/); see README")
+endif()
+if(HMC_DATA_DIR)
+  message(STATUS "hmc: shared data in ${HMC_DATA_DIR}")
+else()
+  message(WARNING "hmc: no shared data folder found (set HMC_DATA_DIR); the tests that read "
+                  "real motion capture will fail, and hmc-synth --standard will not run")
+endif()

@@ -24,7 +24,8 @@ function(hmc_test name)
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main
                                         hmc_warnings)
   target_compile_definitions(${name} PRIVATE HMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-                                             HMC_BINARY_DIR="${CMAKE_BINARY_DIR}")
+                                             HMC_BINARY_DIR="${CMAKE_BINARY_DIR}"
+                                             HMC_DEFAULT_DATA_DIR="${HMC_DATA_DIR}")
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
@@ -38,7 +39,8 @@ function(hmc_tool name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} hmc_warnings)
-  target_compile_definitions(${name} PRIVATE HMC_SOURCE_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config")
+  target_compile_definitions(${name} PRIVATE HMC_SOURCE_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config"
+                                             HMC_DEFAULT_DATA_DIR="${HMC_DATA_DIR}")
 endfunction()
 
 # hmc_bench(NAME SOURCES ... DEPS ...): a Google Benchmark executable.
