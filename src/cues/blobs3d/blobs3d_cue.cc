@@ -1,0 +1,212 @@
+#include "cues/blobs3d/blobs3d_cue.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace hmc::cues {
+namespace {
+
+struct Candidate {
+  float cost = 0.0f;
+  int left = -1;
+  int right = -1;
+};
+
+}  // namespace
+
+Blobs3DPrepare::Blobs3DPrepare(const SkinModel& model, const model::StereoRig& rig,
+                               const Blobs3DConfig& config)
+    : model_(model),
+      rig_(rig),
+      config_(config),
+      detectors_{SkinBlobDetector(config.blobs), SkinBlobDetector(config.blobs)} {
+  config_.validate();
+  config_.match.validate();
+  if (config_.use_face_detector) face_ = std::make_unique<FaceDetector>(config_.face);
+}
+
+void Blobs3DPrepare::process(const PreprocessedFrame& in, Blobs3DMeasurement& out) {
+  check_preprocessed(in, "3d (3D skin blobs)", rig_.processing_size());
+  out.valid = false;
+  out.truncate_m = static_cast<float>(config_.truncate_m);
+  const cv::Mat* colour[2] = {&in.left, &in.right};
+  for (int k = 0; k < 2; ++k) {
+    model_.back_project(*colour[k], out.probability[k]);
+    detectors_[k].process(out.probability[k], *colour[k], out.mask[k], out.blobs[k]);
+  }
+  match_and_triangulate(in.T_W_C, out);
+  find_faces(in.grey_left, out);
+  label(in.T_W_C, out);
+  out.valid = true;
+}
+
+void Blobs3DPrepare::match_and_triangulate(const Eigen::Isometry3d& T_W_C,
+                                           Blobs3DMeasurement& out) const {
+  const StereoMatchConfig& mc = config_.match;
+  const double fb = rig_.fx() * rig_.baseline_m();
+  const double d_min = fb / mc.max_depth_m;
+  const double d_max = fb / mc.min_depth_m;
+  const double log_ratio = std::log(mc.max_area_ratio);
+  // At most 16 x 16 pairs: a fixed array keeps this allocation-free.
+  std::array<Candidate, SkinBlobs::kMaxBlobs * SkinBlobs::kMaxBlobs> candidates;
+  int n = 0;
+  const SkinBlobs& L = out.blobs[0];
+  const SkinBlobs& R = out.blobs[1];
+  for (int i = 0; i < L.count; ++i) {
+    const SkinBlob& a = L.blobs[i];
+    for (int j = 0; j < R.count; ++j) {
+      const SkinBlob& b = R.blobs[j];
+      const double dy = std::abs(a.centroid.y() - b.centroid.y());
+      const double dy_tol =
+          std::max(mc.epipolar_tolerance_px, 0.2 * 0.5 * (a.box.height + b.box.height));
+      if (dy > dy_tol) continue;
+      const double disparity = a.centroid.x() - b.centroid.x();
+      if (disparity < d_min || disparity > d_max) continue;
+      const double ratio = std::abs(std::log(a.area / b.area));
+      if (ratio > log_ratio) continue;
+      const double chroma = (a.chroma - b.chroma).norm();
+      if (chroma > mc.max_chroma_distance) continue;
+      const double cost = dy / dy_tol + ratio / std::max(log_ratio, 1e-6) +
+                          chroma / std::max(mc.max_chroma_distance, 1e-6);
+      candidates[n++] = {static_cast<float>(cost), i, j};
+    }
+  }
+  std::sort(candidates.begin(), candidates.begin() + n, [](const Candidate& x, const Candidate& y) {
+    // Ties broken by index so the result never depends on sort stability.
+    if (x.cost != y.cost) return x.cost < y.cost;
+    if (x.left != y.left) return x.left < y.left;
+    return x.right < y.right;
+  });
+  std::array<bool, SkinBlobs::kMaxBlobs> used_l{}, used_r{};
+  out.point_count = 0;
+  for (int c = 0; c < n && out.point_count < Blobs3DMeasurement::kMaxPoints; ++c) {
+    const Candidate& cand = candidates[c];
+    if (used_l[cand.left] || used_r[cand.right]) continue;
+    used_l[cand.left] = used_r[cand.right] = true;
+    const SkinBlob& a = L.blobs[cand.left];
+    const SkinBlob& b = R.blobs[cand.right];
+    // Rectified pair: triangulate at the mean row so row noise does not bias depth.
+    const double y = 0.5 * (a.centroid.y() + b.centroid.y());
+    Blob3D& p = out.points[out.point_count];
+    p.p_C = rig_.triangulate({a.centroid.x(), y}, {b.centroid.x(), y});
+    p.p_W = T_W_C * p.p_C;
+    const double z = p.p_C.z();
+    p.metric_area_m2 =
+        static_cast<float>(0.5 * (a.area + b.area) * z * z / (rig_.fx() * rig_.fy()));
+    p.left = cand.left;
+    p.right = cand.right;
+    ++out.point_count;
+  }
+}
+
+void Blobs3DPrepare::find_faces(const cv::Mat& grey, Blobs3DMeasurement& out) {
+  out.faces.count = 0;
+  if (!face_) return;
+  if (!config_.face_on_skin_blobs_only) {
+    face_->process(grey, out.faces);
+    return;
+  }
+  std::array<bool, Blobs3DMeasurement::kMaxPoints> searched{};
+  for (int k = 0; k < config_.face_candidates; ++k) {
+    int best = -1;
+    for (int i = 0; i < out.point_count; ++i) {
+      if (searched[i] || !plausible(out.points[i])) continue;
+      if (best < 0 || out.points[i].metric_area_m2 > out.points[best].metric_area_m2) best = i;
+    }
+    if (best < 0) break;
+    searched[best] = true;
+    const cv::Rect& box = out.blobs[0].blobs[out.points[best].left].box;
+    // The face's skin blob is about the face's width; search a region around it with margin
+    // for hair and for a blob that covers only part of the face.
+    const int size = std::max(box.width, box.height);
+    const cv::Rect region(box.x + box.width / 2 - size, box.y + box.height / 2 - size, 2 * size,
+                          2 * size);
+    face_->process_region(grey, region, box.width, out.faces);
+  }
+}
+
+void Blobs3DPrepare::label(const Eigen::Isometry3d& T_W_C, Blobs3DMeasurement& out) const {
+  out.head = -1;
+  out.hands = {-1, -1};
+  out.head_from_face = false;
+  for (int f = 0; f < out.faces.count && out.head < 0; ++f) {
+    const cv::Rect& box = out.faces.boxes[f];
+    // A face box covers eyes to mouth; the skin blob's centroid may sit a little outside.
+    const float mx = 0.2f * box.width, my = 0.2f * box.height;
+    float best_area = 0.0f;
+    for (int i = 0; i < out.point_count; ++i) {
+      const Blob3D& p = out.points[i];
+      const Eigen::Vector2f& c = out.blobs[0].blobs[p.left].centroid;
+      if (!plausible(p) || c.x() < box.x - mx || c.x() > box.x + box.width + mx ||
+          c.y() < box.y - my || c.y() > box.y + box.height + my) {
+        continue;
+      }
+      if (p.metric_area_m2 > best_area) {
+        best_area = p.metric_area_m2;
+        out.head = i;
+      }
+    }
+  }
+  out.head_from_face = out.head >= 0;
+  if (out.head < 0) {
+    float best_area = 0.0f;
+    for (int i = 0; i < out.point_count; ++i) {
+      const Blob3D& p = out.points[i];
+      if (plausible(p) && p.metric_area_m2 > best_area) {
+        best_area = p.metric_area_m2;
+        out.head = i;
+      }
+    }
+  }
+  for (int slot = 0; slot < 2; ++slot) {
+    float best_area = 0.0f;
+    for (int i = 0; i < out.point_count; ++i) {
+      const Blob3D& p = out.points[i];
+      if (i == out.head || i == out.hands[0] || !plausible(p)) continue;
+      if (p.metric_area_m2 > best_area) {
+        best_area = p.metric_area_m2;
+        out.hands[slot] = i;
+      }
+    }
+  }
+  if (out.head >= 0) {
+    const Blob3D& h = out.points[out.head];
+    const double range = h.p_C.norm();
+    // Pushed along the viewing ray in C, then mapped to W like the blob itself.
+    out.head_W = T_W_C * (h.p_C * ((range + config_.head_offset_m) / std::max(range, 1e-9)));
+  }
+}
+
+std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMeasurement& m) {
+  if (!m.available(view.mask)) return std::nullopt;
+  const float t = m.truncate_m;
+  const auto dist = [t](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return std::min(t, static_cast<float>((a - b).norm()));
+  };
+  float sum = 0.0f;
+  int terms = 0;
+  if (m.head >= 0) {
+    sum += dist(view.head_W, m.head_W);
+    ++terms;
+  }
+  if (view.mask == model::PartMask::kFullBody) {
+    const int hands = m.hand_count();
+    if (hands == 2) {
+      const Eigen::Vector3d& a = m.points[m.hands[0]].p_W;
+      const Eigen::Vector3d& b = m.points[m.hands[1]].p_W;
+      const float straight = dist(view.hand_l_W, a) + dist(view.hand_r_W, b);
+      const float crossed = dist(view.hand_l_W, b) + dist(view.hand_r_W, a);
+      sum += std::min(straight, crossed);
+      terms += 2;
+    } else if (hands == 1) {
+      const Eigen::Vector3d& a = m.points[m.hands[0] >= 0 ? m.hands[0] : m.hands[1]].p_W;
+      sum += std::min(dist(view.hand_l_W, a), dist(view.hand_r_W, a));
+      terms += 1;
+    }
+  }
+  if (terms == 0) return std::nullopt;
+  return sum / static_cast<float>(terms);
+}
+
+}  // namespace hmc::cues

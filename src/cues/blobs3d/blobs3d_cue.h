@@ -1,0 +1,176 @@
+// Cue `3d`, 3D skin blobs (paper IV-A.4). Per frame: skin probability and skin blobs in both
+// rectified images (small nearby blobs merged, see SkinBlobDetector), left/right blobs matched
+// (same rows up to a tolerance, disparity within the working depth range, similar area and
+// chromaticity; greedy by cost, one-to-one), matched centroids triangulated into C then W.
+//
+// Labelling (the paper's "simple heuristics involving detected blob 3D position and a face
+// detector"):
+//  - head: the largest triangulated blob whose left centroid lies in a Viola-Jones face box
+//    (largest face first). Without a face, the blob of largest metric area (pixel area
+//    scaled by depth^2 / f^2), because a face is the largest skin patch of a person in front
+//    of a robot; blobs whose metric area is implausible for a head or hand are never used.
+//  - hands: the two largest remaining blobs by metric area, unlabelled. Each particle pairs
+//    its model hands with them by the cheaper of the two assignments, so crossed arms or a
+//    person turned away cannot swap left and right; with one hand blob, the nearer model hand
+//    takes it.
+// Per particle: D = mean over the available terms (head, and hands for the full-body mask) of
+// min(truncate_m, |H_model - H_blob|), m. With no usable term the cue is absent: it returns
+// no value and the likelihood leaves it out (no penalty).
+// Thread-safety: Blobs3DPrepare is stateful (scratch, face detector) and runs on one thread at
+// a time; blobs3d_score is pure, thread-safe and allocation-free.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+
+#include "core/config.h"
+#include "cues/blobs3d/face_detector.h"
+#include "cues/preprocess/preprocessed_frame.h"
+#include "cues/skin/skin_blobs.h"
+#include "cues/skin/skin_model.h"
+#include "model/projector.h"
+#include "model/stereo_rig.h"
+
+namespace hmc::cues {
+
+struct StereoMatchConfig {
+  /// Largest row difference of matched centroids, px (also at least a fifth of the blob
+  /// height, since a blob cut differently in the two images moves its centroid).
+  double epipolar_tolerance_px = 3.0;
+  /// Largest ratio of the larger to the smaller blob area, unitless.
+  double max_area_ratio = 2.5;
+  /// Largest distance between mean normalised (r, g) chromaticities, unitless.
+  double max_chroma_distance = 0.05;
+  /// Working depth range; bounds the disparity searched, m.
+  double min_depth_m = 0.5;
+  double max_depth_m = 6.0;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("epipolar_tolerance_px", epipolar_tolerance_px, config::Range{0.1, 100.0});
+    a("max_area_ratio", max_area_ratio, config::Range{1.0, 100.0});
+    a("max_chroma_distance", max_chroma_distance, config::Range{0.0, 2.0});
+    a("min_depth_m", min_depth_m, config::Range{0.05, 100.0});
+    a("max_depth_m", max_depth_m, config::Range{0.1, 1000.0});
+  }
+  void validate() const {
+    if (min_depth_m >= max_depth_m) {
+      throw config::ConfigError("min_depth_m must be below max_depth_m");
+    }
+  }
+};
+
+struct Blobs3DConfig {
+  /// Standard deviation of D, m.
+  double sigma = 0.10;
+  /// Each model-to-blob distance is truncated here, so one mismatched blob costs a bounded
+  /// amount, m.
+  double truncate_m = 0.5;
+  /// Blob metric area bounds for a head or hand, m^2 (pixel area * depth^2 / (fx * fy)).
+  double min_metric_area_m2 = 0.0008;
+  double max_metric_area_m2 = 0.08;
+  /// Moves the triangulated head blob this far away from the camera along its ray before it
+  /// is compared with the model's head centre (the face silhouette is in front of it), m.
+  double head_offset_m = 0.0;
+  /// Label the head with the face detector (otherwise by metric area alone).
+  bool use_face_detector = true;
+  /// Search faces only around the largest triangulated skin blobs (upscaled when small)
+  /// rather than in the whole image: ~10x cheaper, and finds smaller faces.
+  bool face_on_skin_blobs_only = true;
+  /// How many skin blobs, largest metric area first, are searched for a face, count.
+  int face_candidates = 3;
+  SkinBlobConfig blobs;
+  StereoMatchConfig match;
+  FaceDetectorConfig face;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("sigma", sigma, config::Range{0.001, 10.0});
+    a("truncate_m", truncate_m, config::Range{0.01, 10.0});
+    a("min_metric_area_m2", min_metric_area_m2, config::Range{0.0, 10.0});
+    a("max_metric_area_m2", max_metric_area_m2, config::Range{0.0, 10.0});
+    a("head_offset_m", head_offset_m, config::Range{-0.5, 0.5});
+    a("use_face_detector", use_face_detector);
+    a("face_on_skin_blobs_only", face_on_skin_blobs_only);
+    a("face_candidates", face_candidates, config::Range{1, 16});
+    a("blobs", blobs);
+    a("match", match);
+    a("face", face);
+  }
+  void validate() const {
+    if (min_metric_area_m2 >= max_metric_area_m2) {
+      throw config::ConfigError("min_metric_area_m2 must be below max_metric_area_m2");
+    }
+  }
+};
+
+/// One triangulated skin blob.
+struct Blob3D {
+  Eigen::Vector3d p_C = Eigen::Vector3d::Zero();  ///< centroid in C, m
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  ///< centroid in W, m
+  float metric_area_m2 = 0.0f;                    ///< approximate skin area, m^2
+  int left = -1;                                  ///< index into the left blobs
+  int right = -1;                                 ///< index into the right blobs
+};
+
+/// Measurement of cue `3d` for one frame; also the detections the filters use to
+/// (re-)initialise (head and hand positions in W, face boxes).
+struct Blobs3DMeasurement {
+  static constexpr int kMaxPoints = SkinBlobs::kMaxBlobs;
+  std::array<cv::Mat, 2> probability;       ///< CV_8UC1 skin probability, left / right
+  std::array<cv::Mat, 2> mask;              ///< CV_8UC1 skin blob masks, left / right
+  std::array<SkinBlobs, 2> blobs;           ///< 2D blobs, left / right, largest first
+  std::array<Blob3D, kMaxPoints> points{};  ///< triangulated blobs
+  int point_count = 0;
+  Faces faces;                  ///< faces in the processed left image
+  bool head_from_face = false;  ///< the head blob was labelled by a face
+  /// Index into `points` of the head blob, or -1.
+  int head = -1;
+  /// Indices into `points` of up to two hand blobs (unlabelled), -1 when missing.
+  std::array<int, 2> hands{-1, -1};
+  /// Head blob position compared with the model (after head_offset_m), W, m.
+  Eigen::Vector3d head_W = Eigen::Vector3d::Zero();
+  float truncate_m = 0.5f;
+  bool valid = false;
+
+  int hand_count() const { return (hands[0] >= 0 ? 1 : 0) + (hands[1] >= 0 ? 1 : 0); }
+  /// Whether the cue has anything to say for this part mask.
+  bool available(model::PartMask mask) const {
+    return valid && (head >= 0 || (mask == model::PartMask::kFullBody && hand_count() > 0));
+  }
+};
+
+class Blobs3DPrepare {
+ public:
+  /// `model` and `rig` must outlive the stage. Throws (see FaceDetector) when the face
+  /// detector is enabled and its cascade cannot be loaded.
+  Blobs3DPrepare(const SkinModel& model, const model::StereoRig& rig,
+                 const Blobs3DConfig& config = {});
+  /// Throws std::invalid_argument for bad input (see check_preprocessed) or a frame whose size
+  /// is not the rig's processing size.
+  void process(const PreprocessedFrame& in, Blobs3DMeasurement& out);
+  const Blobs3DConfig& config() const { return config_; }
+
+ private:
+  void match_and_triangulate(const Eigen::Isometry3d& T_W_C, Blobs3DMeasurement& out) const;
+  void find_faces(const cv::Mat& grey, Blobs3DMeasurement& out);
+  void label(const Eigen::Isometry3d& T_W_C, Blobs3DMeasurement& out) const;
+  bool plausible(const Blob3D& p) const {
+    return p.metric_area_m2 >= config_.min_metric_area_m2 &&
+           p.metric_area_m2 <= config_.max_metric_area_m2;
+  }
+
+  const SkinModel& model_;
+  const model::StereoRig& rig_;
+  Blobs3DConfig config_;
+  std::array<SkinBlobDetector, 2> detectors_;
+  std::unique_ptr<FaceDetector> face_;
+};
+
+/// D for cue `3d`, m, or nothing when the cue is absent for `view.mask`.
+std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMeasurement& m);
+
+}  // namespace hmc::cues

@@ -1,0 +1,81 @@
+#include "cues/combined/cue_likelihood.h"
+
+#include <stdexcept>
+#include <string>
+
+namespace hmc::cues {
+
+CueLikelihood::CueLikelihood(const model::BodyModel& model, const model::Projector& projector,
+                             const CuesConfig& config)
+    : model_(model), projector_(projector) {
+  config.validate();
+  cues_ = config.cue_set();
+  const std::array<double, kCueCount> sigma{config.ed.sigma, config.sd.sigma, config.blobs3d.sigma,
+                                            config.c.sigma};
+  for (int i = 0; i < kCueCount; ++i) inv_two_sigma2_[i] = 1.0 / (2.0 * sigma[i] * sigma[i]);
+}
+
+void CueLikelihood::set_frame(const FrameMeasurements& frame) {
+  const auto need = [&](Cue c, const void* m) {
+    if (cues_.has(c) && m == nullptr) {
+      throw std::invalid_argument("CueLikelihood: cue '" +
+                                  std::string(kCueNames[static_cast<int>(c)]) +
+                                  "' is enabled but the frame has no measurement for it; run "
+                                  "its prepare stage or remove it from --cues");
+    }
+  };
+  need(Cue::kEdges, frame.ed);
+  need(Cue::kSkin, frame.sd);
+  need(Cue::kBlobs3D, frame.blobs3d);
+  need(Cue::kColour, frame.c);
+  frame_ = frame;
+}
+
+double CueLikelihood::log_likelihood(const model::State& x, model::PartMask mask) const {
+  return evaluate(x, mask, nullptr);
+}
+
+double CueLikelihood::evaluate(const model::State& x, model::PartMask mask, CueTerms* terms) const {
+  model::Pose pose;
+  model_.pose(x, pose);
+  model::ModelView view;
+  projector_.project(pose, frame_.T_W_C, mask, view);
+  return evaluate_view(view, terms);
+}
+
+double CueLikelihood::evaluate_view(const model::ModelView& view, CueTerms* terms) const {
+  std::array<std::optional<float>, kCueCount> d{};
+  if (cues_.has(Cue::kEdges) && frame_.ed && frame_.ed->valid) d[0] = edge_score(view, *frame_.ed);
+  if (cues_.has(Cue::kSkin) && frame_.sd && frame_.sd->valid) d[1] = skin_score(view, *frame_.sd);
+  if (cues_.has(Cue::kBlobs3D) && frame_.blobs3d) d[2] = blobs3d_score(view, *frame_.blobs3d);
+  if (cues_.has(Cue::kColour) && frame_.c) d[3] = colour_score(view, *frame_.c);
+  double log_p = 0.0;
+  for (int i = 0; i < kCueCount; ++i) {
+    if (d[i]) log_p -= static_cast<double>(*d[i]) * *d[i] * inv_two_sigma2_[i];
+  }
+  if (terms) {
+    for (int i = 0; i < kCueCount; ++i) {
+      terms->present[i] = d[i].has_value();
+      terms->distance[i] = d[i].value_or(0.0f);
+    }
+    terms->log_likelihood = log_p;
+  }
+  return log_p;
+}
+
+Detections CueLikelihood::detections() const {
+  Detections out;
+  const Blobs3DMeasurement* m = frame_.blobs3d;
+  if (m == nullptr || !m->valid) return out;
+  out.faces = m->faces;
+  if (m->head >= 0) {
+    out.head_W = m->head_W;
+    out.head_from_face = m->head_from_face;
+  }
+  for (const int h : m->hands) {
+    if (h >= 0) out.hands_W[out.hand_count++] = m->points[h].p_W;
+  }
+  return out;
+}
+
+}  // namespace hmc::cues

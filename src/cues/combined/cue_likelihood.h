@@ -1,0 +1,89 @@
+// The combined likelihood of the enabled cues (paper IV-A, eq. for p(z|x)): cues are
+// independent given the state, so log p(z | x) = - sum over present cues of D_cue^2 /
+// (2 sigma_cue^2). A cue with nothing to say this frame (no 3D blob, no colour reference)
+// contributes nothing.
+//
+// Use: the per-frame stages (EdgePrepare, SkinPrepare, Blobs3DPrepare, ColourPrepare) fill
+// their measurements; then set_frame() points the likelihood at them, then the filter calls
+// log_likelihood() from any number of threads. set_frame() must not run concurrently with
+// log_likelihood(), and the measurements must stay unchanged until the next set_frame().
+//
+// Thread-safety and allocation: log_likelihood() is const, pure in x and allocation-free. Its
+// scratch (the Pose and the ModelView, ~11 kB) lives on the calling thread's stack, which is
+// per-thread scratch without the index bookkeeping or false sharing of a shared array.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <optional>
+
+#include "cues/blobs3d/blobs3d_cue.h"
+#include "cues/colour/colour_cue.h"
+#include "cues/combined/cues_config.h"
+#include "cues/edges/edge_cue.h"
+#include "cues/likelihood.h"
+#include "cues/skin/skin_cue.h"
+#include "model/body_model.h"
+#include "model/projector.h"
+
+namespace hmc::cues {
+
+/// The current frame's measurements. Pointers are not owned; null for a cue not computed.
+struct FrameMeasurements {
+  const EdgeMeasurement* ed = nullptr;
+  const SkinMeasurement* sd = nullptr;
+  const Blobs3DMeasurement* blobs3d = nullptr;
+  const ColourMeasurement* c = nullptr;
+  /// Rectified left camera -> W at the frame's pan/tilt (PreprocessedFrame::T_W_C).
+  Eigen::Isometry3d T_W_C = Eigen::Isometry3d::Identity();
+};
+
+/// Per-cue distances of one evaluation, for diagnostics and tests.
+struct CueTerms {
+  std::array<float, kCueCount> distance{};  ///< D per cue, in the cue's unit
+  std::array<bool, kCueCount> present{};    ///< whether the cue contributed
+  double log_likelihood = 0.0;
+};
+
+/// Detections usable as (re-)initialisation proposals by the filters, in W, m.
+struct Detections {
+  std::optional<Eigen::Vector3d> head_W;  ///< triangulated head blob (face-labelled if possible)
+  bool head_from_face = false;            ///< the head blob lies in a detected face box
+  std::array<Eigen::Vector3d, 2> hands_W{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  int hand_count = 0;  ///< valid entries of hands_W (unlabelled left/right)
+  Faces faces;         ///< face boxes in the processed left image, px
+};
+
+class CueLikelihood final : public Likelihood {
+ public:
+  /// `model` and `projector` must outlive the likelihood. Throws config::ConfigError for a
+  /// bad cue list.
+  CueLikelihood(const model::BodyModel& model, const model::Projector& projector,
+                const CuesConfig& config);
+
+  /// Points at this frame's measurements. Throws std::invalid_argument naming the cue when an
+  /// enabled cue has no measurement.
+  void set_frame(const FrameMeasurements& frame);
+
+  double log_likelihood(const model::State& x, model::PartMask mask) const override;
+  /// Same, also reporting per-cue distances when `terms` is not null.
+  double evaluate(const model::State& x, model::PartMask mask, CueTerms* terms) const;
+  /// The cue sum for an already projected model view (mask taken from the view).
+  double evaluate_view(const model::ModelView& view, CueTerms* terms) const;
+
+  /// Detections of the current frame (empty when cue 3d was not computed).
+  Detections detections() const;
+
+  const CueSet& cue_set() const { return cues_; }
+  /// Enables or disables cues at run time (e.g. `--cues`); not concurrently with evaluation.
+  void set_cue_set(const CueSet& cues) { cues_ = cues; }
+
+ private:
+  const model::BodyModel& model_;
+  const model::Projector& projector_;
+  CueSet cues_;
+  std::array<double, kCueCount> inv_two_sigma2_{};
+  FrameMeasurements frame_;
+};
+
+}  // namespace hmc::cues

@@ -1,0 +1,68 @@
+// The cues module's one config struct (key `cues` of the tracker config), and the cue set.
+// Cue names, as in config and on the command line (`--cues ed,sd,3d`): ed (moving edges),
+// sd (2D skin distance), 3d (3D skin blobs), c (colour histograms).
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/config.h"
+#include "cues/blobs3d/blobs3d_cue.h"
+#include "cues/colour/colour_cue.h"
+#include "cues/edges/edge_cue.h"
+#include "cues/preprocess/preprocessor.h"
+#include "cues/skin/skin_cue.h"
+
+namespace hmc::cues {
+
+enum class Cue : int { kEdges = 0, kSkin = 1, kBlobs3D = 2, kColour = 3 };
+inline constexpr int kCueCount = 4;
+inline constexpr std::array<std::string_view, kCueCount> kCueNames{"ed", "sd", "3d", "c"};
+
+/// Which cues the likelihood combines.
+struct CueSet {
+  std::array<bool, kCueCount> on{};
+  bool has(Cue c) const { return on[static_cast<int>(c)]; }
+  void set(Cue c, bool value = true) { on[static_cast<int>(c)] = value; }
+  /// "ed,sd,3d" form.
+  std::string to_string() const;
+};
+
+/// Parses a comma-separated list such as "ed,sd,3d" (spaces allowed). Throws
+/// std::invalid_argument naming the bad entry and the allowed names, for an unknown or repeated
+/// name or an empty list.
+CueSet parse_cue_set(std::string_view text);
+CueSet cue_set_from_names(const std::vector<std::string>& names);
+
+struct CuesConfig {
+  /// Cues combined in the likelihood, any of: ed, sd, 3d, c.
+  std::vector<std::string> cues{"ed", "sd", "3d"};
+  PreprocessConfig preprocess;
+  EdgeConfig ed;
+  SkinConfig sd;
+  Blobs3DConfig blobs3d;
+  ColourConfig c;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("cues", cues);
+    a("preprocess", preprocess);
+    a("ed", ed);
+    a("sd", sd);
+    a("3d", blobs3d);
+    a("c", c);
+  }
+  /// Throws config::ConfigError for an unknown or repeated cue name.
+  void validate() const;
+  CueSet cue_set() const { return cue_set_from_names(cues); }
+};
+
+/// The skin model file named by `sd.skin_model`: absolute as given, otherwise relative to
+/// `config_dir` (the tracker's config/ directory).
+std::filesystem::path skin_model_path(const CuesConfig& config,
+                                      const std::filesystem::path& config_dir);
+
+}  // namespace hmc::cues

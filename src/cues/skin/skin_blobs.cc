@@ -1,0 +1,126 @@
+#include "cues/skin/skin_blobs.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+namespace hmc::cues {
+namespace {
+
+constexpr int kMaxMergeComponents = 256;
+constexpr int kMaxMergePasses = 4;
+
+int box_gap(const cv::Rect& a, const cv::Rect& b) {
+  const int gx = std::max({0, b.x - (a.x + a.width), a.x - (b.x + b.width)});
+  const int gy = std::max({0, b.y - (a.y + a.height), a.y - (b.y + b.height)});
+  return std::max(gx, gy);
+}
+
+}  // namespace
+
+SkinBlobDetector::SkinBlobDetector(const SkinBlobConfig& config) : config_(config) {
+  if (config_.open_px > 0) {
+    const int k = 2 * config_.open_px + 1;
+    kernel_ = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(k, k));
+  }
+  accum_.reserve(1024);
+}
+
+void SkinBlobDetector::process(const cv::Mat& probability, const cv::Mat& bgr, cv::Mat& mask,
+                               SkinBlobs& out) {
+  if (probability.empty() || probability.type() != CV_8UC1 || bgr.size() != probability.size() ||
+      bgr.type() != CV_8UC3) {
+    throw std::invalid_argument(
+        "SkinBlobDetector: expected an 8-bit probability image and a BGR8 image of one size");
+  }
+  out.count = 0;
+  cv::threshold(probability, mask, config_.threshold * 255.0, 255, cv::THRESH_BINARY);
+  if (!kernel_.empty()) cv::morphologyEx(mask, mask, cv::MORPH_OPEN, kernel_);
+  const int n = cv::connectedComponents(mask, labels_, 8, CV_32S);
+  accum_.assign(static_cast<std::size_t>(std::max(n, 1)), Accum{});
+  for (auto& a : accum_) {
+    a.x0 = a.y0 = 1 << 30;
+    a.x1 = a.y1 = -1;
+  }
+  for (int y = 0; y < labels_.rows; ++y) {
+    const int* l = labels_.ptr<int>(y);
+    const cv::Vec3b* c = bgr.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < labels_.cols; ++x) {
+      if (l[x] <= 0) continue;
+      Accum& a = accum_[l[x]];
+      const double s = static_cast<double>(c[x][0]) + c[x][1] + c[x][2];
+      a.n += 1.0;
+      a.sx += x;
+      a.sy += y;
+      if (s > 0) {
+        a.sr += c[x][2] / s;
+        a.sg += c[x][1] / s;
+      }
+      a.x0 = std::min(a.x0, x);
+      a.y0 = std::min(a.y0, y);
+      a.x1 = std::max(a.x1, x);
+      a.y1 = std::max(a.y1, y);
+    }
+  }
+  // Merge small blobs into the nearest-by-gap neighbour until none moves. The pairwise search
+  // is quadratic, so a frame full of skin-coloured clutter (wood, brick) skips merging and
+  // keeps only blobs that are large on their own; passes are bounded for the same reason.
+  bool merged = n - 1 <= kMaxMergeComponents;
+  for (int pass = 0; merged && pass < kMaxMergePasses; ++pass) {
+    merged = false;
+    for (int i = 1; i < n; ++i) {
+      Accum& a = accum_[i];
+      if (a.n <= 0 || a.n >= config_.merge_max_area_px) continue;
+      const cv::Rect ra(a.x0, a.y0, a.x1 - a.x0 + 1, a.y1 - a.y0 + 1);
+      int best = -1;
+      int best_gap = config_.merge_gap_px + 1;
+      for (int j = 1; j < n; ++j) {
+        if (j == i || accum_[j].n <= 0) continue;
+        const Accum& b = accum_[j];
+        const int gap = box_gap(ra, cv::Rect(b.x0, b.y0, b.x1 - b.x0 + 1, b.y1 - b.y0 + 1));
+        if (gap < best_gap) {
+          best_gap = gap;
+          best = j;
+        }
+      }
+      if (best < 0) continue;
+      Accum& b = accum_[best];
+      b.n += a.n;
+      b.sx += a.sx;
+      b.sy += a.sy;
+      b.sr += a.sr;
+      b.sg += a.sg;
+      b.x0 = std::min(a.x0, b.x0);
+      b.y0 = std::min(a.y0, b.y0);
+      b.x1 = std::max(a.x1, b.x1);
+      b.y1 = std::max(a.y1, b.y1);
+      a.n = 0;
+      merged = true;
+    }
+  }
+  for (int i = 1; i < n; ++i) {
+    const Accum& a = accum_[i];
+    if (a.n < config_.min_area_px) continue;
+    SkinBlob blob;
+    blob.area = static_cast<float>(a.n);
+    blob.centroid = {static_cast<float>(a.sx / a.n), static_cast<float>(a.sy / a.n)};
+    blob.chroma = {static_cast<float>(a.sr / a.n), static_cast<float>(a.sg / a.n)};
+    blob.box = cv::Rect(a.x0, a.y0, a.x1 - a.x0 + 1, a.y1 - a.y0 + 1);
+    // Keep the kMaxBlobs largest: insertion into the sorted fixed array.
+    int pos = out.count;
+    if (pos == SkinBlobs::kMaxBlobs) {
+      if (out.blobs[pos - 1].area >= blob.area) continue;
+      --pos;
+    } else {
+      ++out.count;
+    }
+    while (pos > 0 && out.blobs[pos - 1].area < blob.area) {
+      out.blobs[pos] = out.blobs[pos - 1];
+      --pos;
+    }
+    out.blobs[pos] = blob;
+  }
+}
+
+}  // namespace hmc::cues

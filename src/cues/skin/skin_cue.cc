@@ -1,0 +1,63 @@
+#include "cues/skin/skin_cue.h"
+
+#include <algorithm>
+#include <opencv2/imgproc.hpp>
+
+#include "cues/preprocess/sample.h"
+
+namespace hmc::cues {
+
+SkinPrepare::SkinPrepare(const SkinModel& model, const SkinConfig& config)
+    : model_(model), config_(config), motion_(config.motion), detector_(config.blobs) {}
+
+void SkinPrepare::process(const PreprocessedFrame& in, SkinMeasurement& out) {
+  check_preprocessed(in, "sd (2D skin colour)");
+  out.valid = false;
+  model_.back_project(in.left, out.probability);
+  if (config_.use_motion_mask) {
+    motion_.process(in.grey_left, in.t_left_ns, out.motion);
+    cv::bitwise_and(out.probability, out.motion, out.probability);
+  } else {
+    out.motion.create(in.left.size(), CV_8UC1);
+    out.motion.setTo(255);
+  }
+  detector_.process(out.probability, in.left, out.mask, out.blobs);
+  const float trunc = static_cast<float>(config_.truncate_px);
+  out.truncate_px = trunc;
+  if (out.blobs.count == 0) {
+    out.distance.create(in.left.size(), CV_32F);
+    out.distance.setTo(trunc);
+    out.valid = true;
+    return;
+  }
+  // Region distance from the pixels of kept blobs (small dropped blobs are not in the mask
+  // as blobs, but they are few pixels; keeping the raw mask is cheaper than relabelling).
+  cv::bitwise_not(out.mask, inverted_);
+  cv::distanceTransform(inverted_, out.distance, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+  if (config_.centroid_weight > 0.0) {
+    markers_.create(in.left.size(), CV_8UC1);
+    markers_.setTo(255);
+    for (int i = 0; i < out.blobs.count; ++i) {
+      const Eigen::Vector2f& c = out.blobs.blobs[i].centroid;
+      const int x = std::clamp(static_cast<int>(c.x() + 0.5f), 0, markers_.cols - 1);
+      const int y = std::clamp(static_cast<int>(c.y() + 0.5f), 0, markers_.rows - 1);
+      markers_.at<uint8_t>(y, x) = 0;
+    }
+    cv::distanceTransform(markers_, centroid_distance_, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+    cv::scaleAdd(centroid_distance_, config_.centroid_weight, out.distance, out.distance);
+  }
+  cv::threshold(out.distance, out.distance, trunc, 0.0, cv::THRESH_TRUNC);
+  out.valid = true;
+}
+
+float skin_score(const model::ModelView& view, const SkinMeasurement& m) {
+  const model::CameraView& cam = view.cameras[0];
+  const float t = m.truncate_px;
+  float sum = sample_nearest(m.distance, cam.head.x(), cam.head.y(), t);
+  if (view.mask == model::PartMask::kTorsoHead) return sum;
+  sum += sample_nearest(m.distance, cam.hand_l.x(), cam.hand_l.y(), t);
+  sum += sample_nearest(m.distance, cam.hand_r.x(), cam.hand_r.y(), t);
+  return sum / 3.0f;
+}
+
+}  // namespace hmc::cues

@@ -1,0 +1,84 @@
+// Cue `sd`, 2D skin colour (paper IV-A.3). Per frame: skin probability of the processed left
+// image by back-projecting the offline skin model, optionally masked by motion, skin blobs,
+// then the skin distance image
+//   I_SD(p) = min(truncate_px, d_blob(p) + centroid_weight * d_centroid(p))   (px)
+// where d_blob is the distance to the nearest skin-blob pixel and d_centroid the distance to
+// the nearest blob centroid. The centroid term breaks the tie inside a blob (d_blob is 0 all
+// over a face), so a model head at the face centre scores better than one at its rim.
+// Per particle: D = mean of I_SD at the projected head and hands (head only for the
+// torso+head part mask), px; points outside the image count as the truncation.
+// Thread-safety: SkinPrepare is stateful (motion history, scratch) and runs on one thread at a
+// time; skin_score is pure, thread-safe and allocation-free.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "core/config.h"
+#include "cues/preprocess/motion_mask.h"
+#include "cues/preprocess/preprocessed_frame.h"
+#include "cues/skin/skin_blobs.h"
+#include "cues/skin/skin_model.h"
+#include "model/projector.h"
+
+namespace hmc::cues {
+
+struct SkinConfig {
+  /// Standard deviation of D, px.
+  double sigma = 6.0;
+  /// Skin model file; relative paths are taken from the config directory by the caller.
+  std::string skin_model = "skin/default.yaml";
+  /// Keep skin only where the motion mask is set.
+  bool use_motion_mask = false;
+  MotionMaskConfig motion;
+  SkinBlobConfig blobs;
+  /// Weight of the distance to the blob centroid inside I_SD, unitless.
+  double centroid_weight = 0.5;
+  /// I_SD truncation, px.
+  double truncate_px = 40.0;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("sigma", sigma, config::Range{0.01, 1000.0});
+    a("skin_model", skin_model);
+    a("use_motion_mask", use_motion_mask);
+    a("motion", motion);
+    a("blobs", blobs);
+    a("centroid_weight", centroid_weight, config::Range{0.0, 10.0});
+    a("truncate_px", truncate_px, config::Range{1.0, 1000.0});
+  }
+};
+
+/// Measurement of cue `sd` for one frame.
+struct SkinMeasurement {
+  cv::Mat probability;  ///< CV_8UC1 skin probability 0..255 (after the motion mask)
+  cv::Mat motion;       ///< CV_8UC1 motion mask (all 255 when not used)
+  cv::Mat mask;         ///< CV_8UC1 skin pixels that formed blobs
+  SkinBlobs blobs;      ///< left-image skin blobs, largest first
+  cv::Mat distance;     ///< I_SD, CV_32F, px
+  float truncate_px = 40.0f;
+  bool valid = false;
+};
+
+class SkinPrepare {
+ public:
+  /// `model` must outlive the stage.
+  SkinPrepare(const SkinModel& model, const SkinConfig& config = {});
+  /// Throws std::invalid_argument for bad input (see check_preprocessed).
+  void process(const PreprocessedFrame& in, SkinMeasurement& out);
+  const SkinConfig& config() const { return config_; }
+
+ private:
+  const SkinModel& model_;
+  SkinConfig config_;
+  MotionMask motion_;
+  SkinBlobDetector detector_;
+  cv::Mat inverted_;
+  cv::Mat markers_;
+  cv::Mat centroid_distance_;
+};
+
+/// D for cue `sd`, px.
+float skin_score(const model::ModelView& view, const SkinMeasurement& m);
+
+}  // namespace hmc::cues

@@ -1,0 +1,210 @@
+#include <gtest/gtest.h>
+
+#include <array>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "cues/blobs3d/blobs3d_cue.h"
+#include "cues/blobs3d/face_detector.h"
+#include "cues/colour/colour_cue.h"
+#include "cues/skin/skin_model.h"
+#include "test_scene.h"
+
+namespace hmc::cues {
+namespace {
+
+SkinModel shipped_skin() {
+  return SkinModel::load(std::filesystem::path(HMC_SOURCE_DIR) / "config/skin/default.yaml");
+}
+
+/// Draws skin-coloured spheres (radius r, centre p_W) into both rectified images.
+void draw_spheres(const testing::Scene& scene, const std::vector<Eigen::Vector3d>& centres_W,
+                  const std::vector<double>& radii, PreprocessedFrame& f) {
+  f.allocate(scene.rig->processing_size());
+  f.T_W_C = scene.T_W_C;
+  testing::paint_background(f.left, 5);
+  testing::paint_background(f.right, 5);
+  const Eigen::Isometry3d T_C_W = scene.T_W_C.inverse();
+  for (std::size_t i = 0; i < centres_W.size(); ++i) {
+    const Eigen::Vector3d p = T_C_W * centres_W[i];
+    const double r_px = scene.rig->fx() * radii[i] / p.z();
+    const Eigen::Vector2d l = scene.rig->project_left(p), r = scene.rig->project_right(p);
+    // Sub-pixel centres (shift 4) so the drawn disc is where the sphere is.
+    const int s = 16;
+    cv::circle(f.left, {cvRound(l.x() * s), cvRound(l.y() * s)}, cvRound(r_px * s),
+               testing::kSkinBgr, cv::FILLED, cv::LINE_AA, 4);
+    cv::circle(f.right, {cvRound(r.x() * s), cvRound(r.y() * s)}, cvRound(r_px * s),
+               testing::kSkinBgr, cv::FILLED, cv::LINE_AA, 4);
+  }
+  cv::cvtColor(f.left, f.grey_left, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(f.right, f.grey_right, cv::COLOR_BGR2GRAY);
+}
+
+TEST(Blobs3D, TriangulatesHeadAndHandsAtTwoMetres) {
+  const testing::Scene scene;
+  const SkinModel skin = shipped_skin();
+  Blobs3DPrepare prepare(skin, *scene.rig);
+  const std::vector<Eigen::Vector3d> truth{
+      {0.02, -0.45, 2.0}, {-0.38, -0.05, 1.9}, {0.33, 0.05, 2.1}};
+  PreprocessedFrame f;
+  draw_spheres(scene, truth, {0.09, 0.05, 0.05}, f);
+  Blobs3DMeasurement m;
+  prepare.process(f, m);
+  ASSERT_TRUE(m.valid);
+  ASSERT_EQ(m.point_count, 3);
+  for (const Eigen::Vector3d& t : truth) {
+    double best = 1e9;
+    for (int i = 0; i < m.point_count; ++i) best = std::min(best, (m.points[i].p_W - t).norm());
+    EXPECT_LT(best, 0.04) << "no triangulated blob within 4 cm of " << t.transpose();
+  }
+  ASSERT_GE(m.head, 0);
+  EXPECT_LT((m.head_W - truth[0]).norm(), 0.04) << "the largest blob is the head";
+  EXPECT_EQ(m.hand_count(), 2);
+
+  // Scoring: a model at the truth beats one with a hand 20 cm off; left/right swaps are free.
+  model::ModelView view;
+  view.mask = model::PartMask::kFullBody;
+  view.head_W = truth[0];
+  view.hand_l_W = truth[2];
+  view.hand_r_W = truth[1];
+  const std::optional<float> at_truth = blobs3d_score(view, m);
+  ASSERT_TRUE(at_truth.has_value());
+  EXPECT_LT(*at_truth, 0.03f);
+  view.hand_l_W.x() += 0.2;
+  EXPECT_GT(*blobs3d_score(view, m), *at_truth + 0.05f);
+}
+
+TEST(Blobs3D, AbsentWithoutBlobsAndRejectsWrongSize) {
+  const testing::Scene scene;
+  const SkinModel skin = shipped_skin();
+  Blobs3DPrepare prepare(skin, *scene.rig);
+  PreprocessedFrame f;
+  draw_spheres(scene, {}, {}, f);
+  Blobs3DMeasurement m;
+  prepare.process(f, m);
+  EXPECT_EQ(m.point_count, 0);
+  EXPECT_FALSE(m.available(model::PartMask::kFullBody));
+  model::ModelView view;
+  EXPECT_FALSE(blobs3d_score(view, m).has_value());
+  PreprocessedFrame big;
+  big.allocate(cv::Size(640, 480));
+  EXPECT_THROW(prepare.process(big, m), std::invalid_argument);
+  PreprocessedFrame empty;
+  EXPECT_THROW(prepare.process(empty, m), std::invalid_argument);
+}
+
+// Messi's face in messi5.jpg (548x342), read off the picture by eye: eyes-to-mouth box centred
+// near (244, 112), about 37 px wide. The cascade also fires on the crowd behind him.
+const cv::Point2d kMessiFaceCentre(244.0, 112.0);
+constexpr double kMessiFaceWidth = 37.0;
+
+cv::Mat messi_grey() {
+  const std::string image = "/usr/share/doc/opencv-doc/examples/data/messi5.jpg";
+  const cv::Mat bgr = cv::imread(image);
+  if (bgr.empty()) return {};
+  cv::Mat grey;
+  cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+  return grey;
+}
+
+int find_face_near(const Faces& faces, cv::Point2d centre, double width) {
+  for (int i = 0; i < faces.count; ++i) {
+    const cv::Rect& f = faces.boxes[i];
+    const cv::Point2d c(f.x + f.width / 2.0, f.y + f.height / 2.0);
+    if (cv::norm(c - centre) < 0.35 * width && f.width > 0.6 * width && f.width < 1.6 * width) {
+      return i;
+    }
+  }
+  return -1;
+}
+
+TEST(FaceDetector, FindsTheFaceInMessi) {
+  const cv::Mat grey = messi_grey();
+  ASSERT_FALSE(grey.empty()) << "install opencv-doc for messi5.jpg";
+  FaceDetector detector;
+  Faces faces;
+  detector.process(grey, faces);
+  EXPECT_GE(find_face_near(faces, kMessiFaceCentre, kMessiFaceWidth), 0);
+}
+
+TEST(FaceDetector, RegionSearchFindsAFaceTooSmallForTheCascadeWindow) {
+  const cv::Mat grey = messi_grey();
+  ASSERT_FALSE(grey.empty());
+  FaceDetector detector;
+  // Shrink the picture until the face is ~18 px wide, below the cascade's 24 px window.
+  const double shrink = 18.0 / kMessiFaceWidth;
+  cv::Mat small;
+  cv::resize(grey, small, cv::Size(), shrink, shrink, cv::INTER_AREA);
+  const cv::Point2d centre = kMessiFaceCentre * shrink;
+  const int expected = static_cast<int>(kMessiFaceWidth * shrink);
+  Faces whole;
+  detector.process(small, whole);
+  EXPECT_LT(find_face_near(whole, centre, expected), 0) << "the whole-image search found it";
+  Faces found;
+  detector.process_region(
+      small,
+      cv::Rect(static_cast<int>(centre.x) - 2 * expected, static_cast<int>(centre.y) - 2 * expected,
+               4 * expected, 4 * expected),
+      expected, found);
+  EXPECT_GE(find_face_near(found, centre, expected), 0);
+}
+
+TEST(FaceDetector, MissingCascadeIsAClearError) {
+  FaceDetectorConfig config;
+  config.cascade = "/nonexistent/cascade.xml";
+  try {
+    FaceDetector detector(config);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/cascade.xml"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("opencv-data"), std::string::npos);
+  }
+  FaceDetector detector;
+  Faces faces;
+  EXPECT_THROW(detector.process(cv::Mat(), faces), std::invalid_argument);
+}
+
+TEST(Colour, BhattacharyyaDistanceMatchesHandValues) {
+  ColourHistogram p{}, q{};
+  p[0] = 1.0f;
+  EXPECT_NEAR(bhattacharyya_distance(p, p), 0.0f, 1e-6);
+  q[1] = 1.0f;
+  EXPECT_NEAR(bhattacharyya_distance(p, q), 1.0f, 1e-6);
+  q[0] = 0.5f;
+  q[1] = 0.5f;
+  EXPECT_NEAR(bhattacharyya_distance(p, q), std::sqrt(1.0 - std::sqrt(0.5)), 1e-6);
+}
+
+TEST(Colour, RoiHistogramCountsTheColoursUnderTheSegment) {
+  const testing::Scene scene;
+  const model::State x = scene.test_state();
+  PreprocessedFrame f;
+  scene.render(x, f);
+  ColourPrepare prepare;
+  ColourMeasurement m;
+  prepare.process(f, m);
+  EXPECT_FALSE(m.available()) << "no reference before lock";
+  model::ModelView view;
+  scene.project(x, model::PartMask::kFullBody, view);
+  ColourHistogram h;
+  ASSERT_TRUE(colour_roi_histogram(view, m, 0, h));
+  // The torso ROI sits on the shirt: its bin must dominate.
+  const cv::Scalar s = testing::kShirtBgr;
+  const double sum = s[0] + s[1] + s[2];
+  const int bin =
+      std::min(kChromaBins - 1, static_cast<int>(s[2] * kChromaBins / sum)) * kChromaBins +
+      std::min(kChromaBins - 1, static_cast<int>(s[1] * kChromaBins / sum));
+  EXPECT_GT(h[bin], 0.9f);
+  EXPECT_EQ(prepare.learn_reference(view, m), kColourRoiCount);
+  prepare.process(f, m);
+  ASSERT_TRUE(m.available());
+  EXPECT_NEAR(*colour_score(view, m), 0.0f, 1e-3);
+  prepare.clear_reference();
+  prepare.process(f, m);
+  EXPECT_FALSE(colour_score(view, m).has_value());
+}
+
+}  // namespace
+}  // namespace hmc::cues

@@ -1,0 +1,13 @@
+add_library(hmc_cues_test_scene STATIC test_scene.cc)
+target_link_libraries(hmc_cues_test_scene PUBLIC hmc_cues hmc_model opencv_imgproc
+                      PRIVATE hmc_warnings)
+
+hmc_test(cues_test
+  SOURCES preprocess_test.cc edge_skin_test.cc blobs3d_colour_test.cc likelihood_test.cc
+  DEPS hmc_cues hmc_cues_test_scene opencv_imgproc opencv_imgcodecs opencv_calib3d TBB::tbb
+  TIMEOUT 120)
+
+hmc_test(cues_alloc_test
+  SOURCES alloc_test.cc
+  DEPS hmc_cues hmc_cues_test_scene
+  TIMEOUT 60)
