@@ -1,0 +1,211 @@
+#include "sim/fake_rig/fake_rig.h"
+
+#include <arv.h>
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+#include "sim/fake_rig/sensor_encode.h"
+
+namespace hmc::sim {
+
+ServedFrames make_test_pattern_frames(int width, int height, int count) {
+  if (width <= 0 || height <= 0 || count <= 0) {
+    throw std::invalid_argument("test pattern needs a positive size and frame count");
+  }
+  ServedFrames out;
+  const int block = std::max(4, std::min(width, height) / 6);
+  for (int k = 0; k < count; ++k) {
+    for (int side = 0; side < 2; ++side) {
+      cv::Mat image(height, width, CV_8UC3);
+      for (int y = 0; y < height; ++y) {
+        auto* row = image.ptr<cv::Vec3b>(y);
+        for (int x = 0; x < width; ++x) {
+          row[x] = cv::Vec3b(static_cast<uint8_t>(x * 3 + y * 7 + 31 * k + 101 * side),
+                             static_cast<uint8_t>((x * y) / 64 + 11 * k + 37 * side),
+                             static_cast<uint8_t>(y * 2 + 53 * k + 71 * side));
+        }
+      }
+      // A block that moves with the frame number and sits further left in the right camera,
+      // like a near object, and the number itself, for a person watching the stream.
+      const int x0 = std::max(0, (k * 7) % std::max(1, width - block) - (side == 1 ? 8 : 0));
+      const int y0 = std::max(0, height / 2 - block / 2);
+      cv::rectangle(image, cv::Rect(x0, y0, std::min(block, width - x0), block),
+                    cv::Scalar(255, 255, 255), cv::FILLED);
+      cv::putText(image, std::to_string(k), cv::Point(4, std::min(height - 4, 24)),
+                  cv::FONT_HERSHEY_SIMPLEX, 0.8, cv::Scalar(0, 0, 0), 2);
+      (side == 0 ? out.left : out.right).push_back(image);
+    }
+  }
+  return out;
+}
+
+void FakeRigConfig::validate() const {
+  if (left_address == right_address) {
+    throw config::ConfigError("left_address and right_address must differ (both are '" +
+                              left_address + "')");
+  }
+  if (left_serial == right_serial) {
+    throw config::ConfigError("left_serial and right_serial must differ (both are '" + left_serial +
+                              "')");
+  }
+}
+
+uint64_t FrameClock::frame_for(int camera, int64_t t_ns) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const bool same_moment = started_ && std::abs(t_ns - last_t_ns_) <= window_ns_;
+  if (!same_moment || last_frame_of_[camera] == frame_) {
+    if (started_) ++frame_;
+    started_ = true;
+    last_t_ns_ = t_ns;
+  }
+  last_frame_of_[camera] = frame_;
+  return frame_;
+}
+
+void FrameClock::note_tick(int camera, int64_t tick) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  last_tick_[camera] = tick;
+  if (last_tick_[1 - camera] == tick) ++both_;
+}
+
+uint64_t FrameClock::ticks_served_by_both() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return both_;
+}
+
+FakeGigECamera::FakeGigECamera(const std::string& address, const std::string& serial,
+                               const std::vector<cv::Mat>& frames, const FakeRigConfig& config,
+                               FrameClock& clock, int camera_index)
+    : address_(address),
+      serial_(serial),
+      frames_(frames),
+      clock_(clock),
+      camera_index_(camera_index) {
+  if (frames_.empty()) throw std::invalid_argument("fake camera " + serial + ": no frames");
+  camera_ = arv_gv_fake_camera_new(address.c_str(), serial.c_str());
+  if (camera_ == nullptr || !arv_gv_fake_camera_is_running(camera_)) {
+    if (camera_ != nullptr) g_object_unref(camera_);
+    throw std::runtime_error(fmt::format(
+        "fake camera {}: cannot listen on {}; the address must be on an interface that is up "
+        "(run inside tools/run-in-netns.sh) and its GVCP port 3956 free",
+        serial, address));
+  }
+  ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(camera_);
+  // The sensor is the served image, so the driver's calibrated region fits exactly.
+  const cv::Mat& first = frames_.front();
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_WIDTH, first.cols);
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_HEIGHT, first.rows);
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_WIDTH, first.cols);
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_HEIGHT, first.rows);
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US,
+                                 static_cast<uint32_t>(1e6 / config.frame_rate_hz));
+  arv_fake_camera_set_trigger_frequency(fake, config.trigger_poll_hz);
+  set_packet_loss(config.packet_loss);
+  arv_fake_camera_set_fill_pattern(fake, &FakeGigECamera::fill, this);
+  spdlog::info("fake camera {} on {}: {} frames of {}x{}", serial, address, frames_.size(),
+               first.cols, first.rows);
+}
+
+FakeGigECamera::~FakeGigECamera() {
+  // Joins the camera's thread and closes its sockets; the fill callback is not called after.
+  g_object_unref(camera_);
+}
+
+void FakeGigECamera::set_packet_loss(double ratio) {
+  g_object_set(camera_, "gvsp-lost-ratio", std::clamp(ratio, 0.0, 1.0), nullptr);
+}
+
+void FakeGigECamera::fill(ArvBuffer* buffer, void* self, uint32_t /*exposure_us*/,
+                          uint32_t /*gain*/, uint32_t pixel_format) {
+  static_cast<FakeGigECamera*>(self)->fill_buffer(buffer, pixel_format);
+}
+
+void FakeGigECamera::fill_buffer(ArvBuffer* buffer, uint32_t pixel_format) {
+  ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(camera_);
+  served_.fetch_add(1);
+  const auto stamp = static_cast<int64_t>(arv_buffer_get_timestamp(buffer));
+  std::size_t index = 0;
+  guint32 period_us = 0;
+  arv_fake_camera_read_register(fake, ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US,
+                                &period_us);
+  if (arv_fake_camera_is_in_free_running_mode(fake) && period_us > 0) {
+    // Free-running fake cameras fire just after multiples of the period on the real-time
+    // clock, which the rig's cameras share: the tick number names the frame even when a
+    // loaded machine delays one camera's fill by most of a period. The frame is stamped with
+    // its tick, as a sensor stamps its exposure, not with the late moment it was filled.
+    const int64_t period_ns = int64_t{period_us} * 1000;
+    const int64_t tick = stamp / period_ns;
+    index = static_cast<std::size_t>(tick) % frames_.size();
+    clock_.note_tick(camera_index_, tick);
+    arv_buffer_set_timestamp(buffer, static_cast<guint64>(tick * period_ns));
+  } else {
+    index = clock_.frame_for(camera_index_, stamp) % frames_.size();
+  }
+  // Aravis 0.8.26 leaves the whole payload to the callback: width x height x bytes per pixel.
+  const int width = arv_buffer_get_image_width(buffer);
+  const int height = arv_buffer_get_image_height(buffer);
+  const int bpp = encoded_bytes_per_pixel(pixel_format);
+  auto* data = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
+  const std::size_t capacity = arv_fake_camera_get_payload(fake);
+  if (bpp == 0 ||
+      !encode_image(frames_[index], pixel_format, width, height, data,
+                    std::min(capacity, static_cast<std::size_t>(width) * height * bpp))) {
+    spdlog::warn("fake camera {}: cannot serve pixel format 0x{:08x} at {}x{}", serial_,
+                 pixel_format, width, height);
+  }
+}
+
+FakeRig::FakeRig(ServedFrames frames, const FakeRigConfig& config)
+    : frames_(std::move(frames)),
+      config_(config),
+      // Under half the nominal period: the two cameras' fills of one tick or trigger are a
+      // few milliseconds apart, consecutive ticks a whole period.
+      clock_(static_cast<int64_t>(0.45e9 / config.frame_rate_hz)) {
+  config_.validate();
+  if (frames_.left.empty() || frames_.left.size() != frames_.right.size()) {
+    throw std::invalid_argument(fmt::format(
+        "fake rig: needs the same, non-zero number of left and right frames (got {} and {})",
+        frames_.left.size(), frames_.right.size()));
+  }
+  const cv::Size size = frames_.left.front().size();
+  for (std::size_t i = 0; i < frames_.left.size(); ++i) {
+    if (frames_.left[i].size() != size || frames_.right[i].size() != size) {
+      throw std::invalid_argument(
+          fmt::format("fake rig: frame {} is not {}x{} on both sides", i, size.width, size.height));
+    }
+  }
+  start_camera(0);
+  start_camera(1);
+}
+
+FakeRig::~FakeRig() = default;
+
+void FakeRig::stop_camera(int camera) { cameras_.at(camera).reset(); }
+
+void FakeRig::start_camera(int camera) {
+  if (cameras_.at(camera)) return;
+  cameras_[camera] =
+      camera == 0 ? std::make_unique<FakeGigECamera>(config_.left_address, config_.left_serial,
+                                                     frames_.left, config_, clock_, 0)
+                  : std::make_unique<FakeGigECamera>(config_.right_address, config_.right_serial,
+                                                     frames_.right, config_, clock_, 1);
+}
+
+void FakeRig::set_packet_loss(double ratio) {
+  config_.packet_loss = ratio;
+  for (auto& camera : cameras_) {
+    if (camera) camera->set_packet_loss(ratio);
+  }
+}
+
+uint64_t FakeRig::frames_served(int camera) const {
+  const auto& c = cameras_.at(camera);
+  return c ? c->frames_served() : 0;
+}
+
+}  // namespace hmc::sim

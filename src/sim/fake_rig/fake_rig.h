@@ -1,0 +1,161 @@
+// A stereo head with no hardware: two GigE Vision cameras served by Aravis' own fake camera
+// (real GVCP control and GVSP streaming over UDP) on two addresses, each sending the frames of
+// one side of a recording or of a generated test pattern.
+//
+// The cameras follow what the driver sets through GenICam: region, pixel format (Mono8,
+// Bayer*8, RGB8; encoded from the served BGR image), frame rate, and trigger mode (free run
+// or software trigger). The two sides of a pair show the same recording frame: in free run
+// the fake cameras fire just after multiples of the frame period on the real-time clock, and
+// the tick number picks the frame; with the software trigger the cameras share a FrameClock,
+// so fills of both cameras within a fraction of a period of each other (one trigger) serve
+// the same frame and each new trigger serves the next.
+//
+// Run it inside a private network namespace (tools/run-in-netns.sh) where lo carries
+// 127.0.0.1 and 127.0.0.2.
+//
+// Thread-safety: the frames are immutable while served; the Aravis camera threads read them.
+// stop_camera(), start_camera() and set_packet_loss() are called from one controlling thread.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+
+struct _ArvGvFakeCamera;
+struct _ArvBuffer;
+
+namespace hmc::sim {
+
+/// The frames a fake rig serves, in order: BGR8 (or grey) images, all of one size.
+struct ServedFrames {
+  std::vector<cv::Mat> left;
+  std::vector<cv::Mat> right;
+};
+
+/// Distinct, structured left/right pairs (gradients, a moving block, the frame number), so a
+/// received frame identifies which one was served. Deterministic.
+ServedFrames make_test_pattern_frames(int width, int height, int count);
+
+struct FakeRigConfig {
+  /// Addresses the two cameras listen on (must be on an interface that is up).
+  std::string left_address = "127.0.0.1";
+  std::string right_address = "127.0.0.2";
+  /// Serial numbers the cameras report.
+  std::string left_serial = "LEFT01";
+  std::string right_serial = "RIGHT01";
+  /// Free-run frame rate until the driver sets one, Hz.
+  double frame_rate_hz = 30.0;
+  /// How often a camera in software-trigger mode looks for a trigger, Hz (bounds the trigger
+  /// latency to one period).
+  double trigger_poll_hz = 1000.0;
+  /// Fraction of GVSP packets the cameras drop, to exercise loss handling, unitless.
+  double packet_loss = 0.0;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("left_address", left_address);
+    a("right_address", right_address);
+    a("left_serial", left_serial);
+    a("right_serial", right_serial);
+    a("frame_rate_hz", frame_rate_hz, config::Range{0.1, 1000.0});
+    a("trigger_poll_hz", trigger_poll_hz, config::Range{1.0, 10000.0});
+    a("packet_loss", packet_loss, config::Range{0.0, 1.0});
+  }
+  void validate() const;
+};
+
+/// Picks the served frame for each fill of the rig's cameras (see the file comment).
+/// Thread-safe: the cameras' streaming threads call it.
+class FrameClock {
+ public:
+  /// `window_ns`: fills closer than this belong to the same frame; keep it well below the
+  /// frame period.
+  explicit FrameClock(int64_t window_ns) : window_ns_(window_ns) {}
+  /// The frame number for a fill of `camera` (0 or 1) stamped `t_ns`.
+  uint64_t frame_for(int camera, int64_t t_ns);
+  /// Notes that `camera` served free-run tick `tick`, to count the ticks both cameras served.
+  void note_tick(int camera, int64_t tick);
+  /// Free-run ticks that both cameras served (the pairs a perfect receiver could make).
+  uint64_t ticks_served_by_both() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::array<int64_t, 2> last_tick_{-1, -1};
+  uint64_t both_ = 0;
+  int64_t window_ns_;
+  int64_t last_t_ns_ = 0;
+  uint64_t frame_ = 0;
+  bool started_ = false;
+  std::array<uint64_t, 2> last_frame_of_{~uint64_t{0}, ~uint64_t{0}};
+};
+
+/// One fake GigE Vision camera serving a list of frames.
+class FakeGigECamera {
+ public:
+  /// Starts listening on `address`. `frames` must outlive the camera. Throws
+  /// std::runtime_error if the address is not on an interface that is up or the GVCP port is
+  /// taken.
+  FakeGigECamera(const std::string& address, const std::string& serial,
+                 const std::vector<cv::Mat>& frames, const FakeRigConfig& config, FrameClock& clock,
+                 int camera_index);
+  ~FakeGigECamera();
+  FakeGigECamera(const FakeGigECamera&) = delete;
+  FakeGigECamera& operator=(const FakeGigECamera&) = delete;
+
+  void set_packet_loss(double ratio);
+  /// Frames sent so far.
+  uint64_t frames_served() const { return served_.load(); }
+  const std::string& address() const { return address_; }
+  const std::string& serial() const { return serial_; }
+
+ private:
+  static void fill(_ArvBuffer* buffer, void* self, uint32_t exposure_us, uint32_t gain,
+                   uint32_t pixel_format);
+  void fill_buffer(_ArvBuffer* buffer, uint32_t pixel_format);
+
+  std::string address_;
+  std::string serial_;
+  const std::vector<cv::Mat>& frames_;
+  FrameClock& clock_;
+  int camera_index_;
+  _ArvGvFakeCamera* camera_ = nullptr;
+  std::atomic<uint64_t> served_{0};
+};
+
+/// Two fake cameras, left and right.
+class FakeRig {
+ public:
+  /// Starts both cameras. Throws std::invalid_argument for empty or mismatched frame lists
+  /// and std::runtime_error if a camera cannot listen.
+  FakeRig(ServedFrames frames, const FakeRigConfig& config);
+  ~FakeRig();
+
+  /// Kills camera 0 (left) or 1 (right), as if its cable were pulled. Idempotent.
+  void stop_camera(int camera);
+  /// Brings a stopped camera back at the same address and serial. Idempotent.
+  void start_camera(int camera);
+  bool running(int camera) const { return cameras_.at(camera) != nullptr; }
+  void set_packet_loss(double ratio);
+  uint64_t frames_served(int camera) const;
+  /// Free-run ticks both cameras served: on a loaded machine a fake camera can miss a tick,
+  /// and no receiver can pair a frame that was never sent.
+  uint64_t pairs_served() const { return clock_.ticks_served_by_both(); }
+
+  const ServedFrames& frames() const { return frames_; }
+  const FakeRigConfig& config() const { return config_; }
+
+ private:
+  ServedFrames frames_;
+  FakeRigConfig config_;
+  FrameClock clock_;
+  std::array<std::unique_ptr<FakeGigECamera>, 2> cameras_;
+};
+
+}  // namespace hmc::sim
