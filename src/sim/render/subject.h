@@ -1,0 +1,93 @@
+// A rendered person's look: body size, skin tone, hair and clothing. One YAML file per subject
+// in config/subjects/ (subject1.yaml ...). Colours are 8-bit BGR as OpenCV stores them; sizes
+// in metres. Thread-safety: plain values.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+
+namespace hmc::sim {
+
+enum class ClothPattern { kPlain, kStripes, kChecks, kPrint };
+inline constexpr std::array<config::EnumName<ClothPattern>, 4> kClothPatternNames{
+    {{"plain", ClothPattern::kPlain},
+     {"stripes", ClothPattern::kStripes},
+     {"checks", ClothPattern::kChecks},
+     {"print", ClothPattern::kPrint}}};
+
+enum class SleeveLength { kShort, kLong };
+inline constexpr std::array<config::EnumName<SleeveLength>, 2> kSleeveLengthNames{
+    {{"short", SleeveLength::kShort}, {"long", SleeveLength::kLong}}};
+
+enum class HairStyle { kShort, kLong };
+inline constexpr std::array<config::EnumName<HairStyle>, 2> kHairStyleNames{
+    {{"short", HairStyle::kShort}, {"long", HairStyle::kLong}}};
+
+struct ShirtConfig {
+  /// Main cloth colour, BGR 0..255.
+  std::array<double, 3> base_bgr{160.0, 90.0, 40.0};
+  /// Second colour of stripes, checks or print, BGR 0..255.
+  std::array<double, 3> accent_bgr{230.0, 230.0, 230.0};
+  ClothPattern pattern = ClothPattern::kStripes;
+  /// Period of stripes and checks, m.
+  double stripe_period_m = 0.06;
+  /// Fraction of a period drawn in the accent colour, unitless.
+  double stripe_duty = 0.4;
+  SleeveLength sleeves = SleeveLength::kLong;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("base_bgr", base_bgr, config::Range{0.0, 255.0});
+    a("accent_bgr", accent_bgr, config::Range{0.0, 255.0});
+    a("pattern", pattern, kClothPatternNames);
+    a("stripe_period_m", stripe_period_m, config::Range{0.01, 0.5});
+    a("stripe_duty", stripe_duty, config::Range{0.05, 0.95});
+    a("sleeves", sleeves, kSleeveLengthNames);
+  }
+};
+
+struct SubjectConfig {
+  /// Free text shown in meta.yaml.
+  std::string description;
+  /// Standing height the motion's skeleton is scaled to, m.
+  double height_m = 1.75;
+  /// Girth of torso, limbs and head relative to an average adult, unitless.
+  double build = 1.0;
+  /// Skin colour of face, neck, hands and bare arms, BGR 0..255.
+  std::array<double, 3> skin_bgr{150.0, 172.0, 224.0};
+  /// Hair colour, BGR 0..255.
+  std::array<double, 3> hair_bgr{30.0, 40.0, 60.0};
+  HairStyle hair = HairStyle::kShort;
+  ShirtConfig shirt;
+  /// Trousers colour, BGR 0..255.
+  std::array<double, 3> trousers_bgr{60.0, 50.0, 45.0};
+  /// Shoe colour, BGR 0..255.
+  std::array<double, 3> shoes_bgr{25.0, 25.0, 25.0};
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("description", description);
+    a("height_m", height_m, config::Range{1.2, 2.2});
+    a("build", build, config::Range{0.7, 1.5});
+    a("skin_bgr", skin_bgr, config::Range{0.0, 255.0});
+    a("hair_bgr", hair_bgr, config::Range{0.0, 255.0});
+    a("hair", hair, kHairStyleNames);
+    a("shirt", shirt);
+    a("trousers_bgr", trousers_bgr, config::Range{0.0, 255.0});
+    a("shoes_bgr", shoes_bgr, config::Range{0.0, 255.0});
+  }
+};
+
+/// The file of subject `id` (1, 2, 3, ...) under `config_dir`/subjects/.
+std::filesystem::path subject_file(const std::filesystem::path& config_dir, int id);
+
+/// Loads subject `id` strictly. Throws config::ConfigError listing the subjects there are when
+/// the file does not exist.
+SubjectConfig load_subject(const std::filesystem::path& config_dir, int id,
+                           const std::vector<std::string>& sets = {});
+
+}  // namespace hmc::sim

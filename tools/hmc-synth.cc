@@ -1,0 +1,375 @@
+// hmc-synth: synthetic stereo recordings of a person with exact ground truth (issue 3).
+//
+//   hmc-synth --procedural wave --out rec/ [--subject 1|2|3] [--scene plain|cluttered|table]
+//             [--distance M] [--seed S] [--frames N] [--fps F] [--set key.path=value]...
+//   hmc-synth --motion FILE.bvh --out rec/ [--skeleton NAME] ...
+//   hmc-synth --standard --out dir/   the four evaluation sequences (kStandard below) from
+//             $HMC_DATA_DIR/motions (default ../shared/data beside the checkout), cluttered
+//             scene, subjects 1-3, 10 to 20 s each (--standard-frames caps the length)
+//   --overlay also writes overlay/NNNNNN.png: left images with the ground-truth joints drawn.
+//
+// --set keys: placement.* (sim/world/motion.h), render.* (sim/render/renderer.h), ptu.*,
+// recorder.*, and subject.* / scene.* which override the chosen subject and scene files.
+// A scripted PTU: --set 'ptu.keyframes=[[0, 0, 0], [5, 0.3, -0.1]]' ([t_s, pan_rad, tilt_rad],
+// linear between keyframes); the rig gets a PTU mount if it has none, and rig.yaml records it.
+#include <fmt/core.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <future>
+#include <map>
+#include <memory>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "drivers/recording/recorder.h"
+#include "model/calibration.h"
+#include "sim/render/renderer.h"
+#include "sim/render/scene.h"
+#include "sim/render/subject.h"
+#include "sim/world/bvh.h"
+#include "sim/world/motion.h"
+#include "sim/world/procedural.h"
+#include "sim/world/skeleton_map.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using hmc::config::Range;
+
+struct PtuScriptConfig {
+  /// Keyframes [t_s, pan_rad, tilt_rad], linearly interpolated and held beyond the ends; empty
+  /// keeps the PTU at zero.
+  std::vector<std::array<double, 3>> keyframes;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("keyframes", keyframes);
+  }
+  void validate() const {
+    for (std::size_t i = 1; i < keyframes.size(); ++i) {
+      if (!(keyframes[i][0] > keyframes[i - 1][0])) {
+        throw hmc::config::ConfigError("ptu.keyframes: times must increase (keyframe " +
+                                       std::to_string(i) + ")");
+      }
+    }
+  }
+};
+
+struct SynthConfig {
+  hmc::sim::PlacementConfig placement;
+  hmc::sim::RenderConfig render;
+  PtuScriptConfig ptu;
+  hmc::drivers::RecorderConfig recorder;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("placement", placement);
+    a("render", render);
+    a("ptu", ptu);
+    a("recorder", recorder);
+  }
+};
+
+struct Request {
+  std::string motion_file;  // or
+  std::string procedural;
+  double procedural_duration_s = 20.0;
+  std::string skeleton;  // empty: pick from the joint names
+  int subject = 1;
+  std::string scene = "plain";
+  double distance_m = 0;  // 0: keep the config's
+  uint64_t seed = 1;
+  int frames = 0;  // 0: the whole clip once
+  double fps = 30.0;
+  fs::path out;
+  fs::path rig;
+  fs::path config_dir = HMC_SOURCE_CONFIG_DIR;
+  fs::path config_file;
+  std::vector<std::string> sets;
+  bool overlay = false;
+};
+
+std::vector<std::string> sets_with_prefix(const std::vector<std::string>& sets,
+                                          const std::string& prefix, bool keep) {
+  std::vector<std::string> out;
+  for (const auto& s : sets) {
+    const bool match = s.rfind(prefix, 0) == 0;
+    if (match && keep) out.push_back(s.substr(prefix.size()));
+    if (!match && !keep) out.push_back(s);
+  }
+  return out;
+}
+
+void ptu_at(const PtuScriptConfig& script, double t, double& pan, double& tilt) {
+  pan = tilt = 0;
+  const auto& k = script.keyframes;
+  if (k.empty()) return;
+  if (t <= k.front()[0]) {
+    pan = k.front()[1];
+    tilt = k.front()[2];
+    return;
+  }
+  for (std::size_t i = 1; i < k.size(); ++i) {
+    if (t <= k[i][0]) {
+      const double w = (t - k[i - 1][0]) / (k[i][0] - k[i - 1][0]);
+      pan = (1 - w) * k[i - 1][1] + w * k[i][1];
+      tilt = (1 - w) * k[i - 1][2] + w * k[i][2];
+      return;
+    }
+  }
+  pan = k.back()[1];
+  tilt = k.back()[2];
+}
+
+void draw_overlay(const cv::Mat& left, const hmc::model::CameraCalibration& calib,
+                  const Eigen::Isometry3d& T_cam_W, const hmc::sim::Points& points, cv::Mat& out) {
+  using namespace hmc::sim;
+  left.copyTo(out);
+  std::vector<cv::Point3d> object;
+  for (int j = 0; j < hmc::model::kJointCount; ++j) {
+    const Eigen::Vector3d p = T_cam_W * points[j];
+    object.emplace_back(p.x(), p.y(), p.z());
+  }
+  cv::Mat K(3, 3, CV_64F);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) K.at<double>(r, c) = calib.K(r, c);
+  }
+  std::vector<cv::Point2d> image;
+  cv::projectPoints(object, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, cv::Mat(calib.D), image);
+  const int bones[][2] = {{kPShoulderL, kPElbowL},    {kPElbowL, kPWristL},
+                          {kPShoulderR, kPElbowR},    {kPElbowR, kPWristR},
+                          {kPShoulderL, kPShoulderR}, {kPTorso, kPHead}};
+  for (const auto& b : bones) {
+    cv::line(out, image[b[0]], image[b[1]], cv::Scalar(0, 255, 255), 1, cv::LINE_AA);
+  }
+  for (int j = 0; j < hmc::model::kJointCount; ++j) {
+    const cv::Scalar colour = j == kPHead || j == kPTorso ? cv::Scalar(0, 0, 255)
+                              : j <= kPWristL             ? cv::Scalar(0, 255, 0)
+                                                          : cv::Scalar(255, 0, 0);
+    cv::circle(out, image[j], 4, colour, 2, cv::LINE_AA);
+    cv::putText(out, std::string(hmc::model::kJointNames[j]), image[j] + cv::Point2d(6, -4),
+                cv::FONT_HERSHEY_PLAIN, 0.8, colour, 1, cv::LINE_AA);
+  }
+}
+
+// Renders one sequence into req.out; returns the frames written.
+int synthesize(const Request& req) {
+  using namespace hmc;
+  SynthConfig cfg = config::load<SynthConfig>(
+      req.config_file,
+      sets_with_prefix(sets_with_prefix(req.sets, "subject.", false), "scene.", false));
+  const sim::SubjectConfig subject =
+      sim::load_subject(req.config_dir, req.subject, sets_with_prefix(req.sets, "subject.", true));
+  const sim::SceneConfig scene_config =
+      sim::load_scene_config(req.config_dir, req.scene, sets_with_prefix(req.sets, "scene.", true));
+  if (req.distance_m > 0) cfg.placement.distance_m = req.distance_m;
+  if (cfg.placement.subject_height_m == 0) cfg.placement.subject_height_m = subject.height_m;
+
+  model::StereoCalibration calib = req.rig.empty() ? model::default_stereo_calibration()
+                                                   : model::load_stereo_calibration(req.rig);
+  if (!cfg.ptu.keyframes.empty() && !calib.ptu) {
+    // A scripted PTU needs a mount; put the cameras on the pan/tilt axes, W = the base frame.
+    calib.ptu = model::PtuMount{};
+  }
+
+  sim::Bvh bvh;
+  std::string motion_name;
+  if (!req.procedural.empty()) {
+    bvh = sim::make_procedural_motion(req.procedural, req.procedural_duration_s);
+    motion_name = "procedural:" + req.procedural;
+  } else {
+    bvh = sim::load_bvh(req.motion_file);
+    motion_name = req.motion_file;
+  }
+  const std::vector<sim::SkeletonMap> maps = sim::load_skeleton_maps(req.config_dir / "skeletons");
+  const sim::SkeletonMap& map = req.skeleton.empty() ? sim::pick_skeleton_map(bvh, maps)
+                                                     : sim::find_skeleton_map(req.skeleton, maps);
+  const sim::Motion motion(bvh, map, cfg.placement);
+  const int frames = req.frames > 0 ? req.frames : motion.frame_count_at(req.fps);
+
+  auto scene = std::make_shared<const sim::Scene>(
+      scene_config, req.scene,
+      sim::stage_origin(cfg.placement.lateral_m, cfg.placement.distance_m,
+                        cfg.placement.camera_height_m));
+  sim::StereoRenderer renderer(calib, cfg.render, subject, scene, req.seed);
+
+  drivers::Recorder recorder(req.out, calib, cfg.recorder);
+  recorder.write_meta({{"generator", "hmc-synth"},
+                       {"motion", motion_name},
+                       {"skeleton_map", map.name},
+                       {"subject", std::to_string(req.subject)},
+                       {"subject_description", subject.description},
+                       {"scene", req.scene},
+                       {"seed", std::to_string(req.seed)},
+                       {"distance_m", fmt::format("{}", cfg.placement.distance_m)},
+                       {"fps", fmt::format("{}", req.fps)},
+                       {"frames", std::to_string(frames)}});
+  if (req.overlay) fs::create_directories(req.out / "overlay");
+
+  sim::MotionFrame motion_frame;
+  const sim::PoseAt pose_at = [&](double t, sim::PointSet& out) {
+    motion.sample(t, motion_frame);
+    out = motion_frame.points;
+  };
+  // PNG encoding costs about as much as rendering, so frame i is written on a second thread
+  // while frame i + 1 renders; two image sets alternate so neither is overwritten in use.
+  // Only one write is in flight at a time (Recorder is thread-compatible).
+  std::array<sim::StereoImages, 2> images;
+  std::array<StereoFrame, 2> frames_out;
+  std::array<sim::PointSet, 2> truths;
+  std::array<cv::Mat, 2> overlays;
+  std::future<void> writing;
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < frames; ++i) {
+    const int slot = i % 2;
+    const double t = i / req.fps;
+    double pan = 0, tilt = 0;
+    ptu_at(cfg.ptu, t, pan, tilt);
+    renderer.render(static_cast<uint64_t>(i), t, pan, tilt, pose_at, images[slot]);
+    pose_at(t, truths[slot]);
+    StereoFrame& frame = frames_out[slot];
+    frame.seq = static_cast<uint64_t>(i);
+    frame.t_left_ns = static_cast<int64_t>(std::llround(t * 1e9));
+    frame.t_right_ns = frame.t_left_ns;
+    frame.pan_rad = pan;
+    frame.tilt_rad = tilt;
+    frame.left = images[slot].left;
+    frame.right = images[slot].right;
+    if (req.overlay) {
+      draw_overlay(images[slot].left, calib.left, renderer.T_W_camera(0, pan, tilt).inverse(),
+                   truths[slot], overlays[slot]);
+    }
+    if (writing.valid()) writing.get();  // rethrows a failed write
+    writing = std::async(std::launch::async, [&, slot, i] {
+      recorder.write(frames_out[slot]);
+      std::array<Eigen::Vector3d, model::kJointCount> joints;
+      for (int j = 0; j < model::kJointCount; ++j) joints[j] = truths[slot][j];
+      recorder.write_truth(frames_out[slot].seq, joints);
+      if (req.overlay) {
+        cv::imwrite((req.out / "overlay" / fmt::format("{:06d}.png", i)).string(), overlays[slot]);
+      }
+    });
+  }
+  if (writing.valid()) writing.get();
+  recorder.close();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  fmt::print(
+      "{}: {} frames ({:.1f} s at {} fps) of {} on map {}, subject {}, scene {}: {:.1f} s, "
+      "{:.1f} stereo frames/s\n",
+      req.out.string(), frames, frames / req.fps, req.fps, motion_name, map.name, req.subject,
+      req.scene, seconds, frames / std::max(seconds, 1e-9));
+  return frames;
+}
+
+// The standard set, modelled on the paper's evaluation sequences.
+struct StandardSequence {
+  const char* name;
+  const char* motion;
+  int subject;
+  double distance_m;
+};
+constexpr StandardSequence kStandard[] = {
+    {"arm_waving", "bn_wave-both-hands_normal_001.bvh", 1, 2.5},
+    {"object_manipulation", "cmu_002_06.bvh", 2, 2.8},
+    {"fitness", "bn_raise-up-both-hands_normal_001.bvh", 3, 3.0},
+    {"gesturing", "bn_guide_normal_001.bvh", 1, 2.2},
+};
+
+fs::path default_data_dir() {
+  if (const char* env = std::getenv("HMC_DATA_DIR")) return env;
+  return fs::path(HMC_DEFAULT_DATA_DIR);  // found at configure time, see HmcDependencies.cmake
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hmc-synth: synthetic stereo recordings of a person with ground truth"};
+  Request req;
+  bool standard = false;
+  std::string data_dir;
+  std::string out;
+  std::string rig, config_dir = HMC_SOURCE_CONFIG_DIR, config_file;
+  int max_standard_frames = 600;
+  auto* source = app.add_option_group("motion", "where the motion comes from");
+  source->add_option("--motion", req.motion_file, "a BVH file");
+  source->add_option("--procedural", req.procedural,
+                     "a built-in motion: wave, reach, exercise, steps");
+  source->add_flag("--standard", standard, "the four standard evaluation sequences");
+  source->require_option(1);
+  app.add_option("--out", out, "output recording directory (or parent, with --standard)")
+      ->required();
+  app.add_option("--subject", req.subject, "subject profile (config/subjects/subjectN.yaml)");
+  app.add_option("--scene", req.scene, "plain | cluttered | table (config/scenes/)");
+  app.add_option("--distance", req.distance_m, "distance of the person from the rig, m")
+      ->check(CLI::Range(0.5, 8.0));
+  app.add_option("--seed", req.seed, "seed of the camera noise and drifts");
+  app.add_option("--frames", req.frames, "frames to write; 0 plays the clip once")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--fps", req.fps, "output frame rate")->check(CLI::Range(1.0, 240.0));
+  app.add_option("--duration", req.procedural_duration_s, "length of a procedural motion, s")
+      ->check(CLI::Range(0.5, 3600.0));
+  app.add_option("--skeleton", req.skeleton, "skeleton map name (default: from joint names)");
+  app.add_option("--rig", rig, "rig.yaml (default: model's default Bumblebee-like head)");
+  app.add_option("--config", config_file, "YAML with placement/render/ptu/recorder keys");
+  app.add_option("--config-dir", config_dir, "where subjects/, scenes/, skeletons/ are");
+  app.add_option("--set", req.sets, "key.path=value override")->allow_extra_args(false);
+  app.add_flag("--overlay", req.overlay, "also write overlay/ with the truth joints drawn");
+  app.add_option("--data-dir", data_dir,
+                 "data for --standard (default $HMC_DATA_DIR or "
+                 "../shared/data)");
+  app.add_option("--standard-frames", max_standard_frames,
+                 "most frames per standard sequence (0: whole clips)")
+      ->check(CLI::NonNegativeNumber);
+  CLI11_PARSE(app, argc, argv);
+  req.out = out;
+  req.rig = rig;
+  req.config_dir = config_dir;
+  req.config_file = config_file;
+  try {
+    if (!standard) {
+      synthesize(req);
+      return 0;
+    }
+    const fs::path data = data_dir.empty() ? default_data_dir() : fs::path(data_dir);
+    const fs::path motions = data / "motions";
+    if (!fs::is_directory(motions)) {
+      throw std::runtime_error(motions.string() +
+                               " does not exist; set HMC_DATA_DIR or --data-dir to the shared "
+                               "data directory (with motions/*.bvh)");
+    }
+    uint64_t index = 0;
+    for (const StandardSequence& s : kStandard) {
+      Request r = req;
+      r.motion_file = (motions / s.motion).string();
+      r.subject = s.subject;
+      r.scene = "cluttered";
+      r.distance_m = s.distance_m;
+      r.seed = req.seed * 100 + index++;
+      r.out = req.out / s.name;
+      if (r.frames == 0) {
+        // Short clips (the Bandai Namco ones last 2 to 7 s) play back and forth to at least
+        // 10 s, so every sequence is long enough to score a tracker on.
+        const hmc::sim::Bvh bvh = hmc::sim::load_bvh(r.motion_file);
+        const int whole = static_cast<int>(std::floor(bvh.duration_s() * r.fps));
+        const int at_least = static_cast<int>(10.0 * r.fps);
+        r.frames = max_standard_frames > 0
+                       ? std::min(std::max(whole, at_least), max_standard_frames)
+                       : std::max(whole, at_least);
+      }
+      synthesize(r);
+    }
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "hmc-synth: {}\n", e.what());
+    return 1;
+  }
+  return 0;
+}
