@@ -1,0 +1,32 @@
+# hmc-track defaults. Loaded strictly: an unknown key is an error naming the key and this file.
+# Anything not written here keeps the in-class default of its module's config struct (the
+# whole effective config is dumped to the log at start-up). Override with --set key.path=value.
+
+run:
+  mode: every-frame          # every-frame (replay default) | realtime (latest-wins gate)
+  processing_width: 320      # px; the paper ran at 320x240
+  processing_height: 240     # px
+  threads: 0                 # TBB workers; 0 = every core
+  max_in_flight: 2           # frames inside the graph at once (pipelining depth)
+  status_period_s: 1.0
+
+init:
+  prior_distance_m: 2.5
+  use_detections: true       # propose from the triangulated head blob while searching/lost
+
+filter:
+  filter: partitioned-qrs    # the paper's Table I
+  particles: 400             # per layer (2 layers for the partitioned filters)
+  seed: 1
+
+cues:
+  cues: [ed, sd, 3d]         # moving edges, 2D skin, 3D skin blobs (add c for colour)
+  3d:
+    # The head blob is labelled by metric area (the cue's documented fallback) rather than by
+    # the Haar face cascade: the cascade costs ~170 ms a frame at 320x240 on the 2-core target,
+    # far over the 33 ms budget, and fires on hands and textured shirts, which mislabels the
+    # head. Turn it on for close-range use where faces are large and speed matters less.
+    use_face_detector: false
+
+log:
+  level: info

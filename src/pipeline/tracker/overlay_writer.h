@@ -1,0 +1,42 @@
+// --overlay: the processed left images with the estimated model drawn on them (occluding
+// contours per segment, head and hands), status and fps in the top-left corner, like the
+// paper's Fig. 1. A path ending in .avi, .mp4 or .mkv is written as a video through
+// cv::VideoWriter; any other path is a directory of PNGs named by seq (000123.png).
+// Units: pixels of the processed image.
+// Thread-safety: thread-compatible (the tracker's overlay stage). The canvas and the model
+// view are allocated once; the PNG/video encoders allocate inside OpenCV.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
+#include <string_view>
+
+#include "model/body_model.h"
+#include "model/projector.h"
+
+namespace hmc::pipeline {
+
+class OverlayWriter {
+ public:
+  /// `projector` must outlive the writer. Throws std::runtime_error naming the path when the
+  /// directory cannot be created or the video cannot be opened.
+  OverlayWriter(const std::filesystem::path& path, const model::Projector& projector, double fps);
+
+  /// Draws `pose` (seen with the head at T_W_C) over `left` and writes the image.
+  void write(uint64_t seq, const cv::Mat& left, const model::Pose& pose,
+             const Eigen::Isometry3d& T_W_C, std::string_view status, double fps);
+  void close();
+
+ private:
+  std::filesystem::path path_;
+  const model::Projector& projector_;
+  double fps_;
+  bool video_ = false;
+  cv::VideoWriter writer_;
+  cv::Mat canvas_;
+  std::unique_ptr<model::ModelView> view_;  ///< ~10 kB, kept off the stack
+};
+
+}  // namespace hmc::pipeline

@@ -1,0 +1,633 @@
+#include "pipeline/tracker/tracker.h"
+
+#include <spdlog/spdlog.h>
+#include <tbb/flow_graph.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <optional>
+#include <stdexcept>
+#include <tuple>
+
+#include "core/clock.h"
+#include "cues/blobs3d/blobs3d_cue.h"
+#include "cues/colour/colour_cue.h"
+#include "cues/combined/cue_likelihood.h"
+#include "cues/edges/edge_cue.h"
+#include "cues/preprocess/preprocessor.h"
+#include "cues/skin/skin_cue.h"
+#include "cues/skin/skin_model.h"
+#include "model/projector.h"
+#include "model/stereo_rig.h"
+#include "pf/core/estimate.h"
+#include "pf/filters/filter.h"
+#include "pipeline/gaze/gaze_controller.h"
+#include "pipeline/runtime/frame_gate.h"
+#include "pipeline/runtime/joint_rms.h"
+#include "pipeline/runtime/profiler.h"
+#include "pipeline/tracker/overlay_writer.h"
+#include "pipeline/tracker/pose_output.h"
+
+namespace hmc::pipeline {
+
+namespace {
+
+namespace flow = tbb::flow;
+
+/// One frame's buffers, from capture to the last sink. Sized once, reused for every frame.
+struct FrameSlot {
+  int index = 0;
+  uint64_t ordinal = 0;
+  StereoFrame raw;
+  cues::PreprocessedFrame pre;
+  cues::EdgeMeasurement ed;
+  cues::SkinMeasurement sd;
+  cues::Blobs3DMeasurement blobs3d;
+  cues::ColourMeasurement colour;
+  model::Pose body_pose;
+  PoseRecord pose;
+  StageTimes stages;
+  /// Set by the first stage that fails; parallel siblings may race to set it.
+  std::atomic<bool> failed{false};
+  std::string error;
+};
+
+using Slot = FrameSlot*;
+
+/// The arena slot of the calling TBB worker (0..threads-1).
+uint32_t current_thread_id() {
+  const int index = tbb::this_task_arena::current_thread_index();
+  return index >= 0 ? static_cast<uint32_t>(index) : kSourceThreadId;
+}
+
+/// Stamps one stage's span into its own fixed entry of the frame's StageTimes.
+class SpanScope {
+ public:
+  SpanScope(StageTimes& times, StageId id, uint32_t thread = current_thread_id())
+      : span_(times.spans[id]) {
+    span_.stage = kStageNames[id];
+    span_.thread = thread;
+    span_.begin_ns = monotonic_now_ns();
+  }
+  ~SpanScope() { span_.end_ns = monotonic_now_ns(); }
+  SpanScope(const SpanScope&) = delete;
+  SpanScope& operator=(const SpanScope&) = delete;
+
+ private:
+  StageSpan& span_;
+};
+
+std::string_view status_name(pf::TrackStatus s) {
+  return config::enum_name(s, pf::kTrackStatusNames);
+}
+
+}  // namespace
+
+struct Tracker::Impl {
+  Impl(const TrackerConfig& cfg, std::unique_ptr<drivers::StereoSource> src,
+       const TrackerOptions& opts, const std::vector<drivers::TruthRow>* truth_rows);
+
+  void build_graph();
+  void capture_loop(std::string& source_error);
+  void submit(const Admission& admission);
+
+  /// Runs `body` as stage `id` of `slot` unless an earlier stage failed; a throw fails the frame.
+  template <typename Body>
+  void run_stage(FrameSlot& slot, StageId id, Body&& body) {
+    if (slot.failed.load(std::memory_order_acquire)) return;
+    SpanScope span(slot.stages, id);
+    try {
+      body();
+    } catch (const std::exception& e) {
+      bool expected = false;
+      if (slot.failed.compare_exchange_strong(expected, true)) {
+        slot.error = std::string(kStageNames[id]) + ": " + e.what();
+      }
+    }
+  }
+
+  void filter_step(FrameSlot& slot);
+  void write_pose(FrameSlot& slot);
+  void draw_overlay(FrameSlot& slot);
+  void steer_gaze(FrameSlot& slot);
+  void finish(FrameSlot& slot);
+  pf::Proposal head_proposal(const Eigen::Vector3d& head_W) const;
+
+  TrackerConfig config;
+  TrackerOptions options;
+  std::unique_ptr<drivers::StereoSource> source;
+  const std::vector<drivers::TruthRow>* truth;
+  cues::CueSet cue_set;
+  bool run_blobs3d = false;
+
+  // Model and geometry (immutable, shared by all stages).
+  model::BodyModel body;
+  model::StereoRig rig;
+  model::Projector projector;
+  Eigen::Vector3d head_to_pelvis_B = Eigen::Vector3d::Zero();
+
+  // Stages (plain classes from the cues and pf modules).
+  cues::Preprocessor preprocessor;
+  std::unique_ptr<cues::SkinModel> skin_model;
+  std::unique_ptr<cues::EdgePrepare> edges;
+  std::unique_ptr<cues::SkinPrepare> skin;
+  std::unique_ptr<cues::Blobs3DPrepare> blobs3d;
+  std::unique_ptr<cues::ColourPrepare> colour;
+  std::unique_ptr<cues::CueLikelihood> likelihood;
+  std::unique_ptr<pf::Filter> filter;
+  std::unique_ptr<pf::ParticleSet> particles;
+  pf::Proposal prior;
+  std::array<pf::Proposal, 1> proposals{};
+  bool filter_initialised = false;
+  std::unique_ptr<model::ModelView> colour_view;
+
+  // Outputs.
+  std::unique_ptr<PoseFileWriter> pose_file;
+  std::unique_ptr<UdpPublisher> publisher;
+  std::unique_ptr<OverlayWriter> overlay;
+  std::unique_ptr<GazeController> gaze;
+  std::atomic<uint64_t> gaze_commands{0};
+  fmt::memory_buffer pose_json;
+  Profiler profiler;
+  JointRmsAccumulator rms;
+
+  // Run state.
+  std::vector<std::unique_ptr<FrameSlot>> slots;
+  std::unique_ptr<FrameGate> gate;
+  std::atomic<bool> stop_requested{false};
+  std::atomic<uint64_t> frames_in{0};
+  uint64_t frames_processed = 0;
+  uint64_t frames_failed = 0;
+  int64_t first_capture_ns = 0;
+  int64_t last_estimate_ns = 0;
+  std::atomic<double> current_fps{0.0};
+  int64_t window_start_ns = 0;
+  uint64_t window_in = 0;
+  uint64_t window_out = 0;
+  uint64_t window_dropped = 0;
+  double last_ess = 0.0;
+  std::string_view last_status = "searching";
+
+  // TBB: the thread limit, the arena the graph runs in, and the graph.
+  int threads = 1;
+  std::unique_ptr<tbb::global_control> thread_limit;
+  std::unique_ptr<tbb::task_arena> arena;
+  std::unique_ptr<flow::graph> graph;
+  std::unique_ptr<flow::sequencer_node<Slot>> entry;
+  std::vector<std::unique_ptr<flow::graph_node>> nodes;
+};
+
+Tracker::Impl::Impl(const TrackerConfig& cfg, std::unique_ptr<drivers::StereoSource> src,
+                    const TrackerOptions& opts, const std::vector<drivers::TruthRow>* truth_rows)
+    : config(cfg),
+      options(opts),
+      source(std::move(src)),
+      truth(truth_rows),
+      cue_set(cfg.cues.cue_set()),
+      body(cfg.body),
+      rig(source->calibration(), cv::Size(cfg.run.processing_width, cfg.run.processing_height)),
+      projector(body, rig, cfg.projector),
+      preprocessor(rig, cfg.cues.preprocess),
+      profiler(options.trace_file.empty() ? 0 : cfg.run.trace_max_frames) {
+  run_blobs3d = cue_set.has(cues::Cue::kBlobs3D) || cfg.init.use_detections;
+  if (cue_set.has(cues::Cue::kSkin) || run_blobs3d) {
+    skin_model = std::make_unique<cues::SkinModel>(
+        cues::SkinModel::load(cues::skin_model_path(cfg.cues, options.config_dir)));
+  }
+  if (cue_set.has(cues::Cue::kEdges)) edges = std::make_unique<cues::EdgePrepare>(cfg.cues.ed);
+  if (cue_set.has(cues::Cue::kSkin)) {
+    skin = std::make_unique<cues::SkinPrepare>(*skin_model, cfg.cues.sd);
+  }
+  if (run_blobs3d) {
+    blobs3d = std::make_unique<cues::Blobs3DPrepare>(*skin_model, rig, cfg.cues.blobs3d);
+  }
+  if (cue_set.has(cues::Cue::kColour)) {
+    colour = std::make_unique<cues::ColourPrepare>(cfg.cues.c);
+    colour_view = std::make_unique<model::ModelView>();
+  }
+  likelihood = std::make_unique<cues::CueLikelihood>(body, projector, cfg.cues);
+
+  filter = pf::make_filter(cfg.filter, pf::body_space(cfg.filter, body.limits()));
+  particles = std::make_unique<pf::ParticleSet>(model::kStateDim, filter->particles());
+
+  // The prior: a person standing facing the rig; proposals put the same posture under a head.
+  const model::State neutral = body.neutral_state(cfg.init.prior_distance_m);
+  model::State spread = model::State::Constant(cfg.init.prior_angle_spread_rad);
+  for (int i = 0; i < 3; ++i) spread[i] = cfg.init.prior_position_spread_m[i];
+  prior = pf::Proposal::from_state(neutral, spread);
+  const model::Pose neutral_pose = body.pose(neutral);
+  head_to_pelvis_B =
+      neutral_pose.joints[model::kTorsoJoint] - neutral_pose.joints[model::kHeadJoint];
+
+  pose_file = std::make_unique<PoseFileWriter>(options.out_dir / "poses.jsonl");
+  if (!options.publish_url.empty()) publisher = std::make_unique<UdpPublisher>(options.publish_url);
+  if (!options.overlay.empty())
+    overlay = std::make_unique<OverlayWriter>(options.overlay, projector, 30.0);
+
+  if (options.pan_tilt != nullptr) {
+    const std::optional<model::PtuMount>& mount = source->calibration().ptu;
+    if (!mount) {
+      spdlog::warn("gaze: the rig has no ptu mount calibration; the head will not be steered");
+    } else {
+      gaze = std::make_unique<GazeController>(cfg.gaze, *mount, options.pan_tilt->limits());
+    }
+  }
+
+  const GatePolicy policy =
+      cfg.run.mode == RunMode::kRealtime ? GatePolicy::kLatestWins : GatePolicy::kBlock;
+  const int slot_count = FrameGate::slots_needed(policy, cfg.run.max_in_flight);
+  gate = std::make_unique<FrameGate>(policy, slot_count, cfg.run.max_in_flight);
+  const cv::Size size(cfg.run.processing_width, cfg.run.processing_height);
+  for (int i = 0; i < slot_count; ++i) {
+    auto slot = std::make_unique<FrameSlot>();
+    slot->index = i;
+    slot->pre.allocate(size);
+    slot->error.reserve(256);
+    slots.push_back(std::move(slot));
+  }
+
+  threads = cfg.run.threads > 0 ? cfg.run.threads : tbb::info::default_concurrency();
+  // global_control counts the calling thread; the arena reserves no slot for it, so every
+  // one of its `threads` slots is a worker.
+  thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                       static_cast<std::size_t>(threads) + 1);
+  arena = std::make_unique<tbb::task_arena>(threads, 0);
+  // Built inside the arena so that the graph's tasks run there.
+  arena->execute([this] { build_graph(); });
+}
+
+void Tracker::Impl::build_graph() {
+  graph = std::make_unique<flow::graph>();
+  flow::graph& g = *graph;
+  const auto ordinal_of = [](Slot s) -> std::size_t { return s->ordinal; };
+  const auto tag_of = [](Slot s) -> flow::tag_value { return s->ordinal; };
+  using Pair = std::tuple<Slot, Slot>;
+  using Triple = std::tuple<Slot, Slot, Slot>;
+  const auto first_of = [](const auto& t) -> std::size_t { return std::get<0>(t)->ordinal; };
+
+  entry = std::make_unique<flow::sequencer_node<Slot>>(g, ordinal_of);
+  auto fan_out = std::make_unique<flow::broadcast_node<Slot>>(g);
+  auto pre_l = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
+    run_stage(*s, kStagePreprocessL, [&] {
+      preprocessor.process_metadata(s->raw, s->pre);
+      preprocessor.process_camera(0, s->raw, s->pre);
+    });
+    return s;
+  });
+  auto pre_r = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
+    run_stage(*s, kStagePreprocessR, [&] { preprocessor.process_camera(1, s->raw, s->pre); });
+    return s;
+  });
+  auto pre_join = std::make_unique<flow::join_node<Pair, flow::tag_matching>>(g, tag_of, tag_of);
+  auto pre_order = std::make_unique<flow::sequencer_node<Pair>>(g, first_of);
+  auto pre_done = std::make_unique<flow::function_node<Pair, Slot>>(
+      g, flow::serial, [](const Pair& p) { return std::get<0>(p); });
+  auto cue_ed = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
+    if (edges) run_stage(*s, kStageEdges, [&] { edges->process(s->pre, s->ed); });
+    return s;
+  });
+  auto cue_sd = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
+    if (skin) run_stage(*s, kStageSkin, [&] { skin->process(s->pre, s->sd); });
+    return s;
+  });
+  auto cue_3d = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
+    if (blobs3d) run_stage(*s, kStageBlobs3D, [&] { blobs3d->process(s->pre, s->blobs3d); });
+    return s;
+  });
+  auto cue_join =
+      std::make_unique<flow::join_node<Triple, flow::tag_matching>>(g, tag_of, tag_of, tag_of);
+  auto cue_order = std::make_unique<flow::sequencer_node<Triple>>(g, first_of);
+  auto filter_node =
+      std::make_unique<flow::function_node<Triple, Slot>>(g, flow::serial, [this](const Triple& t) {
+        Slot s = std::get<0>(t);
+        run_stage(*s, kStageFilter, [&] { filter_step(*s); });
+        return s;
+      });
+  auto pose_sink =
+      std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
+        run_stage(*s, kStagePoseWriter, [&] { write_pose(*s); });
+        return s;
+      });
+  auto overlay_sink =
+      std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
+        if (overlay) run_stage(*s, kStageOverlay, [&] { draw_overlay(*s); });
+        return s;
+      });
+  auto gaze_sink =
+      std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
+        if (gaze) run_stage(*s, kStageGaze, [&] { steer_gaze(*s); });
+        return s;
+      });
+  auto sink_join =
+      std::make_unique<flow::join_node<Triple, flow::tag_matching>>(g, tag_of, tag_of, tag_of);
+  auto sink_order = std::make_unique<flow::sequencer_node<Triple>>(g, first_of);
+  auto finish_node = std::make_unique<flow::function_node<Triple, flow::continue_msg>>(
+      g, flow::serial, [this](const Triple& t) {
+        finish(*std::get<0>(t));
+        return flow::continue_msg();
+      });
+
+  // Every edge of the graph.
+  flow::make_edge(*entry, *fan_out);
+  flow::make_edge(*fan_out, *pre_l);
+  flow::make_edge(*fan_out, *pre_r);
+  flow::make_edge(*pre_l, flow::input_port<0>(*pre_join));
+  flow::make_edge(*pre_r, flow::input_port<1>(*pre_join));
+  flow::make_edge(*pre_join, *pre_order);
+  flow::make_edge(*pre_order, *pre_done);
+  flow::make_edge(*pre_done, *cue_ed);
+  flow::make_edge(*pre_done, *cue_sd);
+  flow::make_edge(*pre_done, *cue_3d);
+  flow::make_edge(*cue_ed, flow::input_port<0>(*cue_join));
+  flow::make_edge(*cue_sd, flow::input_port<1>(*cue_join));
+  flow::make_edge(*cue_3d, flow::input_port<2>(*cue_join));
+  flow::make_edge(*cue_join, *cue_order);
+  flow::make_edge(*cue_order, *filter_node);
+  flow::make_edge(*filter_node, *pose_sink);
+  flow::make_edge(*filter_node, *overlay_sink);
+  flow::make_edge(*filter_node, *gaze_sink);
+  flow::make_edge(*pose_sink, flow::input_port<0>(*sink_join));
+  flow::make_edge(*overlay_sink, flow::input_port<1>(*sink_join));
+  flow::make_edge(*gaze_sink, flow::input_port<2>(*sink_join));
+  flow::make_edge(*sink_join, *sink_order);
+  flow::make_edge(*sink_order, *finish_node);
+
+  nodes.push_back(std::move(fan_out));
+  nodes.push_back(std::move(pre_l));
+  nodes.push_back(std::move(pre_r));
+  nodes.push_back(std::move(pre_join));
+  nodes.push_back(std::move(pre_order));
+  nodes.push_back(std::move(pre_done));
+  nodes.push_back(std::move(cue_ed));
+  nodes.push_back(std::move(cue_sd));
+  nodes.push_back(std::move(cue_3d));
+  nodes.push_back(std::move(cue_join));
+  nodes.push_back(std::move(cue_order));
+  nodes.push_back(std::move(filter_node));
+  nodes.push_back(std::move(pose_sink));
+  nodes.push_back(std::move(overlay_sink));
+  nodes.push_back(std::move(gaze_sink));
+  nodes.push_back(std::move(sink_join));
+  nodes.push_back(std::move(sink_order));
+  nodes.push_back(std::move(finish_node));
+}
+
+pf::Proposal Tracker::Impl::head_proposal(const Eigen::Vector3d& head_W) const {
+  model::State mean = body.neutral_state(std::max(head_W.z(), 0.5));
+  mean.head<3>() = head_W + head_to_pelvis_B;
+  const InitConfig& c = config.init;
+  model::State spread = model::State::Constant(c.proposal_arm_spread_rad);
+  spread.head<3>().setConstant(c.proposal_position_spread_m);
+  spread[model::kTorsoYaw] = c.proposal_yaw_spread_rad;
+  spread[model::kTorsoPitch] = c.proposal_lean_spread_rad;
+  spread[model::kTorsoRoll] = c.proposal_lean_spread_rad;
+  return pf::Proposal::from_state(mean, spread);
+}
+
+void Tracker::Impl::filter_step(FrameSlot& s) {
+  cues::FrameMeasurements m;
+  m.ed = edges ? &s.ed : nullptr;
+  m.sd = skin ? &s.sd : nullptr;
+  m.blobs3d = blobs3d ? &s.blobs3d : nullptr;
+  if (colour) {
+    colour->process(s.pre, s.colour);
+    m.c = &s.colour;
+  }
+  m.T_W_C = s.pre.T_W_C;
+  likelihood->set_frame(m);
+
+  int proposal_count = 0;
+  if (config.init.use_detections && filter->status() != pf::TrackStatus::kTracking) {
+    const cues::Detections d = likelihood->detections();
+    if (d.head_W && (d.head_from_face || !config.init.proposal_needs_face)) {
+      proposals[proposal_count++] = head_proposal(*d.head_W);
+    }
+  }
+  if (!filter_initialised) {
+    filter->initialize(*particles, prior, s.raw.seq);
+    filter_initialised = true;
+  }
+  pf::StepContext context;
+  context.frame = s.raw.seq;
+  context.proposals = std::span<const pf::Proposal>(proposals.data(), proposal_count);
+  const pf::Estimate e = filter->step(*particles, *likelihood, context);
+  spdlog::debug(
+      "frame {}: {} mean log-l {:.2f} max {:.2f}, position spread {:.3f} m, ESS {:.0f}, "
+      "{} proposals, {} reinitialised, {} faces",
+      s.raw.seq, status_name(e.status), e.mean_log_likelihood, e.max_log_likelihood,
+      e.position_spread, e.ess, proposal_count, e.reinitialised, s.blobs3d.faces.count);
+
+  PoseRecord& r = s.pose;
+  r.seq = s.raw.seq;
+  r.t_device_ns = s.raw.t_left_ns;
+  r.t_capture_ns = s.raw.t_capture_ns;
+  r.status = status_name(e.status);
+  r.state = e.state();
+  pf::joint_estimate(*particles, body, r.joints, r.spread);
+  r.ess = e.ess;
+  r.pan_rad = s.raw.pan_rad;
+  r.tilt_rad = s.raw.tilt_rad;
+
+  if (colour) {
+    // Learn the colour reference on the first locked frame; forget it once the track is lost.
+    if (e.status == pf::TrackStatus::kTracking && !colour->has_reference()) {
+      body.pose(r.state, s.body_pose);
+      projector.project(s.body_pose, s.pre.T_W_C, model::PartMask::kFullBody, *colour_view);
+      colour->learn_reference(*colour_view, s.colour);
+    } else if (e.status == pf::TrackStatus::kLost && colour->has_reference()) {
+      colour->clear_reference();
+    }
+  }
+  if (options.filter_hook) options.filter_hook(r.seq);
+  r.t_estimate_ns = monotonic_now_ns();
+}
+
+void Tracker::Impl::write_pose(FrameSlot& s) {
+  format_pose_json(s.pose, pose_json);
+  pose_file->write(pose_json);
+  if (publisher) publisher->send(pose_json);
+}
+
+void Tracker::Impl::draw_overlay(FrameSlot& s) {
+  body.pose(s.pose.state, s.body_pose);
+  overlay->write(s.pose.seq, s.pre.left, s.body_pose, s.pre.T_W_C, s.pose.status,
+                 current_fps.load(std::memory_order_relaxed));
+}
+
+void Tracker::Impl::steer_gaze(FrameSlot& s) {
+  GazeInput in;
+  in.t_ns = s.raw.t_capture_ns;
+  in.status = s.pose.status == "tracking" ? GazeTrackStatus::kTracking
+              : s.pose.status == "lost"   ? GazeTrackStatus::kLost
+                                          : GazeTrackStatus::kSearching;
+  in.head_W = s.pose.joints[model::kHeadJoint];
+  in.pan_rad = s.raw.pan_rad;
+  in.tilt_rad = s.raw.tilt_rad;
+  if (const std::optional<GazeCommand> cmd = gaze->update(in)) {
+    // Speeds first, so the move runs at them (gaze_controller.h).
+    options.pan_tilt->command(
+        drivers::PanTiltCommand::speed(cmd->pan_speed_rad_s, cmd->tilt_speed_rad_s));
+    options.pan_tilt->move_to(cmd->pan_rad, cmd->tilt_rad);
+    gaze_commands.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
+void Tracker::Impl::finish(FrameSlot& s) {
+  if (s.failed.load(std::memory_order_acquire)) {
+    ++frames_failed;
+    spdlog::warn("frame {} skipped: {}", s.raw.seq, s.error);
+  } else {
+    ++frames_processed;
+    profiler.record(s.raw.seq, s.stages, s.raw.t_capture_ns, s.pose.t_estimate_ns);
+    if (first_capture_ns == 0) first_capture_ns = s.raw.t_capture_ns;
+    if (last_estimate_ns > 0 && s.pose.t_estimate_ns > last_estimate_ns) {
+      // Smoothed output rate for the overlay's corner, 1/s.
+      const double instant = 1e9 / static_cast<double>(s.pose.t_estimate_ns - last_estimate_ns);
+      const double previous = current_fps.load(std::memory_order_relaxed);
+      current_fps.store(previous > 0 ? 0.9 * previous + 0.1 * instant : instant,
+                        std::memory_order_relaxed);
+    }
+    last_estimate_ns = s.pose.t_estimate_ns;
+    last_ess = s.pose.ess;
+    last_status = s.pose.status;
+    if (truth != nullptr) {
+      const std::ptrdiff_t row = drivers::find_truth(*truth, s.raw.seq);
+      if (row >= 0) rms.add(s.pose.joints, (*truth)[static_cast<std::size_t>(row)].joints_W);
+    }
+  }
+  const int64_t now = monotonic_now_ns();
+  if (window_start_ns == 0) window_start_ns = now;
+  const double window_s = static_cast<double>(now - window_start_ns) * 1e-9;
+  if (window_s >= config.run.status_period_s) {
+    const uint64_t in = frames_in.load(std::memory_order_relaxed);
+    const uint64_t dropped = gate->stats().dropped;
+    const uint64_t out = frames_processed + frames_failed;
+    const double fps_out = static_cast<double>(out - window_out) / window_s;
+    spdlog::info(
+        "status: fps in {:.1f} out {:.1f}, dropped {}, latency p50 {:.1f} ms p99 {:.1f} ms, "
+        "ESS {:.0f}, {}",
+        static_cast<double>(in - window_in) / window_s, fps_out, dropped - window_dropped,
+        profiler.window_latency().percentile_ms(50), profiler.window_latency().percentile_ms(99),
+        last_ess, last_status);
+    profiler.reset_window();
+    window_start_ns = now;
+    window_in = in;
+    window_out = out;
+    window_dropped = dropped;
+  }
+  const std::optional<Admission> next = gate->complete(s.index);
+  if (next) submit(*next);
+}
+
+void Tracker::Impl::submit(const Admission& admission) {
+  FrameSlot& s = *slots[static_cast<std::size_t>(admission.slot)];
+  s.ordinal = admission.ordinal;
+  entry->try_put(&s);
+}
+
+void Tracker::Impl::capture_loop(std::string& source_error) {
+  const uint64_t max_frames = static_cast<uint64_t>(config.run.max_frames);
+  while (!stop_requested.load()) {
+    const std::optional<int> index = gate->acquire();
+    if (!index) break;
+    FrameSlot& s = *slots[static_cast<std::size_t>(*index)];
+    s.stages.clear();
+    for (StageSpan& span : s.stages.spans) span = StageSpan{};
+    s.stages.count = kStageCount;
+    s.failed.store(false);
+    s.error.clear();
+    bool got = false;
+    {
+      // The capture thread is not an arena worker (TBB may still give it a slot index of its
+      // own implicit arena), so it is named explicitly.
+      SpanScope span(s.stages, kStageSource, kSourceThreadId);
+      try {
+        got = source->next(s.raw);
+      } catch (const std::exception& e) {
+        source_error = e.what();
+        spdlog::error("source failed: {}", source_error);
+      }
+    }
+    if (!got) {
+      gate->release_unused(*index);
+      break;
+    }
+    if (s.raw.t_capture_ns == 0) s.raw.t_capture_ns = monotonic_now_ns();
+    const uint64_t count = frames_in.fetch_add(1) + 1;
+    if (const std::optional<Admission> a = gate->offer(*index)) submit(*a);
+    if (max_frames > 0 && count >= max_frames) break;
+  }
+  gate->close();
+}
+
+Tracker::Tracker(const TrackerConfig& config, std::unique_ptr<drivers::StereoSource> source,
+                 const TrackerOptions& options, const std::vector<drivers::TruthRow>* truth) {
+  if (!source) throw std::invalid_argument("Tracker: no frame source");
+  impl_ = std::make_unique<Impl>(config, std::move(source), options, truth);
+}
+
+Tracker::~Tracker() {
+  if (impl_ && impl_->arena && impl_->graph) {
+    impl_->stop_requested = true;
+    impl_->gate->close();
+    impl_->gate->wait_idle();
+    impl_->arena->execute([this] { impl_->graph->wait_for_all(); });
+  }
+}
+
+uint64_t Tracker::gaze_commands() const { return impl_->gaze_commands.load(); }
+
+void Tracker::stop() {
+  impl_->stop_requested = true;
+  impl_->source->stop();
+  impl_->gate->close();
+}
+
+RunSummary Tracker::run() {
+  Impl& m = *impl_;
+  std::thread capture([&] { m.capture_loop(source_error_); });
+  capture.join();
+  m.gate->wait_idle();
+  m.arena->execute([&] { m.graph->wait_for_all(); });
+
+  m.pose_file->close();
+  if (m.overlay) m.overlay->close();
+  if (!m.options.trace_file.empty()) {
+    m.profiler.write_trace(m.options.trace_file);
+    if (m.profiler.trace_overflow() > 0) {
+      spdlog::warn("trace: {} frames beyond run.trace_max_frames were not traced",
+                   m.profiler.trace_overflow());
+    }
+  }
+
+  RunSummary s;
+  const GateStats gs = m.gate->stats();
+  s.frames_in = m.frames_in.load();
+  s.frames_processed = m.frames_processed;
+  s.frames_dropped = gs.dropped;
+  s.frames_failed = m.frames_failed;
+  s.frames_damaged = m.source->stats().frames_damaged;
+  s.wall_s = m.last_estimate_ns > m.first_capture_ns
+                 ? static_cast<double>(m.last_estimate_ns - m.first_capture_ns) * 1e-9
+                 : 0.0;
+  s.fps = s.wall_s > 0 ? static_cast<double>(s.frames_processed) / s.wall_s : 0.0;
+  s.latency = Percentiles::of(m.profiler.latency());
+  fill_stages(m.profiler, s);
+  s.filter = std::string(m.filter->name());
+  s.particles = m.filter->particles();
+  s.cues = m.cue_set.to_string();
+  s.threads = m.threads;
+  s.seed = m.config.filter.seed;
+  s.mode = m.options.mode_name;
+  s.input = m.options.input_name;
+  s.interrupted = m.stop_requested.load();
+  if (m.truth != nullptr && !m.truth->empty()) s.rms = m.rms.report();
+  write_summary(s, m.options.out_dir / "summary.json");
+  return s;
+}
+
+}  // namespace hmc::pipeline

@@ -1,0 +1,127 @@
+// The tracker's one config struct (config/default.yaml), aggregating each module's config
+// under its own key, and the pipeline's own sections `run` and `init`. Loaded strictly
+// (config::load): an unknown key is an error naming the key and the file.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "core/logging.h"
+#include "cues/combined/cues_config.h"
+#include "drivers/recording/replay_source.h"
+#include "model/body_model.h"
+#include "model/projector.h"
+#include "pf/filters/filter_config.h"
+#include "pipeline/gaze/gaze_controller.h"
+
+namespace hmc::pipeline {
+
+/// How frames are admitted: every frame (replay default, deterministic) or latest-wins
+/// (live cameras and paced replay).
+enum class RunMode { kEveryFrame, kRealtime };
+inline constexpr std::array<config::EnumName<RunMode>, 2> kRunModeNames{{
+    {"every-frame", RunMode::kEveryFrame},
+    {"realtime", RunMode::kRealtime},
+}};
+
+struct RunConfig {
+  /// every-frame (nothing drops, deterministic) or realtime (latest-wins gate, drops counted).
+  RunMode mode = RunMode::kEveryFrame;
+  /// Processing (rectified, resized) image width, px.
+  int processing_width = 320;
+  /// Processing image height, px.
+  int processing_height = 240;
+  /// TBB worker threads running the graph and the parallel likelihood; 0 uses every core.
+  int threads = 0;
+  /// Frames inside the graph at once (pipelining depth), frames.
+  int max_in_flight = 2;
+  /// Stop after this many source frames; 0 runs to the end of the input, frames.
+  int max_frames = 0;
+  /// Period of the status line in the log, s.
+  double status_period_s = 1.0;
+  /// Frames kept for --trace (later frames are counted, not traced), frames.
+  int trace_max_frames = 20000;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("mode", mode, kRunModeNames);
+    a("processing_width", processing_width, config::Range{16, 8192});
+    a("processing_height", processing_height, config::Range{16, 8192});
+    a("threads", threads, config::Range{0, 256});
+    a("max_in_flight", max_in_flight, config::Range{1, 16});
+    a("max_frames", max_frames, config::Range{0, 1e9});
+    a("status_period_s", status_period_s, config::Range{0.05, 3600.0});
+    a("trace_max_frames", trace_max_frames, config::Range{0, 1e7});
+  }
+};
+
+/// Where the filter starts and how detections re-initialise it.
+struct InitConfig {
+  /// Distance of the prior's person (standing, facing the rig) along the optical axis, m.
+  double prior_distance_m = 2.5;
+  /// Standard deviation of the prior's pelvis position in W, x y z, m.
+  std::array<double, 3> prior_position_spread_m{0.4, 0.2, 0.6};
+  /// Standard deviation of the prior's angles, rad.
+  double prior_angle_spread_rad = 0.4;
+  /// Propose states from the triangulated head blob (cue 3d stage) while searching or lost.
+  bool use_detections = true;
+  /// Propose only from a head blob that a face detection confirms (an unconfirmed blob may be
+  /// a hand).
+  bool proposal_needs_face = false;
+  /// Standard deviation of a proposal's pelvis position around the detected head, m.
+  double proposal_position_spread_m = 0.08;
+  /// Standard deviation of a proposal's torso yaw, rad.
+  double proposal_yaw_spread_rad = 0.3;
+  /// Standard deviation of a proposal's torso pitch and roll, rad.
+  double proposal_lean_spread_rad = 0.1;
+  /// Standard deviation of a proposal's arm angles, rad.
+  double proposal_arm_spread_rad = 0.8;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("prior_distance_m", prior_distance_m, config::Range{0.3, 20.0});
+    a("prior_position_spread_m", prior_position_spread_m, config::Range{0.0, 10.0});
+    a("prior_angle_spread_rad", prior_angle_spread_rad, config::Range{0.0, 3.2});
+    a("use_detections", use_detections);
+    a("proposal_needs_face", proposal_needs_face);
+    a("proposal_position_spread_m", proposal_position_spread_m, config::Range{0.0, 2.0});
+    a("proposal_yaw_spread_rad", proposal_yaw_spread_rad, config::Range{0.0, 3.2});
+    a("proposal_lean_spread_rad", proposal_lean_spread_rad, config::Range{0.0, 3.2});
+    a("proposal_arm_spread_rad", proposal_arm_spread_rad, config::Range{0.0, 3.2});
+  }
+};
+
+struct TrackerConfig {
+  RunConfig run;
+  InitConfig init;
+  LogConfig log;
+  model::BodyModelConfig body;
+  model::ProjectorConfig projector;
+  cues::CuesConfig cues;
+  pf::FilterConfig filter;
+  drivers::ReplayConfig replay;
+  GazeConfig gaze;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("run", run);
+    a("init", init);
+    a("log", log);
+    a("body", body);
+    a("projector", projector);
+    a("cues", cues);
+    a("filter", filter);
+    a("replay", replay);
+    a("gaze", gaze);
+  }
+};
+
+/// Loads `file` (if not empty) over the defaults, then the `--set key.path=value` overrides.
+/// Throws config::ConfigError naming the file and key.
+TrackerConfig load_tracker_config(const std::filesystem::path& file,
+                                  const std::vector<std::string>& sets = {});
+
+}  // namespace hmc::pipeline

@@ -1,0 +1,63 @@
+// The per-frame work of the tracker's own pieces allocates nothing once warmed up: profiler,
+// histograms, RMS, the frame gate and the pose JSON formatter (DESIGN.md: real-time code
+// allocates nothing per frame). Counts every operator new in this process.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "pipeline/runtime/frame_gate.h"
+#include "pipeline/runtime/joint_rms.h"
+#include "pipeline/runtime/profiler.h"
+#include "pipeline/tracker/pose_output.h"
+
+namespace {
+std::atomic<long> allocations{0};
+}  // namespace
+
+void* operator new(std::size_t n) {
+  allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace hmc::pipeline {
+namespace {
+
+TEST(NoAllocationPerFrame, ProfilerGateRmsAndPoseJson) {
+  constexpr int kFrames = 200;
+  Profiler profiler(kFrames + 1);
+  FrameGate gate(GatePolicy::kLatestWins, FrameGate::slots_needed(GatePolicy::kLatestWins, 2), 2);
+  JointRmsAccumulator rms;
+  JointRmsAccumulator::Joints joints;
+  for (auto& j : joints) j.setConstant(0.1);
+  PoseRecord record;
+  record.status = "tracking";
+  fmt::memory_buffer json;
+  StageTimes times;
+  times.count = kStageCount;
+  for (int i = 0; i < kStageCount; ++i) times.spans[i] = {kStageNames[i], 10, 20 + i, 0};
+
+  const auto one_frame = [&](int i) {
+    const std::optional<int> slot = gate.acquire();
+    ASSERT_TRUE(slot.has_value());
+    if (auto a = gate.offer(*slot)) gate.complete(a->slot);
+    profiler.record(static_cast<uint64_t>(i), times, 1000, 1000 + 1000 * i);
+    rms.add(joints, joints);
+    record.seq = static_cast<uint64_t>(i);
+    record.state[0] = 0.001 * i;
+    format_pose_json(record, json);
+  };
+  one_frame(0);  // warm-up: the JSON buffer grows to one line
+  const long before = allocations.load();
+  for (int i = 1; i <= kFrames; ++i) one_frame(i);
+  EXPECT_EQ(allocations.load() - before, 0);
+  EXPECT_EQ(profiler.latency().count(), kFrames + 1);  // the work did happen
+  EXPECT_GT(json.size(), 100u);
+}
+
+}  // namespace
+}  // namespace hmc::pipeline

@@ -1,0 +1,159 @@
+// hmc-track as a process: exit codes and messages for bad config and damaged input, and a
+// clean end with summary.json on SIGTERM.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kRoot = fs::path(::testing::TempDir()) / "hmc_track_tool_test";
+const std::string kTrack = std::string(HMC_BINARY_DIR) + "/tools/hmc-track";
+const std::string kConfig = std::string(HMC_SOURCE_DIR) + "/config/default.yaml";
+
+const fs::path& recording() {
+  static const fs::path dir = [] {
+    const fs::path d = kRoot / "rec45";
+    if (fs::exists(d / "frames.csv")) return d;
+    // Generated under a private name and renamed, so parallel test processes never see a
+    // half-written recording.
+    const fs::path tmp = d.string() + ".tmp" + std::to_string(::getpid());
+    fs::remove_all(tmp);
+    fs::create_directories(kRoot);
+    const std::string cmd = std::string(HMC_BINARY_DIR) +
+                            "/tools/hmc-synth --procedural wave --frames 45 --seed 2 --out " +
+                            tmp.string() + " > /dev/null 2>&1";
+    if (std::system(cmd.c_str()) != 0) return fs::path();
+    std::error_code ec;
+    fs::rename(tmp, d, ec);
+    if (ec) fs::remove_all(tmp);
+    return d;
+  }();
+  return dir;
+}
+
+struct Result {
+  int exit_code = -1;
+  std::string err;
+};
+
+/// Runs hmc-track with `args`, stderr captured; exit code of the process.
+Result run_track(const std::vector<std::string>& args) {
+  const fs::path err_file = kRoot / ("stderr" + std::to_string(::getpid()) + ".txt");
+  std::string cmd = kTrack;
+  for (const std::string& a : args) cmd += " '" + a + "'";
+  cmd += " > /dev/null 2> " + err_file.string();
+  const int status = std::system(cmd.c_str());
+  Result r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(err_file);
+  r.err.assign(std::istreambuf_iterator<char>(in), {});
+  return r;
+}
+
+TEST(TrackTool, MisspeltConfigKeyExitsWithTheKeyAndFile) {
+  fs::create_directories(kRoot);
+  const fs::path bad = kRoot / "bad.yaml";
+  std::ofstream(bad) << "filter:\n  partcles: 100\n";
+  const Result r = run_track(
+      {"--config", bad.string(), "--replay", "/nonexistent", "--out", (kRoot / "o1").string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("partcles"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(bad.string()), std::string::npos) << r.err;
+}
+
+TEST(TrackTool, MissingRecordingExitsWithAClearMessage) {
+  const Result r = run_track({"--config", kConfig, "--replay", (kRoot / "nothing").string(),
+                              "--out", (kRoot / "o2").string()});
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("cannot open the input"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("nothing"), std::string::npos) << r.err;
+}
+
+TEST(TrackTool, DamagedFramesCsvExitsNamingTheFileAndLine) {
+  if (recording().empty()) GTEST_SKIP() << "hmc-synth could not generate a sequence";
+  const fs::path damaged = kRoot / "damaged";
+  fs::remove_all(damaged);
+  fs::copy(recording(), damaged, fs::copy_options::recursive);
+  { std::ofstream(damaged / "frames.csv", std::ios::app) << "12,not-a-number,0,0,0,a.png,b.png\n"; }
+  const Result r = run_track(
+      {"--config", kConfig, "--replay", damaged.string(), "--out", (kRoot / "o3").string()});
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("frames.csv"), std::string::npos) << r.err;
+}
+
+TEST(TrackTool, TruncatedImageIsNamedOrSkippedAndCounted) {
+  if (recording().empty()) GTEST_SKIP() << "hmc-synth could not generate a sequence";
+  const fs::path damaged = kRoot / "truncated";
+  fs::remove_all(damaged);
+  fs::copy(recording(), damaged, fs::copy_options::recursive);
+  const fs::path png = damaged / "left" / "000003.png";
+  fs::resize_file(png, fs::file_size(png) / 2);
+  // Strict (replay.fail_on_damaged): refuse the recording, naming the image.
+  Result r = run_track({"--config", kConfig, "--replay", damaged.string(), "--out",
+                        (kRoot / "o4").string(), "--set", "replay.fail_on_damaged=true"});
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("000003.png"), std::string::npos) << r.err;
+  // Tolerant: the frame is skipped, counted in the summary, and the run completes.
+  r = run_track({"--config", kConfig, "--replay", damaged.string(), "--out",
+                 (kRoot / "o5").string(), "--max-frames", "10", "--set",
+                 "replay.fail_on_damaged=false"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = nlohmann::json::parse(std::ifstream(kRoot / "o5" / "summary.json"));
+  EXPECT_EQ(s["frames_damaged"], 1);
+  EXPECT_EQ(s["frames_processed"], 10);
+}
+
+TEST(TrackTool, SigtermEndsCleanlyAndWritesTheSummary) {
+  if (recording().empty()) GTEST_SKIP() << "hmc-synth could not generate a sequence";
+  const fs::path out = kRoot / "sigterm";
+  fs::remove_all(out);
+  int err_pipe[2];
+  ASSERT_EQ(pipe(err_pipe), 0);
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    dup2(err_pipe[1], STDERR_FILENO);
+    close(err_pipe[0]);
+    // Realtime replay at recorded speed: 45 frames take 3 s at half speed, so the signal lands
+    // mid-run.
+    execl(kTrack.c_str(), kTrack.c_str(), "--config", kConfig.c_str(), "--replay",
+          recording().c_str(), "--out", out.c_str(), "--realtime", "--set", "replay.speed=0.5",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  close(err_pipe[1]);
+  // Block on the child's log until its first status line: the graph is running by then.
+  std::string log;
+  char buf[512];
+  while (log.find("status:") == std::string::npos) {
+    const ssize_t n = read(err_pipe[0], buf, sizeof buf);
+    if (n <= 0) break;
+    log.append(buf, static_cast<std::size_t>(n));
+  }
+  ASSERT_NE(log.find("status:"), std::string::npos) << log;
+  kill(pid, SIGTERM);
+  while (read(err_pipe[0], buf, sizeof buf) > 0) {
+  }
+  close(err_pipe[0]);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  ASSERT_TRUE(fs::exists(out / "summary.json"));
+  const nlohmann::json s = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+  EXPECT_TRUE(s["interrupted"].get<bool>());
+  EXPECT_GT(s["frames_processed"].get<int>(), 0);
+  EXPECT_LT(s["frames_in"].get<int>(), 45);
+}
+
+}  // namespace

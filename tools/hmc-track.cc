@@ -1,0 +1,266 @@
+// hmc-track: the real-time upper-body motion-capture tracker (DESIGN.md "Command-line
+// contracts").
+//
+//   hmc-track --config FILE (--replay DIR | --live --rig FILE) --out DIR
+//             [--filter NAME] [--particles N] [--cues ed,sd,3d,c] [--threads N] [--seed S]
+//             [--every-frame | --realtime] [--max-frames N] [--trace FILE] [--overlay FILE]
+//             [--publish udp://H:P] [--set key.path=value]...
+//
+// Exit codes: 0 done (also after SIGINT/SIGTERM, which end the run cleanly and still write
+// summary.json); 1 run-time failure; 2 bad command line or config; 3 unreadable input or a
+// device that cannot be opened.
+#include <fcntl.h>
+#include <fmt/core.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/config.h"
+#include "core/logging.h"
+#include "cues/combined/cues_config.h"
+#include "drivers/aravis/aravis_stereo.h"
+#include "drivers/recording/replay_source.h"
+#include "pf/filters/filter_config.h"
+#include "pipeline/tracker/tracker.h"
+#include "pipeline/tracker/tracker_config.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kExitRuntime = 1;
+constexpr int kExitUsage = 2;
+constexpr int kExitInput = 3;
+
+// The write end of the self-pipe; the signal handler may only write one byte to it.
+int g_signal_pipe_write = -1;
+
+void on_signal(int) {
+  const char byte = 's';
+  [[maybe_unused]] const auto n = ::write(g_signal_pipe_write, &byte, 1);
+}
+
+/// Blocks on the self-pipe; a signal byte stops the tracker, a 'q' byte ends the watcher.
+class SignalWatcher {
+ public:
+  SignalWatcher() {
+    if (::pipe2(fds_, O_CLOEXEC) != 0) throw std::runtime_error("cannot create the signal pipe");
+    g_signal_pipe_write = fds_[1];
+    struct sigaction sa {};
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESTART;
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+  }
+  ~SignalWatcher() {
+    stop_watching();
+    ::close(fds_[0]);
+    ::close(fds_[1]);
+  }
+  void watch(hmc::pipeline::Tracker& tracker) {
+    thread_ = std::thread([this, &tracker] {
+      char byte = 0;
+      while (true) {
+        const auto n = ::read(fds_[0], &byte, 1);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0 || byte == 'q') return;
+        spdlog::warn("signal received: stopping, frames in flight finish");
+        tracker.stop();
+      }
+    });
+  }
+  /// Ends the watcher thread; call before the tracker it watches is destroyed.
+  void stop_watching() {
+    if (!thread_.joinable()) return;
+    const char byte = 'q';
+    [[maybe_unused]] const auto n = ::write(fds_[1], &byte, 1);
+    thread_.join();
+  }
+
+ private:
+  int fds_[2] = {-1, -1};
+  std::thread thread_;
+};
+
+struct Args {
+  std::string config_file;
+  std::string replay;
+  bool live = false;
+  std::string rig;
+  std::string out;
+  std::string filter;
+  int particles = 0;
+  std::string cues;
+  int threads = -1;
+  int64_t seed = -1;
+  bool every_frame = false;
+  bool realtime = false;
+  int max_frames = -1;
+  std::string trace;
+  std::string overlay;
+  std::string publish;
+  std::vector<std::string> sets;
+};
+
+/// Applies the command-line options over the loaded config.
+void apply_args(const Args& a, hmc::pipeline::TrackerConfig& c) {
+  using hmc::config::ConfigError;
+  if (!a.filter.empty()) {
+    c.filter.filter = hmc::config::parse_enum(a.filter, hmc::pf::kFilterNames, "--filter");
+  }
+  if (a.particles > 0) {
+    c.filter.particles = a.particles;
+    c.filter.budget = 0;
+  }
+  if (!a.cues.empty()) {
+    try {
+      c.cues.cues.clear();
+      const hmc::cues::CueSet set = hmc::cues::parse_cue_set(a.cues);
+      for (int i = 0; i < hmc::cues::kCueCount; ++i) {
+        if (set.on[i]) c.cues.cues.emplace_back(hmc::cues::kCueNames[i]);
+      }
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(std::string("--cues: ") + e.what());
+    }
+  }
+  if (a.threads >= 0) c.run.threads = a.threads;
+  if (a.seed >= 0) c.filter.seed = static_cast<uint64_t>(a.seed);
+  if (a.max_frames >= 0) c.run.max_frames = a.max_frames;
+  if (a.realtime || a.live) c.run.mode = hmc::pipeline::RunMode::kRealtime;
+  if (a.every_frame) c.run.mode = hmc::pipeline::RunMode::kEveryFrame;
+  c.replay.realtime = c.run.mode == hmc::pipeline::RunMode::kRealtime;
+  c.filter.validate();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hmc-track: real-time 3D upper-body motion capture from a stereo head"};
+  Args a;
+  app.add_option("--config", a.config_file, "tracker config YAML (config/default.yaml)")
+      ->required();
+  auto* input = app.add_option_group("input", "where the frames come from");
+  input->add_option("--replay", a.replay, "recording directory");
+  input->add_flag("--live", a.live, "live cameras named in --rig");
+  input->require_option(1);
+  app.add_option("--rig", a.rig, "rig.yaml with calibration and camera sources (--live)");
+  app.add_option("--out", a.out, "output directory (created)")->required();
+  app.add_option("--filter", a.filter,
+                 "sir | qrs | partitioned | qrs-partitioned | partitioned-qrs | apf");
+  app.add_option("--particles", a.particles, "particles per layer")->check(CLI::Range(2, 1000000));
+  app.add_option("--cues", a.cues, "cues combined, e.g. ed,sd,3d,c");
+  app.add_option("--threads", a.threads, "TBB worker threads (0: all cores)")
+      ->check(CLI::Range(0, 256));
+  app.add_option("--seed", a.seed, "seed of the filter's random streams")
+      ->check(CLI::NonNegativeNumber);
+  auto* every = app.add_flag("--every-frame", a.every_frame,
+                             "process every frame, deterministic (replay default)");
+  app.add_flag("--realtime", a.realtime, "pace replay by its timestamps, drop stale frames")
+      ->excludes(every);
+  app.add_option("--max-frames", a.max_frames, "stop after N frames")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--trace", a.trace, "write a Chrome trace / Perfetto JSON file");
+  app.add_option("--overlay", a.overlay, "overlay video (.avi/.mp4) or PNG directory");
+  app.add_option("--publish", a.publish, "send each pose as a UDP datagram to udp://HOST:PORT");
+  app.add_option("--set", a.sets, "config override key.path=value (repeatable)");
+  CLI11_PARSE(app, argc, argv);
+
+  if (a.live && a.rig.empty()) {
+    std::fprintf(stderr, "hmc-track: --live needs --rig FILE naming the cameras\n");
+    return kExitUsage;
+  }
+
+  hmc::pipeline::TrackerConfig config;
+  try {
+    config = hmc::pipeline::load_tracker_config(a.config_file, a.sets);
+    apply_args(a, config);
+  } catch (const hmc::config::ConfigError& e) {
+    std::fprintf(stderr, "hmc-track: bad config: %s\n", e.what());
+    return kExitUsage;
+  }
+
+  const fs::path out_dir(a.out);
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec || !fs::is_directory(out_dir)) {
+    std::fprintf(stderr, "hmc-track: cannot create the output directory %s: %s\n", out_dir.c_str(),
+                 ec.message().c_str());
+    return kExitInput;
+  }
+  if (config.log.file.empty()) config.log.file = (out_dir / "hmc-track.log").string();
+  hmc::LoggingSession logging(config.log, "hmc-track");
+  spdlog::info("effective config ({} with {} override(s)):\n{}", a.config_file, a.sets.size(),
+               hmc::config::dump(config));
+
+  std::unique_ptr<hmc::drivers::StereoSource> source;
+  std::unique_ptr<hmc::drivers::ReplaySource> replay_holder;
+  const std::vector<hmc::drivers::TruthRow>* truth = nullptr;
+  try {
+    if (a.live) {
+      source = hmc::drivers::AravisStereo::open_rig_file(a.rig);
+    } else {
+      auto replay = std::make_unique<hmc::drivers::ReplaySource>(a.replay, config.replay);
+      spdlog::info("replay {}: {} frames{}", a.replay, replay->frame_count(),
+                   replay->has_truth() ? ", with truth.csv" : "");
+      source = std::move(replay);
+    }
+  } catch (const hmc::config::ConfigError& e) {
+    std::fprintf(stderr, "hmc-track: bad rig file: %s\n", e.what());
+    return kExitUsage;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hmc-track: cannot open the input: %s\n", e.what());
+    return kExitInput;
+  }
+  if (auto* replay = dynamic_cast<hmc::drivers::ReplaySource*>(source.get())) {
+    if (replay->has_truth()) truth = &replay->truth();
+  }
+
+  hmc::pipeline::TrackerOptions options;
+  options.out_dir = out_dir;
+  options.config_dir = fs::path(a.config_file).parent_path();
+  if (options.config_dir.empty()) options.config_dir = ".";
+  options.trace_file = a.trace;
+  options.overlay = a.overlay;
+  options.publish_url = a.publish;
+  options.input_name = a.live ? a.rig : a.replay;
+  options.mode_name = a.live                                                 ? "live"
+                      : config.run.mode == hmc::pipeline::RunMode::kRealtime ? "realtime"
+                                                                             : "every-frame";
+  int rc = 0;
+  try {
+    // Truth rows live in the replay source, which the tracker owns from here on.
+    hmc::pipeline::Tracker tracker(config, std::move(source), options, truth);
+    // Declared after the tracker so that it is destroyed (its thread joined) first.
+    SignalWatcher signals;
+    signals.watch(tracker);
+    const hmc::pipeline::RunSummary summary = tracker.run();
+    signals.stop_watching();
+    std::fputs(hmc::pipeline::format_table(summary).c_str(), stdout);
+    std::printf("  outputs: %s/poses.jsonl, %s/summary.json%s%s\n", out_dir.c_str(),
+                out_dir.c_str(), a.overlay.empty() ? "" : ", overlay ", a.overlay.c_str());
+    if (!tracker.source_error().empty()) {
+      std::fprintf(stderr, "hmc-track: the input failed: %s\n", tracker.source_error().c_str());
+      rc = kExitInput;
+    }
+  } catch (const hmc::config::ConfigError& e) {
+    std::fprintf(stderr, "hmc-track: bad config: %s\n", e.what());
+    return kExitUsage;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "hmc-track: %s\n", e.what());
+    return kExitUsage;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hmc-track: %s\n", e.what());
+    return kExitRuntime;
+  }
+  return rc;
+}
