@@ -16,10 +16,12 @@ function(hmc_library name)
   set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 
-# hmc_test(NAME SOURCES ... DEPS ...): a gtest executable registered with CTest.
-# Tests run from the source tree root so relative paths to config/ work.
+# hmc_test(NAME SOURCES ... DEPS ... [TIMEOUT s] [LABELS ...] [SERIAL]): a gtest executable
+# registered with CTest. Tests run from the source tree root so relative paths to config/ work.
+# SERIAL tests measure real-time behaviour (live cameras at frame rate) and run alone, so a
+# parallel test's CPU load cannot starve them.
 function(hmc_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main
                                         hmc_warnings)
@@ -29,8 +31,14 @@ function(hmc_test name)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
-  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                       PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}"
+  set(properties TIMEOUT ${ARG_TIMEOUT})
+  if(ARG_LABELS)
+    list(APPEND properties LABELS "${ARG_LABELS}")
+  endif()
+  if(ARG_SERIAL)
+    list(APPEND properties RUN_SERIAL TRUE)
+  endif()
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} PROPERTIES ${properties}
                        DISCOVERY_TIMEOUT 60)
 endfunction()
 

@@ -8,4 +8,5 @@ hmc_test(drivers_aravis_live_test
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/aravis_live_test.cc
   DEPS hmc_drivers_aravis hmc_drivers_recording hmc_sim_fake_rig
   TIMEOUT 60
-  LABELS netns)
+  LABELS netns
+  SERIAL)
