@@ -84,11 +84,9 @@ bool blocks(const PlacedCone& pc, int k, const Eigen::Vector3d& b_C, double t_en
   const double Cq = pc.eye_h[k];
   const auto h = [&](double t) { return (A * t + B) * t + Cq; };
   if (h(t0) <= 0.0 || h(t1) <= 0.0) return true;
-  if (A > 0.0) {
-    const double tv = -B / (2.0 * A);
-    if (tv > t0 && tv < t1 && h(tv) <= 0.0) return true;
-  }
-  return false;
+  // Vertex at tv = -B / 2A inside (t0, t1) with h(tv) = Cq - B^2 / 4A <= 0, without dividing.
+  const double two_a = 2.0 * A;
+  return A > 0.0 && -B > two_a * t0 && -B < two_a * t1 && 2.0 * two_a * Cq <= B * B;
 }
 
 }  // namespace
