@@ -12,11 +12,11 @@ namespace hmc::drivers {
 
 /// Counters a source keeps; all monotonic over the source's life.
 struct SourceStats {
-  uint64_t frames_out = 0;       ///< frames returned by next()
-  uint64_t frames_dropped = 0;   ///< frames lost inside the source (unpaired, incomplete, bad)
-  uint64_t frames_damaged = 0;   ///< frames skipped because an image was unreadable
-  uint64_t reconnects = 0;       ///< times a vanished device was reopened
-  std::string detail;            ///< free-form per-device statistics for the final table
+  uint64_t frames_out = 0;      ///< frames returned by next()
+  uint64_t frames_dropped = 0;  ///< frames lost inside the source (unpaired, incomplete, bad)
+  uint64_t frames_damaged = 0;  ///< frames skipped because an image was unreadable
+  uint64_t reconnects = 0;      ///< times a vanished device was reopened
+  std::string detail;           ///< free-form per-device statistics for the final table
 };
 
 /// A producer of synchronised stereo frames. Not thread-safe: one consumer thread calls
