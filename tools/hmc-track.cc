@@ -4,7 +4,14 @@
 //   hmc-track --config FILE (--replay DIR | --live --rig FILE) --out DIR
 //             [--filter NAME] [--particles N] [--cues ed,sd,3d,c] [--threads N] [--seed S]
 //             [--every-frame | --realtime] [--max-frames N] [--trace FILE] [--overlay FILE]
-//             [--publish udp://H:P] [--set key.path=value]...
+//             [--publish udp://H:P] [--record DIR] [--no-ptu] [--set key.path=value]...
+//
+// Live (--live --rig FILE): the rig's cameras through Aravis; when the rig's `ptu:` section
+// names a `port`, the pan-tilt unit is opened too (drivers/ptu/ptu_rig.h): each frame carries
+// the head's measured angles at exposure time and the gaze stage steers the head. --no-ptu
+// runs without it (a warning). --record DIR writes every frame the source delivers, with its
+// timestamps and pan/tilt, in the recording format (drivers/recording/recording_source.h).
+// summary.json gains "source" (the source's counters and per-camera statistics) and "ptu".
 //
 // Exit codes: 0 done (also after SIGINT/SIGTERM, which end the run cleanly and still write
 // summary.json); 1 run-time failure; 2 bad command line or config; 3 unreadable input or a
@@ -19,7 +26,10 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -28,6 +38,9 @@
 #include "core/logging.h"
 #include "cues/combined/cues_config.h"
 #include "drivers/aravis/aravis_stereo.h"
+#include "drivers/ptu/flir_ptu.h"
+#include "drivers/ptu/ptu_rig.h"
+#include "drivers/recording/recording_source.h"
 #include "drivers/recording/replay_source.h"
 #include "pf/filters/filter_config.h"
 #include "pipeline/tracker/tracker.h"
@@ -109,8 +122,47 @@ struct Args {
   std::string trace;
   std::string overlay;
   std::string publish;
+  std::string record;
+  bool no_ptu = false;
   std::vector<std::string> sets;
 };
+
+/// Adds the source's and the pan-tilt unit's counters to summary.json (written by the tracker).
+void add_device_stats(const fs::path& summary_file, const hmc::drivers::SourceStats& source,
+                      const hmc::drivers::PanTilt* ptu, uint64_t gaze_commands) {
+  nlohmann::json j;
+  {
+    std::ifstream in(summary_file);
+    if (!in) return;
+    j = nlohmann::json::parse(in, nullptr, false);
+    if (j.is_discarded()) return;
+  }
+  j["source"] = {{"frames_out", source.frames_out},
+                 {"frames_dropped", source.frames_dropped},
+                 {"frames_damaged", source.frames_damaged},
+                 {"reconnects", source.reconnects},
+                 {"detail", source.detail}};
+  if (ptu != nullptr) {
+    const hmc::drivers::PanTiltStats p = ptu->stats();
+    const hmc::drivers::PanTiltState st = ptu->state();
+    j["ptu"] = {{"connected", st.connected},
+                {"gaze_commands", gaze_commands},
+                {"commands_queued", p.commands_queued},
+                {"commands_sent", p.commands_sent},
+                {"commands_refused", p.commands_refused},
+                {"commands_failed", p.commands_failed},
+                {"timeouts", p.timeouts},
+                {"disconnects", p.disconnects},
+                {"polls", p.polls},
+                {"pan_rad", st.pan_rad},
+                {"tilt_rad", st.tilt_rad}};
+  } else {
+    j["ptu"] = nullptr;
+  }
+  std::ofstream out(summary_file, std::ios::trunc);
+  out << j.dump(2) << "\n";
+  if (!out) spdlog::warn("cannot add the device statistics to {}", summary_file.string());
+}
 
 /// Applies the command-line options over the loaded config.
 void apply_args(const Args& a, hmc::pipeline::TrackerConfig& c) {
@@ -172,6 +224,9 @@ int main(int argc, char** argv) {
   app.add_option("--trace", a.trace, "write a Chrome trace / Perfetto JSON file");
   app.add_option("--overlay", a.overlay, "overlay video (.avi/.mp4) or PNG directory");
   app.add_option("--publish", a.publish, "send each pose as a UDP datagram to udp://HOST:PORT");
+  app.add_option("--record", a.record,
+                 "write every frame the source delivers to this recording directory (new)");
+  app.add_flag("--no-ptu", a.no_ptu, "--live: do not open the rig's pan-tilt unit (no gaze)");
   app.add_option("--set", a.sets, "config override key.path=value (repeatable)");
   CLI11_PARSE(app, argc, argv);
 
@@ -202,17 +257,60 @@ int main(int argc, char** argv) {
   spdlog::info("effective config ({} with {} override(s)):\n{}", a.config_file, a.sets.size(),
                hmc::config::dump(config));
 
+  // The pan-tilt unit outlives the tracker and the sources that read it.
+  std::unique_ptr<hmc::drivers::FlirPtu> ptu;
+  std::optional<hmc::drivers::PtuConfig> ptu_config;
+  if (a.live) {
+    try {
+      ptu_config = hmc::drivers::load_ptu_rig(a.rig);
+    } catch (const hmc::config::ConfigError& e) {
+      std::fprintf(stderr, "hmc-track: bad rig file: %s\n", e.what());
+      return kExitUsage;
+    }
+    if (ptu_config && a.no_ptu) {
+      spdlog::warn(
+          "--no-ptu: the pan-tilt unit on {} is not opened; the head will not be steered "
+          "and frames carry pan = tilt = 0",
+          ptu_config->port);
+    } else if (ptu_config) {
+      try {
+        ptu = std::make_unique<hmc::drivers::FlirPtu>(*ptu_config);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr,
+                     "hmc-track: cannot open the pan-tilt unit of %s: %s\n(fix ptu.port in the "
+                     "rig, or run without the unit with --no-ptu)\n",
+                     a.rig.c_str(), e.what());
+        return kExitInput;
+      }
+    } else {
+      spdlog::info("{} names no ptu.port: running without a pan-tilt unit", a.rig);
+    }
+  }
+
   std::unique_ptr<hmc::drivers::StereoSource> source;
-  std::unique_ptr<hmc::drivers::ReplaySource> replay_holder;
   const std::vector<hmc::drivers::TruthRow>* truth = nullptr;
+  hmc::drivers::RecordingSource* recording = nullptr;
   try {
     if (a.live) {
       source = hmc::drivers::AravisStereo::open_rig_file(a.rig);
+      if (ptu) {
+        source = std::make_unique<hmc::drivers::PanTiltStampedSource>(std::move(source), *ptu);
+      }
     } else {
       auto replay = std::make_unique<hmc::drivers::ReplaySource>(a.replay, config.replay);
       spdlog::info("replay {}: {} frames{}", a.replay, replay->frame_count(),
                    replay->has_truth() ? ", with truth.csv" : "");
+      if (replay->has_truth()) truth = &replay->truth();
       source = std::move(replay);
+    }
+    if (!a.record.empty()) {
+      hmc::drivers::RecordingSourceConfig rc;
+      // Live: never hold the cameras back (skipped frames are counted); replay in
+      // every-frame mode: record all of it.
+      rc.block_when_full = !a.live && config.run.mode == hmc::pipeline::RunMode::kEveryFrame;
+      auto rec = std::make_unique<hmc::drivers::RecordingSource>(std::move(source), a.record, rc);
+      recording = rec.get();
+      source = std::move(rec);
     }
   } catch (const hmc::config::ConfigError& e) {
     std::fprintf(stderr, "hmc-track: bad rig file: %s\n", e.what());
@@ -221,9 +319,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "hmc-track: cannot open the input: %s\n", e.what());
     return kExitInput;
   }
-  if (auto* replay = dynamic_cast<hmc::drivers::ReplaySource*>(source.get())) {
-    if (replay->has_truth()) truth = &replay->truth();
-  }
+  hmc::drivers::StereoSource* outer_source = source.get();
 
   hmc::pipeline::TrackerOptions options;
   options.out_dir = out_dir;
@@ -233,6 +329,7 @@ int main(int argc, char** argv) {
   options.overlay = a.overlay;
   options.publish_url = a.publish;
   options.input_name = a.live ? a.rig : a.replay;
+  options.pan_tilt = ptu.get();
   options.mode_name = a.live                                                 ? "live"
                       : config.run.mode == hmc::pipeline::RunMode::kRealtime ? "realtime"
                                                                              : "every-frame";
@@ -245,7 +342,21 @@ int main(int argc, char** argv) {
     signals.watch(tracker);
     const hmc::pipeline::RunSummary summary = tracker.run();
     signals.stop_watching();
+    if (recording != nullptr) recording->close();  // writes what is still queued
+    const hmc::drivers::SourceStats source_stats = outer_source->stats();
+    add_device_stats(out_dir / "summary.json", source_stats, ptu.get(), tracker.gaze_commands());
     std::fputs(hmc::pipeline::format_table(summary).c_str(), stdout);
+    std::printf("  source: %llu frames out, %llu dropped, %llu damaged, %llu reconnects%s%s\n",
+                static_cast<unsigned long long>(source_stats.frames_out),
+                static_cast<unsigned long long>(source_stats.frames_dropped),
+                static_cast<unsigned long long>(source_stats.frames_damaged),
+                static_cast<unsigned long long>(source_stats.reconnects),
+                source_stats.detail.empty() ? "" : "\n  ", source_stats.detail.c_str());
+    if (ptu) {
+      std::printf("  ptu %s: %llu gaze commands, %llu sent to the unit\n", ptu_config->port.c_str(),
+                  static_cast<unsigned long long>(tracker.gaze_commands()),
+                  static_cast<unsigned long long>(ptu->stats().commands_sent));
+    }
     std::printf("  outputs: %s/poses.jsonl, %s/summary.json%s%s\n", out_dir.c_str(),
                 out_dir.c_str(), a.overlay.empty() ? "" : ", overlay ", a.overlay.c_str());
     if (!tracker.source_error().empty()) {

@@ -67,6 +67,15 @@ uint64_t FrameClock::frame_for(int camera, int64_t t_ns) {
   return frame_;
 }
 
+cv::Matx33d rotation_homography(const cv::Matx33d& K, const cv::Matx33d& R_now_then) {
+  return K * R_now_then * K.inv();
+}
+
+void warp_view(const cv::Mat& served, const cv::Matx33d& H, cv::Mat& out) {
+  cv::warpPerspective(served, out, cv::Mat(H), served.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                      cv::Scalar::all(0));
+}
+
 void FrameClock::note_tick(int camera, int64_t tick) {
   std::lock_guard<std::mutex> lock(mutex_);
   last_tick_[camera] = tick;
@@ -80,12 +89,13 @@ uint64_t FrameClock::ticks_served_by_both() const {
 
 FakeGigECamera::FakeGigECamera(const std::string& address, const std::string& serial,
                                const std::vector<cv::Mat>& frames, const FakeRigConfig& config,
-                               FrameClock& clock, int camera_index)
+                               FrameClock& clock, int camera_index, const FrameRenderer* renderer)
     : address_(address),
       serial_(serial),
       frames_(frames),
       clock_(clock),
-      camera_index_(camera_index) {
+      camera_index_(camera_index),
+      renderer_(renderer != nullptr && *renderer ? renderer : nullptr) {
   if (frames_.empty()) throw std::invalid_argument("fake camera " + serial + ": no frames");
   camera_ = arv_gv_fake_camera_new(address.c_str(), serial.c_str());
   if (camera_ == nullptr || !arv_gv_fake_camera_is_running(camera_)) {
@@ -152,20 +162,26 @@ void FakeGigECamera::fill_buffer(ArvBuffer* buffer, uint32_t pixel_format) {
   const int bpp = encoded_bytes_per_pixel(pixel_format);
   auto* data = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
   const std::size_t capacity = arv_fake_camera_get_payload(fake);
+  const cv::Mat* image = &frames_[index];
+  if (renderer_ != nullptr) {
+    (*renderer_)(camera_index_, index, frames_[index], rendered_);
+    if (rendered_.size() == image->size() && rendered_.type() == image->type()) image = &rendered_;
+  }
   if (bpp == 0 ||
-      !encode_image(frames_[index], pixel_format, width, height, data,
+      !encode_image(*image, pixel_format, width, height, data,
                     std::min(capacity, static_cast<std::size_t>(width) * height * bpp))) {
     spdlog::warn("fake camera {}: cannot serve pixel format 0x{:08x} at {}x{}", serial_,
                  pixel_format, width, height);
   }
 }
 
-FakeRig::FakeRig(ServedFrames frames, const FakeRigConfig& config)
+FakeRig::FakeRig(ServedFrames frames, const FakeRigConfig& config, FrameRenderer renderer)
     : frames_(std::move(frames)),
       config_(config),
       // Under half the nominal period: the two cameras' fills of one tick or trigger are a
       // few milliseconds apart, consecutive ticks a whole period.
-      clock_(static_cast<int64_t>(0.45e9 / config.frame_rate_hz)) {
+      clock_(static_cast<int64_t>(0.45e9 / config.frame_rate_hz)),
+      renderer_(std::move(renderer)) {
   config_.validate();
   if (frames_.left.empty() || frames_.left.size() != frames_.right.size()) {
     throw std::invalid_argument(fmt::format(
@@ -191,9 +207,9 @@ void FakeRig::start_camera(int camera) {
   if (cameras_.at(camera)) return;
   cameras_[camera] =
       camera == 0 ? std::make_unique<FakeGigECamera>(config_.left_address, config_.left_serial,
-                                                     frames_.left, config_, clock_, 0)
+                                                     frames_.left, config_, clock_, 0, &renderer_)
                   : std::make_unique<FakeGigECamera>(config_.right_address, config_.right_serial,
-                                                     frames_.right, config_, clock_, 1);
+                                                     frames_.right, config_, clock_, 1, &renderer_);
 }
 
 void FakeRig::set_packet_loss(double ratio) {

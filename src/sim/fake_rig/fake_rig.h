@@ -20,6 +20,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <opencv2/core.hpp>
@@ -71,6 +72,20 @@ struct FakeRigConfig {
   void validate() const;
 };
 
+/// Renders what a camera sends for one fill: `served` is the recording's frame `index` for
+/// `camera` (0 left, 1 right); the result goes to `out` (same size and type). Called from that
+/// camera's streaming thread, so it must be thread-safe across the two cameras.
+using FrameRenderer =
+    std::function<void(int camera, std::size_t index, const cv::Mat& served, cv::Mat& out)>;
+
+/// The homography that turns an image taken by a camera of intrinsics `K` into the image the
+/// same camera sees after a pure rotation about its centre: H = K R K^-1, with R = R_now_then
+/// mapping the earlier camera's coordinates into the current camera's.
+cv::Matx33d rotation_homography(const cv::Matx33d& K, const cv::Matx33d& R_now_then);
+
+/// Warps `served` by `H` into `out` (bilinear; black where the earlier view saw nothing).
+void warp_view(const cv::Mat& served, const cv::Matx33d& H, cv::Mat& out);
+
 /// Picks the served frame for each fill of the rig's cameras (see the file comment).
 /// Thread-safe: the cameras' streaming threads call it.
 class FrameClock {
@@ -102,9 +117,10 @@ class FakeGigECamera {
   /// Starts listening on `address`. `frames` must outlive the camera. Throws
   /// std::runtime_error if the address is not on an interface that is up or the GVCP port is
   /// taken.
+  /// `renderer` (may be empty: serve the frames as they are) must outlive the camera.
   FakeGigECamera(const std::string& address, const std::string& serial,
                  const std::vector<cv::Mat>& frames, const FakeRigConfig& config, FrameClock& clock,
-                 int camera_index);
+                 int camera_index, const FrameRenderer* renderer = nullptr);
   ~FakeGigECamera();
   FakeGigECamera(const FakeGigECamera&) = delete;
   FakeGigECamera& operator=(const FakeGigECamera&) = delete;
@@ -125,6 +141,8 @@ class FakeGigECamera {
   const std::vector<cv::Mat>& frames_;
   FrameClock& clock_;
   int camera_index_;
+  const FrameRenderer* renderer_;
+  cv::Mat rendered_;  ///< the renderer's output, reused (the camera's streaming thread only)
   _ArvGvFakeCamera* camera_ = nullptr;
   std::atomic<uint64_t> served_{0};
 };
@@ -133,8 +151,9 @@ class FakeGigECamera {
 class FakeRig {
  public:
   /// Starts both cameras. Throws std::invalid_argument for empty or mismatched frame lists
-  /// and std::runtime_error if a camera cannot listen.
-  FakeRig(ServedFrames frames, const FakeRigConfig& config);
+  /// and std::runtime_error if a camera cannot listen. With a `renderer`, each fill sends what
+  /// it renders from the served frame (e.g. the view of a head that turned, hmc-fake-rig --ptu).
+  FakeRig(ServedFrames frames, const FakeRigConfig& config, FrameRenderer renderer = {});
   ~FakeRig();
 
   /// Kills camera 0 (left) or 1 (right), as if its cable were pulled. Idempotent.
@@ -155,6 +174,7 @@ class FakeRig {
   ServedFrames frames_;
   FakeRigConfig config_;
   FrameClock clock_;
+  FrameRenderer renderer_;
   std::array<std::unique_ptr<FakeGigECamera>, 2> cameras_;
 };
 
