@@ -18,6 +18,15 @@ filter:
   filter: partitioned-qrs    # the paper's Table I
   particles: 400             # per layer (2 layers for the partitioned filters)
   seed: 1
+  # Random walk per frame in State order (m, rad): torso x y z, yaw pitch roll, then the arms.
+  # The torso turns and leans far slower than the arms swing (~1.5 rad/s at most), and a
+  # still torso makes no moving edges, so a 0.2 rad/frame walk on its lean let the pelvis
+  # swing 30 cm sideways under a well-placed head (plain wave: torso RMS 34 cm -> 11 cm).
+  sigma: [0.05, 0.05, 0.05, 0.1, 0.05, 0.05, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2]
+  # A weak prior towards an upright torso (0.2 rad ~ 11 deg): even with the slower walk the
+  # lean drifted (pitch mean 0.24 rad on the table scene) and swung the pelvis 10-20 cm in
+  # depth; 0.15 and 0.25 score alike, so the value is not critical.
+  upright_prior_sd_rad: 0.2
 
 cues:
   cues: [ed, sd, 3d]         # moving edges, 2D skin, 3D skin blobs (add c for colour)

@@ -76,6 +76,42 @@ TEST(Blobs3D, TriangulatesHeadAndHandsAtTwoMetres) {
   EXPECT_GT(*blobs3d_score(view, m), *at_truth + 0.05f);
 }
 
+// A skin-coloured object larger than the face (furniture, a photograph) becomes the labelled
+// head; the true head is still a head candidate, proposals can start there, and with
+// head_nearest_candidate a model head on it scores as well as one on the labelled blob.
+TEST(Blobs3D, HeadIsScoredAgainstTheNearestHeadSizedBlob) {
+  const testing::Scene scene;
+  const SkinModel skin = shipped_skin();
+  const Eigen::Vector3d head(0.02, -0.45, 2.0), clutter(-0.6, -0.3, 2.4);
+  PreprocessedFrame f;
+  draw_spheres(scene, {head, clutter}, {0.09, 0.14}, f);
+  for (const bool nearest : {true, false}) {
+    Blobs3DConfig c;
+    c.use_face_detector = false;
+    c.head_nearest_candidate = nearest;
+    Blobs3DPrepare prepare(skin, *scene.rig, c);
+    Blobs3DMeasurement m;
+    prepare.process(f, m);
+    ASSERT_EQ(m.point_count, 2);
+    ASSERT_GE(m.head, 0);
+    EXPECT_LT((m.head_W - clutter).norm(), 0.05) << "the larger blob is labelled head";
+    ASSERT_EQ(m.head_candidate_count, 2);
+    EXPECT_LT((m.head_candidates_W[1] - head).norm(), 0.04);
+    EXPECT_EQ(m.head_scored_candidates, nearest ? 2 : 1);
+    model::ModelView view;
+    view.mask = model::PartMask::kTorsoHead;
+    view.head_W = head;
+    const std::optional<float> d = blobs3d_score(view, m);
+    ASSERT_TRUE(d.has_value());
+    if (nearest) {
+      EXPECT_LT(*d, 0.04f);
+    } else {
+      // The head term only sees the clutter, 70 cm away: truncated at truncate_m.
+      EXPECT_FLOAT_EQ(*d, static_cast<float>(c.truncate_m));
+    }
+  }
+}
+
 TEST(Blobs3D, AbsentWithoutBlobsAndRejectsWrongSize) {
   const testing::Scene scene;
   const SkinModel skin = shipped_skin();

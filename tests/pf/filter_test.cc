@@ -249,6 +249,52 @@ TYPED_TEST(EveryFilter, ReinitialisesFromProposalsAndLocks) {
   }
 }
 
+// A likelihood shifted by a constant, as a body shape that fits a person less well shifts the
+// cue sum: log p = the Gaussian's - 20, far below lock_log_likelihood (-10 here).
+class ShiftedLikelihood final : public StateLikelihood {
+ public:
+  ShiftedLikelihood(const StateLikelihood& inner, double shift) : inner_(inner), shift_(shift) {}
+  double log_likelihood(std::span<const double> x, model::PartMask mask) const override {
+    return inner_.log_likelihood(x, mask) + shift_;
+  }
+
+ private:
+  const StateLikelihood& inner_;
+  double shift_;
+};
+
+// At the target with a tight cloud, a filter whose likelihood never reaches the absolute lock
+// level still locks on the relative rule (lock_frames consecutive frames, not below the running
+// distribution, above the lost floor); with the relative rule disabled it keeps searching.
+TYPED_TEST(EveryFilter, LocksRelativeToTheRunningLikelihood) {
+  constexpr int kDim = 4;
+  const StateSpace space = StateSpace::toy(kDim, 0.1, 2);
+  GaussianLikelihood gaussian(kDim, 2, 0.1);
+  const std::vector<double> target(kDim, 0.0);
+  gaussian.set_target(target);
+  const ShiftedLikelihood likelihood(gaussian, -20.0);
+  for (const int lock_frames : {3, 100000}) {
+    FilterConfig c = toy_config(this->kKind, 1000, 8);
+    c.lock_frames = lock_frames;
+    const auto filter = make_filter(c, space);
+    ParticleSet set(kDim, filter->particles());
+    filter->initialize(set, proposal_at(target, 0.1));
+    int first_tracking = -1;
+    for (int t = 1; t <= 20; ++t) {
+      const Estimate e = filter->step(set, likelihood, at_frame(t));
+      EXPECT_LT(e.mean_log_likelihood, c.lock_log_likelihood) << "the absolute rule must not fire";
+      if (e.status == TrackStatus::kTracking && first_tracking < 0) first_tracking = t;
+    }
+    if (lock_frames == 3) {
+      EXPECT_GE(first_tracking, 3) << "a relative lock needs lock_frames frames";
+      EXPECT_LE(first_tracking, 10) << "never locked relative to the running likelihood";
+      EXPECT_EQ(filter->status(), TrackStatus::kTracking);
+    } else {
+      EXPECT_EQ(first_tracking, -1);
+    }
+  }
+}
+
 // Tracking, then the target jumps 5 away: after lost_frames (5) bad frames the status is lost.
 TYPED_TEST(EveryFilter, ReportsLostAfterConsecutiveBadFrames) {
   constexpr int kDim = 4;
@@ -282,6 +328,27 @@ class BodyGaussian final : public cues::Likelihood {
  private:
   model::State target_;
 };
+
+// The upright prior: -(pitch^2 + roll^2) / (2 sd^2) on top of the cues, under both masks; none
+// when its sd is 0. Yaw and the arms are not touched.
+TEST(CuesLikelihoodAdapter, AddsTheUprightPriorOnTorsoLean) {
+  const model::BodyModel body;
+  const model::State target = body.neutral_state(2.5);
+  const BodyGaussian cues(target);
+  model::State x = target;
+  x[model::kTorsoPitch] += 0.2;
+  x[model::kTorsoRoll] += 0.1;
+  x[model::kTorsoYaw] += 0.3;
+  const double lean2 =
+      x[model::kTorsoPitch] * x[model::kTorsoPitch] + x[model::kTorsoRoll] * x[model::kTorsoRoll];
+  const std::span<const double> xs(x.data(), 14);
+  for (const model::PartMask mask : {model::PartMask::kTorsoHead, model::PartMask::kFullBody}) {
+    const double plain = CuesLikelihoodAdapter(cues).log_likelihood(xs, mask);
+    EXPECT_DOUBLE_EQ(plain, cues.log_likelihood(x, mask));
+    const double with_prior = CuesLikelihoodAdapter(cues, 0.2).log_likelihood(xs, mask);
+    EXPECT_NEAR(with_prior, plain - lean2 / (2.0 * 0.2 * 0.2), 1e-9);
+  }
+}
 
 TYPED_TEST(EveryFilter, BodyStatesStayWithinJointLimits) {
   const model::BodyModel body;

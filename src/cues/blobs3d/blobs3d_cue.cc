@@ -170,12 +170,32 @@ void Blobs3DPrepare::label(const Eigen::Isometry3d& T_W_C, Blobs3DMeasurement& o
       }
     }
   }
-  if (out.head >= 0) {
-    const Blob3D& h = out.points[out.head];
+  // Pushed along the viewing ray in C, then mapped to W like the blob itself.
+  const auto head_position_W = [&](const Blob3D& h) -> Eigen::Vector3d {
     const double range = h.p_C.norm();
-    // Pushed along the viewing ray in C, then mapped to W like the blob itself.
-    out.head_W = T_W_C * (h.p_C * ((range + config_.head_offset_m) / std::max(range, 1e-9)));
+    return T_W_C * (h.p_C * ((range + config_.head_offset_m) / std::max(range, 1e-9)));
+  };
+  out.head_candidate_count = 0;
+  out.head_scored_candidates = 0;
+  if (out.head < 0) return;
+  out.head_W = head_position_W(out.points[out.head]);
+  out.head_candidates_W[out.head_candidate_count++] = out.head_W;
+  out.head_scored_candidates = 1;
+  if (out.head_from_face) return;
+  // The other plausible blobs, largest metric area first (a selection sort over <= 16 points).
+  std::array<bool, Blobs3DMeasurement::kMaxPoints> taken{};
+  taken[out.head] = true;
+  for (;;) {
+    int best = -1;
+    for (int i = 0; i < out.point_count; ++i) {
+      if (taken[i] || !plausible(out.points[i])) continue;
+      if (best < 0 || out.points[i].metric_area_m2 > out.points[best].metric_area_m2) best = i;
+    }
+    if (best < 0) break;
+    taken[best] = true;
+    out.head_candidates_W[out.head_candidate_count++] = head_position_W(out.points[best]);
   }
+  if (config_.head_nearest_candidate) out.head_scored_candidates = out.head_candidate_count;
 }
 
 std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMeasurement& m) {
@@ -187,7 +207,11 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
   float sum = 0.0f;
   int terms = 0;
   if (m.head >= 0) {
-    sum += dist(view.head_W, m.head_W);
+    float head = dist(view.head_W, m.head_W);
+    for (int i = 1; i < m.head_scored_candidates; ++i) {
+      head = std::min(head, dist(view.head_W, m.head_candidates_W[i]));
+    }
+    sum += head;
     ++terms;
   }
   if (view.mask == model::PartMask::kFullBody) {

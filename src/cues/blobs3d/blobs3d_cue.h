@@ -9,6 +9,10 @@
 //    (largest face first). Without a face, the blob of largest metric area (pixel area
 //    scaled by depth^2 / f^2), because a face is the largest skin patch of a person in front
 //    of a robot; blobs whose metric area is implausible for a head or hand are never used.
+//  - head candidates: without a face, every blob of plausible metric area (largest first) is a
+//    head candidate and a particle's head is scored against the nearest of them
+//    (head_nearest_candidate), so a skin-coloured object larger than the face (wooden furniture,
+//    a photograph) cannot capture the head term; with a face, only the face-labelled blob.
 //  - hands: the two largest remaining blobs by metric area, unlabelled. Each particle pairs
 //    its model hands with them by the cheaper of the two assignments, so crossed arms or a
 //    person turned away cannot swap left and right; with one hand blob, the nearer model hand
@@ -77,6 +81,9 @@ struct Blobs3DConfig {
   double head_offset_m = 0.0;
   /// Label the head with the face detector (otherwise by metric area alone).
   bool use_face_detector = true;
+  /// Without a face, score the model head against the nearest blob of plausible metric area
+  /// instead of the single largest one, true/false.
+  bool head_nearest_candidate = true;
   /// Search faces only around the largest triangulated skin blobs (upscaled when small)
   /// rather than in the whole image: ~10x cheaper, and finds smaller faces.
   bool face_on_skin_blobs_only = true;
@@ -94,6 +101,7 @@ struct Blobs3DConfig {
     a("max_metric_area_m2", max_metric_area_m2, config::Range{0.0, 10.0});
     a("head_offset_m", head_offset_m, config::Range{-0.5, 0.5});
     a("use_face_detector", use_face_detector);
+    a("head_nearest_candidate", head_nearest_candidate);
     a("face_on_skin_blobs_only", face_on_skin_blobs_only);
     a("face_candidates", face_candidates, config::Range{1, 16});
     a("blobs", blobs);
@@ -133,6 +141,13 @@ struct Blobs3DMeasurement {
   std::array<int, 2> hands{-1, -1};
   /// Head blob position compared with the model (after head_offset_m), W, m.
   Eigen::Vector3d head_W = Eigen::Vector3d::Zero();
+  /// Head candidates (after head_offset_m), W, m: head_W first, then (without a face) the other
+  /// head-sized blobs by decreasing metric area; the tracker proposes under the first few.
+  std::array<Eigen::Vector3d, kMaxPoints> head_candidates_W{};
+  int head_candidate_count = 0;
+  /// Leading entries of head_candidates_W the model head is scored against (1, or all of them
+  /// with head_nearest_candidate and no face).
+  int head_scored_candidates = 0;
   float truncate_m = 0.5f;
   bool valid = false;
 

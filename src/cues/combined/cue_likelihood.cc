@@ -71,6 +71,8 @@ Detections CueLikelihood::detections() const {
   if (m->head >= 0) {
     out.head_W = m->head_W;
     out.head_from_face = m->head_from_face;
+    out.head_candidates_W = m->head_candidates_W;
+    out.head_candidate_count = m->head_candidate_count;
   }
   for (const int h : m->hands) {
     if (h >= 0) out.hands_W[out.hand_count++] = m->points[h].p_W;

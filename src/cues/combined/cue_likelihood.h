@@ -49,6 +49,9 @@ struct CueTerms {
 struct Detections {
   std::optional<Eigen::Vector3d> head_W;  ///< triangulated head blob (face-labelled if possible)
   bool head_from_face = false;            ///< the head blob lies in a detected face box
+  /// Head candidates (head_W first, then other head-sized blobs by decreasing metric area), m.
+  std::array<Eigen::Vector3d, Blobs3DMeasurement::kMaxPoints> head_candidates_W{};
+  int head_candidate_count = 0;  ///< valid entries of head_candidates_W
   std::array<Eigen::Vector3d, 2> hands_W{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   int hand_count = 0;  ///< valid entries of hands_W (unlabelled left/right)
   Faces faces;         ///< face boxes in the processed left image, px

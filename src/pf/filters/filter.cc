@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -78,6 +79,10 @@ void FilterBase::do_initialize(ParticleSet& set, const Proposal& prior, std::uin
   for (double& v : set.partial_log_likelihoods()) v = 0.0;
   status_ = TrackStatus::kSearching;
   bad_frames_ = 0;
+  good_frames_ = 0;
+  ll_frames_ = 0;
+  ll_mean_ = 0.0;
+  ll_var_ = 0.0;
 }
 
 Estimate FilterBase::do_step(ParticleSet& set, const StateLikelihood& likelihood,
@@ -109,7 +114,7 @@ Estimate Filter::step(ParticleSet& set, const cues::Likelihood& likelihood,
         "Filter::step: a cues::Likelihood needs the 14-DOF body space; "
         "build the filter with body_space()");
   }
-  const CuesLikelihoodAdapter adapter(likelihood);
+  const CuesLikelihoodAdapter adapter(likelihood, config().upright_prior_sd_rad);
   return step(set, adapter, context);
 }
 
@@ -145,18 +150,38 @@ int FilterBase::reinitialise(ParticleSet& set, const StepContext& context) {
 }
 
 void FilterBase::update_status(const Estimate& e) {
-  const bool good = std::isfinite(e.mean_log_likelihood) &&
-                    e.mean_log_likelihood >= config_.lock_log_likelihood &&
-                    e.position_spread <= config_.lock_spread_m;
-  const bool bad = !std::isfinite(e.mean_log_likelihood) ||
-                   e.mean_log_likelihood < config_.lost_log_likelihood ||
-                   e.position_spread > config_.lost_spread_m;
+  const double ll = e.mean_log_likelihood;
+  const bool finite = std::isfinite(ll);
+  // Deviation from the running distribution (see FilterConfig), in running deviations.
+  const double sd = std::max(std::sqrt(ll_var_), config_.likelihood_min_sd);
+  const bool have_stats = ll_frames_ > 0;
+  const double z = finite && have_stats ? (ll - ll_mean_) / sd : 0.0;
+  const bool tight = e.position_spread <= config_.lock_spread_m;
+  const bool lock_now = finite && tight && ll >= config_.lock_log_likelihood;
+  const bool lock_worthy = lock_now || (finite && tight && ll >= config_.lost_log_likelihood &&
+                                        have_stats && z >= -config_.lock_z);
+  const bool bad = !finite || e.position_spread > config_.lost_spread_m ||
+                   (ll < config_.lost_log_likelihood && have_stats && z < -config_.lost_z);
+  if (finite && !bad) {
+    // Exponentially weighted, the first frames averaged evenly.
+    ++ll_frames_;
+    const double alpha = 1.0 / std::min(ll_frames_, config_.likelihood_window_frames);
+    const double d = ll - ll_mean_;
+    ll_mean_ += alpha * d;
+    ll_var_ = (1.0 - alpha) * (ll_var_ + alpha * d * d);
+  }
   if (status_ == TrackStatus::kTracking) {
     bad_frames_ = bad ? bad_frames_ + 1 : 0;
-    if (bad_frames_ >= config_.lost_frames) status_ = TrackStatus::kLost;
-  } else if (good) {
-    status_ = TrackStatus::kTracking;
-    bad_frames_ = 0;
+    if (bad_frames_ >= config_.lost_frames) {
+      status_ = TrackStatus::kLost;
+      good_frames_ = 0;
+    }
+  } else {
+    good_frames_ = lock_worthy ? good_frames_ + 1 : 0;
+    if (lock_now || good_frames_ >= config_.lock_frames) {
+      status_ = TrackStatus::kTracking;
+      bad_frames_ = 0;
+    }
   }
 }
 

@@ -73,6 +73,12 @@ class FilterBase : public Filter {
   std::int64_t total_evaluations_ = 0;
   TrackStatus status_ = TrackStatus::kSearching;
   int bad_frames_ = 0;
+  // Status: consecutive lock-worthy frames, and the running mean and variance of the frames'
+  // mean log-likelihood (log-units, log-units^2) over the frames that were not bad.
+  int good_frames_ = 0;
+  int ll_frames_ = 0;
+  double ll_mean_ = 0.0;
+  double ll_var_ = 0.0;
   Sobol sobol_;
   // Scratch, sized once.
   std::vector<int> ancestors_;

@@ -48,6 +48,9 @@ struct FilterConfig {
   std::vector<double> sigma;
   /// First state index of the second partition (arms) of the partitioned filters, index.
   int partition_split = 6;
+  /// Standard deviation of a Gaussian prior on the body's torso pitch and roll around upright,
+  /// added to the cue log-likelihood (the cues barely see a still pelvis), rad; 0 = none.
+  double upright_prior_sd_rad = 0.0;
   /// Annealing layers of the APF, count.
   int apf_layers = 4;
   /// Target survival rate of each APF layer (Deutscher & Reid's alpha), fraction of N.
@@ -58,16 +61,35 @@ struct FilterConfig {
   std::uint64_t seed = 1;
   /// Share of the particles drawn from the detection proposals when searching or lost, fraction.
   double reinit_share = 0.2;
-  /// Weighted mean log-likelihood at or above which the filter may lock, log-units.
+  // Status. A frame may lock at once when its weighted mean log-likelihood reaches
+  // lock_log_likelihood with a position spread within lock_spread_m; otherwise lock_frames
+  // consecutive frames with that spread, a log-likelihood at or above lost_log_likelihood and
+  // not more than lock_z running standard deviations below the running mean lock it (the
+  // running mean and deviation are over the last ~likelihood_window_frames frames that were
+  // not bad), so how well the body shape can fit a person and scene does not decide locking.
+  // A tracking frame is bad when its spread exceeds lost_spread_m, or its log-likelihood is
+  // below lost_log_likelihood and more than lost_z running deviations below the running mean.
+  /// Weighted mean log-likelihood at or above which the filter may lock at once, log-units.
   double lock_log_likelihood = -2.0;
   /// Position spread at or below which the filter may lock, m.
   double lock_spread_m = 0.15;
-  /// Weighted mean log-likelihood below which a frame counts as bad, log-units.
+  /// Weighted mean log-likelihood floor of a relative lock, and below which a frame that is
+  /// also lost_z deviations under the running mean counts as bad, log-units.
   double lost_log_likelihood = -8.0;
   /// Position spread above which a frame counts as bad, m.
   double lost_spread_m = 0.5;
   /// Consecutive bad frames after which a tracking filter is lost, frames.
   int lost_frames = 5;
+  /// Consecutive lock-worthy frames of a relative lock, frames.
+  int lock_frames = 3;
+  /// Memory of the running log-likelihood mean and deviation, frames.
+  int likelihood_window_frames = 30;
+  /// Smallest running deviation used, log-units.
+  double likelihood_min_sd = 0.5;
+  /// How far below the running mean a relative lock may be, running deviations.
+  double lock_z = 1.0;
+  /// How far below the running mean a bad frame is, running deviations.
+  double lost_z = 3.0;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -79,6 +101,7 @@ struct FilterConfig {
     a("sigma_rotation_rad", sigma_rotation_rad, config::Range{0.0, 3.2});
     a("sigma", sigma, config::Range{0.0, 3.2});
     a("partition_split", partition_split, config::Range{1, 31});
+    a("upright_prior_sd_rad", upright_prior_sd_rad, config::Range{0.0, 10.0});
     a("apf_layers", apf_layers, config::Range{1, 50});
     a("apf_survival_rate", apf_survival_rate, config::Range{0.01, 0.99});
     a("apf_max_beta", apf_max_beta, config::Range{0.001, 1000.0});
@@ -89,6 +112,11 @@ struct FilterConfig {
     a("lost_log_likelihood", lost_log_likelihood, config::Range{-1e9, 1e9});
     a("lost_spread_m", lost_spread_m, config::Range{0.0, 100.0});
     a("lost_frames", lost_frames, config::Range{1, 10000});
+    a("lock_frames", lock_frames, config::Range{1, 10000});
+    a("likelihood_window_frames", likelihood_window_frames, config::Range{1, 100000});
+    a("likelihood_min_sd", likelihood_min_sd, config::Range{1e-6, 1e6});
+    a("lock_z", lock_z, config::Range{0.0, 100.0});
+    a("lost_z", lost_z, config::Range{0.0, 100.0});
   }
   /// Cross-field checks; throws config::ConfigError naming the field.
   void validate() const;

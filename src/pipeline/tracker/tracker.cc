@@ -141,7 +141,7 @@ struct Tracker::Impl {
   std::unique_ptr<pf::Filter> filter;
   std::unique_ptr<pf::ParticleSet> particles;
   pf::Proposal prior;
-  std::array<pf::Proposal, 1> proposals{};
+  std::array<pf::Proposal, cues::Blobs3DMeasurement::kMaxPoints> proposals{};
   bool filter_initialised = false;
   std::unique_ptr<model::ModelView> colour_view;
 
@@ -404,7 +404,10 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   if (config.init.use_detections && filter->status() != pf::TrackStatus::kTracking) {
     const cues::Detections d = likelihood->detections();
     if (d.head_W && (d.head_from_face || !config.init.proposal_needs_face)) {
-      proposals[proposal_count++] = head_proposal(*d.head_W);
+      const int n = std::min(d.head_candidate_count, config.init.max_head_proposals);
+      for (int i = 0; i < n; ++i)
+        proposals[proposal_count++] = head_proposal(d.head_candidates_W[i]);
+      if (proposal_count == 0) proposals[proposal_count++] = head_proposal(*d.head_W);
     }
   }
   if (!filter_initialised) {

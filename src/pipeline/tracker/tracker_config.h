@@ -71,6 +71,10 @@ struct InitConfig {
   /// Propose only from a head blob that a face detection confirms (an unconfirmed blob may be
   /// a hand).
   bool proposal_needs_face = false;
+  /// Largest number of head candidates (largest skin blobs of head size first) proposed under
+  /// while searching or lost, so a skin-coloured object larger than the face cannot hide the
+  /// person's head from the search, count.
+  int max_head_proposals = 3;
   /// Standard deviation of a proposal's pelvis position around the detected head, m.
   double proposal_position_spread_m = 0.08;
   /// Standard deviation of a proposal's torso yaw, rad.
@@ -87,6 +91,7 @@ struct InitConfig {
     a("prior_angle_spread_rad", prior_angle_spread_rad, config::Range{0.0, 3.2});
     a("use_detections", use_detections);
     a("proposal_needs_face", proposal_needs_face);
+    a("max_head_proposals", max_head_proposals, config::Range{1, 16});
     a("proposal_position_spread_m", proposal_position_spread_m, config::Range{0.0, 2.0});
     a("proposal_yaw_spread_rad", proposal_yaw_spread_rad, config::Range{0.0, 3.2});
     a("proposal_lean_spread_rad", proposal_lean_spread_rad, config::Range{0.0, 3.2});
