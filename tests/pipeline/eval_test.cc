@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 
 #include "pipeline/eval/grid.h"
 #include "pipeline/eval/metrics.h"
@@ -181,6 +182,37 @@ TEST(EvalCache, StoresLoadsAndRejectsForeignOrDamagedFiles) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(EvalCache, KeysParseBackAndLoadAllListsEveryCell) {
+  const Cell cell{"dir/rec", "ed,sd", "apf", 250, 3, 7, "run:\n  threads: 1\nfilter=x\n"};
+  const auto parsed = parse_cell_key(cell_key(cell));
+  ASSERT_TRUE(parsed.has_value());
+  EXPECT_EQ(cell_key(*parsed), cell_key(cell));
+  EXPECT_EQ(parsed->particles, 250);
+  EXPECT_EQ(parsed->base_seed, 7u);
+  EXPECT_EQ(parsed->config_text, cell.config_text);
+  EXPECT_FALSE(parse_cell_key("recording=a\ncues=ed\n").has_value());
+  EXPECT_FALSE(parse_cell_key("nothing").has_value());
+
+  const auto dir = std::filesystem::temp_directory_path() / "hmc_eval_cache_all_test";
+  std::filesystem::remove_all(dir);
+  const CellCache cache(dir);
+  std::vector<RunResult> runs{make_run("tttt", {0.05, 0, 0})};
+  CellRecord record;
+  record.runs = {score_run(runs[0])};
+  record.cell = aggregate(runs, record.runs);
+  Cell other = cell;
+  other.config_text = "another config";
+  cache.store(cell, record);
+  cache.store(other, record);
+  std::ofstream(dir / "0000000000000000.json") << "{\"key\": ";  // damaged: skipped
+  const auto all = cache.load_all();
+  ASSERT_EQ(all.size(), 2u);
+  std::set<std::string> configs{all[0].first.config_text, all[1].first.config_text};
+  EXPECT_EQ(configs, (std::set<std::string>{cell.config_text, other.config_text}));
+  EXPECT_NEAR(all[0].second.cell.rms_mean_m, 0.05, 1e-12);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(EvalReport, StudiesAverageOverRecordingsAndTheReportIsWritten) {
   GridConfig g;
   g.cue_sets = {"ed", "ed,sd"};
@@ -233,6 +265,46 @@ TEST(EvalReport, StudiesAverageOverRecordingsAndTheReportIsWritten) {
   int lines = 0;
   for (std::string line; std::getline(csv, line);) ++lines;
   EXPECT_EQ(lines, 1 + 4);  // header + one run per cell
+  std::filesystem::remove_all(dir);
+}
+
+TEST(EvalReport, NeverLockedCellsAreShownAsSuchAndLeftOutOfTheLockTime) {
+  GridConfig g;
+  g.cue_sets = {"ed", "ed,sd"};
+  g.cue_study_filter = "sir";
+  g.cue_study_particles = 100;
+  g.filters = {"sir"};
+  g.filter_study_cues = "ed,sd";
+  g.filter_study_particles = 100;
+  g.budgets = {100};
+  g.budget_study_filters = {"sir"};
+  g.budget_study_cues = "ed,sd";
+  g.runs = 1;
+  std::vector<CellResult> results;
+  for (const Cell& c : build_grid(g, {"a", "b"}, "cfg")) {
+    // ed never locks anywhere; ed,sd locks after 1 frame on a and 3 frames on b.
+    const std::string statuses = c.cues == "ed" ? "ssss" : (c.recording == "a" ? "sttt" : "ssst");
+    std::vector<RunResult> runs{make_run(statuses, {0.02, 0, 0})};
+    CellRecord record;
+    record.runs = {score_run(runs[0])};
+    record.cell = aggregate(runs, record.runs);
+    results.push_back({c, record});
+  }
+  const auto rows = cue_study(g, results);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].mean.frames_to_lock_mean, -1.0);
+  EXPECT_TRUE(std::isnan(rows[0].mean.rms_xyz_mean_m.x()));
+  EXPECT_EQ(rows[0].mean.runs_never_locked, 2);
+  EXPECT_NEAR(rows[1].mean.frames_to_lock_mean, 2.0, 1e-12);  // (1 + 3) / 2
+
+  const auto dir = std::filesystem::temp_directory_path() / "hmc_eval_report_never_test";
+  std::filesystem::remove_all(dir);
+  const auto md = write_report(dir, g, results, "never locked");
+  std::ifstream in(md);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("| ed | — | — | — | — | — | — | 0% | never | 2/2 |"), std::string::npos)
+      << text;
+  EXPECT_NE(text.find("| ed,sd | 2.0 |"), std::string::npos) << text;
   std::filesystem::remove_all(dir);
 }
 

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -114,6 +115,40 @@ std::string cell_hash(const Cell& cell) {
   return fmt::format("{:016x}", h);
 }
 
+std::optional<Cell> parse_cell_key(const std::string& key) {
+  Cell c;
+  size_t pos = 0;
+  // Reads "<name>=<value>\n" at pos.
+  const auto field = [&](std::string_view name, std::string& value) {
+    if (key.compare(pos, name.size(), name) != 0 || pos + name.size() >= key.size() ||
+        key[pos + name.size()] != '=') {
+      return false;
+    }
+    const size_t begin = pos + name.size() + 1;
+    const size_t end = key.find('\n', begin);
+    if (end == std::string::npos) return false;
+    value = key.substr(begin, end - begin);
+    pos = end + 1;
+    return true;
+  };
+  const auto number = [](const std::string& text, auto& out) {
+    const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), out);
+    return ec == std::errc() && ptr == text.data() + text.size();
+  };
+  std::string particles, runs, seed, config_marker;
+  if (!field("recording", c.recording) || !field("cues", c.cues) || !field("filter", c.filter) ||
+      !field("particles", particles) || !field("runs", runs) || !field("base_seed", seed) ||
+      !field("config", config_marker) || !config_marker.empty()) {
+    return std::nullopt;
+  }
+  if (!number(particles, c.particles) || !number(runs, c.runs) || !number(seed, c.base_seed)) {
+    return std::nullopt;
+  }
+  c.config_text = key.substr(pos);
+  if (cell_key(c) != key) return std::nullopt;
+  return c;
+}
+
 Shard Shard::parse(std::string_view text) {
   const auto bad = [&] {
     return std::invalid_argument(fmt::format(
@@ -184,6 +219,27 @@ std::optional<CellRecord> CellCache::load(const Cell& cell) const {
   } catch (const json::exception&) {
     return std::nullopt;
   }
+}
+
+std::vector<std::pair<Cell, CellRecord>> CellCache::load_all() const {
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir_)) {
+    if (e.path().extension() == ".json") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  std::vector<std::pair<Cell, CellRecord>> out;
+  for (const auto& file : files) {
+    std::ifstream in(file);
+    try {
+      const json j = json::parse(in);
+      const std::optional<Cell> cell = parse_cell_key(j.at("key").get<std::string>());
+      if (!cell || path_of(*cell) != file) continue;
+      if (auto record = load(*cell)) out.emplace_back(*cell, *record);
+    } catch (const json::exception&) {
+      continue;
+    }
+  }
+  return out;
 }
 
 void CellCache::store(const Cell& cell, const CellRecord& record) const {

@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "pipeline/eval/metrics.h"
@@ -32,6 +33,8 @@ struct Cell {
 std::string cell_key(const Cell& cell);
 /// 64-bit FNV-1a of cell_key, as 16 lowercase hex digits.
 std::string cell_hash(const Cell& cell);
+/// The Cell whose cell_key is `key`, or nullopt if `key` is not such a text.
+std::optional<Cell> parse_cell_key(const std::string& key);
 
 /// Which part of the grid this process runs: cells whose index i satisfies i % count == index.
 struct Shard {
@@ -82,6 +85,9 @@ class CellCache {
   /// unreadable, which is logged by the caller as a re-run).
   std::optional<CellRecord> load(const Cell& cell) const;
   void store(const Cell& cell, const CellRecord& record) const;
+  /// Every readable cell in the cache (by file name), whatever its tracker config: for
+  /// reporting results computed with another build or config.
+  std::vector<std::pair<Cell, CellRecord>> load_all() const;
   std::filesystem::path path_of(const Cell& cell) const;
 
  private:

@@ -19,6 +19,7 @@ StudyRow average(const std::string& label, const std::vector<const CellResult*>&
   row.recordings = static_cast<int>(cells.size());
   if (cells.empty()) return row;
   int rms_cells = 0;
+  int locked_cells = 0;
   CellMetrics& m = row.mean;
   m.rms_mean_m = m.rms_std_m = 0.0;
   for (const CellResult* c : cells) {
@@ -33,14 +34,21 @@ StudyRow average(const std::string& label, const std::vector<const CellResult*>&
       m.dispersion_m += x.dispersion_m;
     }
     m.tracked_share_mean += x.tracked_share_mean / cells.size();
-    m.frames_to_lock_mean += x.frames_to_lock_mean / cells.size();
+    // Lock time only over cells where some run locked (-1 marks "none did").
+    if (x.frames_to_lock_mean >= 0.0) {
+      ++locked_cells;
+      m.frames_to_lock_mean += x.frames_to_lock_mean;
+    }
     m.runs_never_locked += x.runs_never_locked;
     m.mean_recovery_frames += x.mean_recovery_frames / cells.size();
     m.fps_mean += x.fps_mean / cells.size();
     m.ms_per_frame_mean += x.ms_per_frame_mean / cells.size();
   }
+  m.frames_to_lock_mean = locked_cells == 0 ? -1.0 : m.frames_to_lock_mean / locked_cells;
   if (rms_cells == 0) {
     m.rms_mean_m = m.rms_std_m = m.dispersion_m = std::nan("");
+    m.rms_xyz_mean_m.setConstant(std::nan(""));
+    m.rms_joint_mean_m.fill(std::nan(""));
   } else {
     m.rms_mean_m /= rms_cells;
     m.rms_std_m /= rms_cells;
@@ -70,15 +78,19 @@ std::string cm(double metres) {
 void table(std::ostream& out, const std::string& first_column, const std::vector<StudyRow>& rows) {
   out << "| " << first_column
       << " | RMS (cm) | ± over runs | X | Y | Z | dispersion (cm) | tracked | lock (frames) "
-         "| recovery (frames) | fps | rec. |\n";
-  out << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+         "| runs never locked | recovery (frames) | fps | rec. |\n";
+  out << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const StudyRow& r : rows) {
     const CellMetrics& m = r.mean;
+    const std::string lock = m.frames_to_lock_mean < 0.0
+                                 ? std::string("never")
+                                 : fmt::format("{:.1f}", m.frames_to_lock_mean);
     out << fmt::format(
-        "| {} | {} | {} | {} | {} | {} | {} | {:.0f}% | {:.1f} | {:.1f} | {:.1f} | {} |\n", r.label,
-        cm(m.rms_mean_m), cm(m.rms_std_m), cm(m.rms_xyz_mean_m.x()), cm(m.rms_xyz_mean_m.y()),
-        cm(m.rms_xyz_mean_m.z()), cm(m.dispersion_m), 100.0 * m.tracked_share_mean,
-        m.frames_to_lock_mean, m.mean_recovery_frames, m.fps_mean, r.recordings);
+        "| {} | {} | {} | {} | {} | {} | {} | {:.0f}% | {} | {}/{} | {:.1f} | {:.1f} | {} |\n",
+        r.label, cm(m.rms_mean_m), cm(m.rms_std_m), cm(m.rms_xyz_mean_m.x()),
+        cm(m.rms_xyz_mean_m.y()), cm(m.rms_xyz_mean_m.z()), cm(m.dispersion_m),
+        100.0 * m.tracked_share_mean, lock, m.runs_never_locked, m.runs, m.mean_recovery_frames,
+        m.fps_mean, r.recordings);
   }
 }
 
@@ -137,8 +149,8 @@ double max_value(const std::vector<StudyRow>& rows) {
 
 void plot_filters(const std::filesystem::path& file, const std::vector<StudyRow>& rows) {
   const int n = static_cast<int>(rows.size());
-  Plot plot("RMS error (bars, +-1 sd over runs) and dispersion (dots) per filter", "cm", 0.0,
-            std::max(n, 1), max_value(rows), false);
+  Plot plot("RMS (bars, +-1 sd over runs), dispersion (dots)", "cm", 0.0, std::max(n, 1),
+            max_value(rows), false);
   for (int i = 0; i < n; ++i) {
     const CellMetrics& m = rows[i].mean;
     const double x = i + 0.5;

@@ -1,0 +1,558 @@
+// hmc-eval: the comparative study of the paper's section V-A (Fig. 3) on recordings with
+// ground truth (issue 7): cue sets, filters at equal likelihood budget, and particle budgets.
+//
+//   hmc-eval (--standard | RECORDING...) --out DIR [--runs R] [--shard i/n] [--full]
+//            [--config FILE] [--set key.path=value]... [--jobs J] [--frames N]
+//            [--cue-set CUES]... [--filters LIST] [--budgets LIST] [--budget-filters LIST]
+//            [--filter-particles N] [--cue-particles N] [--standard-frames N]
+//
+// Every run is the tracker's engine in this process (--every-frame, one TBB thread, seed
+// base + r), fed from the recording's frames decoded once into memory. The runs of a cell go
+// to `--jobs` worker threads; each run is deterministic for its seed, so results do not depend
+// on the scheduling. Finished cells are cached in DIR/cache/ by the hash of their whole
+// configuration (a rerun resumes; cached cells are not rerun), `--shard i/n` runs only the cells
+// with index % n == i, and the report (report.md, runs.csv, fig_*.png) is written into DIR from
+// every cell found in the cache — so the last shard to finish on a shared DIR writes the whole
+// report, and any shard can rewrite it later.
+//
+// Exit codes: 0 done; 1 a run failed (the other cells still ran and are cached); 2 bad command
+// line or config; 3 unreadable input (a recording without truth.csv, hmc-synth failing).
+#include <fmt/core.h>
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/clock.h"
+#include "core/config.h"
+#include "core/logging.h"
+#include "cues/combined/cues_config.h"
+#include "drivers/recording/replay_source.h"
+#include "pf/filters/filter_config.h"
+#include "pipeline/eval/grid.h"
+#include "pipeline/eval/metrics.h"
+#include "pipeline/eval/report.h"
+#include "pipeline/tracker/tracker.h"
+#include "pipeline/tracker/tracker_config.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace eval = hmc::eval;
+
+constexpr int kExitRuntime = 1;
+constexpr int kExitUsage = 2;
+constexpr int kExitInput = 3;
+
+/// The standard set's sequence names, as hmc-synth --standard writes them.
+constexpr const char* kStandardNames[] = {"arm_waving", "object_manipulation", "fitness",
+                                          "gesturing"};
+
+/// A recording decoded once, replayed from memory by every run of its cells.
+struct LoadedRecording {
+  std::string name;
+  hmc::model::StereoCalibration calibration;
+  std::vector<hmc::StereoFrame> frames;
+  std::vector<hmc::drivers::TruthRow> truth;
+};
+
+/// Serves a LoadedRecording's frames (deep copies, so runs never share pixel buffers).
+class MemorySource : public hmc::drivers::StereoSource {
+ public:
+  explicit MemorySource(const LoadedRecording& rec) : rec_(rec) {}
+  bool next(hmc::StereoFrame& out) override {
+    if (stopped_.load() || index_ >= rec_.frames.size()) return false;
+    const hmc::StereoFrame& f = rec_.frames[index_++];
+    out.seq = f.seq;
+    out.t_left_ns = f.t_left_ns;
+    out.t_right_ns = f.t_right_ns;
+    out.pan_rad = f.pan_rad;
+    out.tilt_rad = f.tilt_rad;
+    f.left.copyTo(out.left);
+    f.right.copyTo(out.right);
+    out.stages.clear();
+    out.t_capture_ns = hmc::monotonic_now_ns();
+    ++stats_.frames_out;
+    return true;
+  }
+  void stop() override { stopped_.store(true); }
+  hmc::drivers::SourceStats stats() const override { return stats_; }
+  const hmc::model::StereoCalibration& calibration() const override { return rec_.calibration; }
+
+ private:
+  const LoadedRecording& rec_;
+  std::size_t index_ = 0;
+  std::atomic<bool> stopped_{false};
+  hmc::drivers::SourceStats stats_;
+};
+
+LoadedRecording load_recording(const std::string& dir, const hmc::drivers::ReplayConfig& config) {
+  hmc::drivers::ReplayConfig c = config;
+  c.realtime = false;
+  c.loop = false;
+  hmc::drivers::ReplaySource src(dir, c);
+  LoadedRecording rec;
+  rec.name = dir;
+  rec.calibration = src.calibration();
+  rec.truth = src.truth();
+  while (true) {
+    hmc::StereoFrame next;
+    if (!src.next(next)) break;
+    rec.frames.push_back(std::move(next));
+  }
+  return rec;
+}
+
+eval::TrackStatus parse_status(const std::string& s) {
+  if (s == "tracking") return eval::TrackStatus::kTracking;
+  if (s == "lost") return eval::TrackStatus::kLost;
+  return eval::TrackStatus::kSearching;
+}
+
+double number_or_nan(const nlohmann::json& j) {
+  return j.is_number() ? j.get<double>() : std::nan("");
+}
+
+/// Reads the per-frame estimates of one run back from its poses.jsonl and pairs them with
+/// the truth rows by seq.
+eval::RunResult read_run(const fs::path& poses, const std::vector<hmc::drivers::TruthRow>& truth) {
+  std::map<uint64_t, const hmc::drivers::TruthRow*> by_seq;
+  for (const auto& row : truth) by_seq[row.seq] = &row;
+  std::ifstream in(poses);
+  if (!in) throw std::runtime_error("cannot read " + poses.string());
+  eval::RunResult run;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    const nlohmann::json j = nlohmann::json::parse(line);
+    eval::FrameResult f;
+    f.seq = j.at("seq").get<int64_t>();
+    f.status = parse_status(j.at("status").get<std::string>());
+    const nlohmann::json& joints = j.at("joints");
+    for (int k = 0; k < eval::kJointCount; ++k) {
+      const nlohmann::json& p = joints.at(std::string(eval::kJointNames[k]));
+      f.estimate[k] = {number_or_nan(p.at(0)), number_or_nan(p.at(1)), number_or_nan(p.at(2))};
+    }
+    const auto t = by_seq.find(static_cast<uint64_t>(f.seq));
+    if (t != by_seq.end()) {
+      f.has_truth = true;
+      for (int k = 0; k < eval::kJointCount; ++k) f.truth[k] = t->second->joints_W[k];
+    }
+    run.frames.push_back(f);
+  }
+  return run;
+}
+
+/// The config of run `r` of `cell`: the base config with the cell's cues, filter, budget, seed.
+hmc::pipeline::TrackerConfig run_config(const hmc::pipeline::TrackerConfig& base,
+                                        const eval::Cell& cell, int r) {
+  hmc::pipeline::TrackerConfig c = base;
+  c.filter.filter = hmc::config::parse_enum(cell.filter, hmc::pf::kFilterNames, "filter");
+  // All filters compare at the same number of likelihood evaluations per frame.
+  c.filter.budget = cell.particles;
+  c.filter.seed = cell.base_seed + static_cast<uint64_t>(r);
+  c.cues.cues.clear();
+  const hmc::cues::CueSet set = hmc::cues::parse_cue_set(cell.cues);
+  for (int i = 0; i < hmc::cues::kCueCount; ++i) {
+    if (set.on[i]) c.cues.cues.emplace_back(hmc::cues::kCueNames[i]);
+  }
+  c.filter.validate();
+  return c;
+}
+
+struct EvalContext {
+  hmc::pipeline::TrackerConfig base;
+  fs::path config_dir;
+  fs::path work_dir;
+  int jobs = 1;
+};
+
+/// Runs every run of `cell` (jobs at a time) and scores it. Throws on the first failed run.
+eval::CellRecord run_cell(const EvalContext& ctx, const eval::Cell& cell,
+                          const LoadedRecording& rec) {
+  std::vector<eval::RunResult> results(static_cast<size_t>(cell.runs));
+  std::vector<std::string> errors(static_cast<size_t>(cell.runs));
+  std::atomic<int> next_run{0};
+  const auto worker = [&] {
+    for (int r = next_run++; r < cell.runs; r = next_run++) {
+      try {
+        const fs::path out = ctx.work_dir / fmt::format("{}-run{}", eval::cell_hash(cell), r);
+        fs::remove_all(out);
+        fs::create_directories(out);
+        const hmc::pipeline::TrackerConfig config = run_config(ctx.base, cell, r);
+        hmc::pipeline::TrackerOptions options;
+        options.out_dir = out;
+        options.config_dir = ctx.config_dir;
+        options.input_name = cell.recording;
+        options.mode_name = "every-frame";
+        hmc::pipeline::RunSummary summary;
+        {
+          hmc::pipeline::Tracker tracker(config, std::make_unique<MemorySource>(rec), options,
+                                         &rec.truth);
+          summary = tracker.run();
+          if (!tracker.source_error().empty()) throw std::runtime_error(tracker.source_error());
+        }
+        eval::RunResult run = read_run(out / "poses.jsonl", rec.truth);
+        run.wall_seconds = summary.wall_s;
+        run.likelihood_evaluations =
+            static_cast<int64_t>(cell.particles) * static_cast<int64_t>(run.frames.size());
+        results[static_cast<size_t>(r)] = std::move(run);
+        fs::remove_all(out);
+      } catch (const std::exception& e) {
+        errors[static_cast<size_t>(r)] = e.what();
+      }
+    }
+  };
+  const int workers = std::max(1, std::min(ctx.jobs, cell.runs));
+  std::vector<std::thread> threads;
+  for (int w = 1; w < workers; ++w) threads.emplace_back(worker);
+  worker();
+  for (std::thread& t : threads) t.join();
+  for (int r = 0; r < cell.runs; ++r) {
+    if (!errors[static_cast<size_t>(r)].empty()) {
+      throw std::runtime_error(fmt::format("run {} (seed {}): {}", r, cell.base_seed + r,
+                                           errors[static_cast<size_t>(r)]));
+    }
+  }
+  eval::CellRecord record;
+  for (const eval::RunResult& run : results) record.runs.push_back(eval::score_run(run));
+  record.cell = eval::aggregate(results, record.runs);
+  return record;
+}
+
+std::vector<std::string> split(const std::string& text, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, sep)) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+/// The directory the running executable is in (hmc-synth is built beside hmc-eval).
+fs::path self_dir() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::path(".") : exe.parent_path();
+}
+
+std::string fmt_duration(double s) {
+  return s < 120 ? fmt::format("{:.1f} s", s) : fmt::format("{:.1f} min", s / 60.0);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "hmc-eval: the paper's comparative study (cues, filters, budgets) on recordings "
+      "with ground truth"};
+  bool standard = false;
+  std::vector<std::string> recordings;
+  std::string out;
+  int runs = 0;
+  std::string shard_text = "0/1";
+  bool full = false;
+  std::string config_file = std::string(HMC_SOURCE_CONFIG_DIR) + "/default.yaml";
+  std::vector<std::string> sets;
+  int jobs = 0;
+  int frames = -1;
+  std::vector<std::string> cue_sets;
+  std::string filters, budgets, budget_filters;
+  int filter_particles = 0, cue_particles = 0;
+  int standard_frames = -1;
+  int64_t seed = -1;
+  bool report_only = false;
+
+  auto* input = app.add_option_group("input", "what to evaluate on");
+  input->add_flag("--standard", standard,
+                  "the standard synthetic set (DIR/recordings/, generated with hmc-synth if "
+                  "missing)");
+  input->add_option("recordings", recordings, "recording directories with truth.csv");
+  input->require_option(1);
+  app.add_option("--out", out, "output directory: report, cache/, recordings/")->required();
+  app.add_option("--runs", runs, "seeded runs per cell (default 5, --full 30)")
+      ->check(CLI::Range(1, 10000));
+  app.add_option("--shard", shard_text, "run the cells with index % n == i (i/n)");
+  app.add_flag("--full", full,
+               "the full grid of issue 7: 30 runs, budgets 100..4000, whole standard clips");
+  app.add_option("--config", config_file,
+                 "base tracker config YAML (default: config/default.yaml)");
+  app.add_option("--set", sets, "tracker config override key.path=value (repeatable)");
+  app.add_option("--jobs", jobs, "runs in parallel (default: cores)")->check(CLI::Range(1, 256));
+  app.add_option("--frames", frames, "score only the first N frames of each recording (0: all)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--cue-set", cue_sets, "a cue set of the cue study, e.g. ed,sd (repeatable)");
+  app.add_option("--filters", filters, "filters of the filter study, comma separated");
+  app.add_option("--budgets", budgets, "particle budgets of the budget study, comma separated");
+  app.add_option("--budget-filters", budget_filters,
+                 "filters of the budget study, comma separated");
+  app.add_option("--filter-particles", filter_particles,
+                 "likelihood budget of the filter study (default 500)")
+      ->check(CLI::Range(2, 1000000));
+  app.add_option("--cue-particles", cue_particles,
+                 "likelihood budget of the cue study (default 1000)")
+      ->check(CLI::Range(2, 1000000));
+  app.add_option("--standard-frames", standard_frames,
+                 "frames per generated standard sequence (default 60, --full 600)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--seed", seed, "base seed; run r uses seed + r (default 1)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--report-only", report_only, "run nothing; write the report from the cache");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);  // prints help or the error
+    return code == 0 ? 0 : kExitUsage;
+  }
+
+  // The grid: the reduced default, or the issue's full grid.
+  eval::GridConfig grid;
+  if (!full) {
+    grid.runs = 5;
+    grid.budgets = {100, 250, 500, 1000, 2000};
+  }
+  if (runs > 0) grid.runs = runs;
+  if (seed >= 0) grid.base_seed = static_cast<uint64_t>(seed);
+  if (!cue_sets.empty()) grid.cue_sets = cue_sets;
+  if (!filters.empty()) grid.filters = split(filters, ',');
+  if (!budget_filters.empty()) grid.budget_study_filters = split(budget_filters, ',');
+  if (filter_particles > 0) grid.filter_study_particles = filter_particles;
+  if (cue_particles > 0) grid.cue_study_particles = cue_particles;
+  eval::Shard shard;
+  try {
+    if (!budgets.empty()) {
+      grid.budgets.clear();
+      for (const std::string& b : split(budgets, ',')) {
+        size_t used = 0;
+        const int n = std::stoi(b, &used);
+        if (used != b.size() || n < 2)
+          throw std::invalid_argument("--budgets: bad count '" + b + "'");
+        grid.budgets.push_back(n);
+      }
+    }
+    for (const auto& list : {grid.filters, grid.budget_study_filters}) {
+      for (const std::string& f : list) {
+        hmc::config::parse_enum(f, hmc::pf::kFilterNames, "--filters/--budget-filters");
+      }
+    }
+    for (const std::string& c : grid.cue_sets) hmc::cues::parse_cue_set(c);
+    shard = eval::Shard::parse(shard_text);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hmc-eval: %s\n", e.what());
+    return kExitUsage;
+  }
+
+  const fs::path out_dir(out);
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec || !fs::is_directory(out_dir)) {
+    std::fprintf(stderr, "hmc-eval: cannot create the output directory %s: %s\n", out_dir.c_str(),
+                 ec.message().c_str());
+    return kExitInput;
+  }
+
+  // The base tracker config: every run processes every frame on one TBB thread (the
+  // parallelism is across runs), logging warnings only (a status line per second from every
+  // run would drown the progress lines).
+  EvalContext ctx;
+  try {
+    ctx.base = hmc::pipeline::load_tracker_config(config_file, sets);
+    ctx.base.run.mode = hmc::pipeline::RunMode::kEveryFrame;
+    ctx.base.run.threads = 1;
+    ctx.base.replay.realtime = false;
+    if (frames >= 0) ctx.base.run.max_frames = frames;
+    ctx.base.log.file.clear();
+    if (ctx.base.log.level < hmc::LogLevel::kWarn) ctx.base.log.level = hmc::LogLevel::kWarn;
+    ctx.base.filter.validate();
+  } catch (const hmc::config::ConfigError& e) {
+    std::fprintf(stderr, "hmc-eval: bad config: %s\n", e.what());
+    return kExitUsage;
+  }
+  ctx.config_dir = fs::path(config_file).parent_path();
+  if (ctx.config_dir.empty()) ctx.config_dir = ".";
+  ctx.work_dir = out_dir / "work";
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  ctx.jobs = jobs > 0 ? jobs : static_cast<int>(cores);
+  hmc::LogConfig log = ctx.base.log;
+  log.file = (out_dir / "hmc-eval.log").string();
+  hmc::LoggingSession logging(log, "hmc-eval");
+
+  // The recordings.
+  if (standard) {
+    const fs::path dir = out_dir / "recordings";
+    bool complete = true;
+    for (const char* name : kStandardNames) {
+      if (!fs::exists(dir / name / "truth.csv")) complete = false;
+    }
+    if (!complete) {
+      const int n = standard_frames >= 0 ? standard_frames : (full ? 600 : 60);
+      const fs::path synth = self_dir() / "hmc-synth";
+      const std::string cmd = fmt::format("'{}' --standard --standard-frames {} --out '{}'",
+                                          synth.string(), n, dir.string());
+      fmt::print("hmc-eval: generating the standard set: {}\n", cmd);
+      std::fflush(stdout);
+      if (std::system(cmd.c_str()) != 0) {
+        std::fprintf(stderr,
+                     "hmc-eval: hmc-synth failed generating the standard set into %s (command: "
+                     "%s); build hmc-synth beside hmc-eval or generate it yourself\n",
+                     dir.c_str(), cmd.c_str());
+        return kExitInput;
+      }
+    } else {
+      fmt::print("hmc-eval: using the standard set in {}\n", dir.string());
+    }
+    for (const char* name : kStandardNames) recordings.push_back((dir / name).string());
+  }
+  for (const std::string& r : recordings) {
+    if (!fs::is_directory(r)) {
+      std::fprintf(stderr, "hmc-eval: recording %s does not exist or is not a directory\n",
+                   r.c_str());
+      return kExitInput;
+    }
+    if (!fs::exists(fs::path(r) / "truth.csv")) {
+      std::fprintf(stderr,
+                   "hmc-eval: recording %s has no truth.csv, so it cannot be scored; evaluate "
+                   "recordings with ground truth (e.g. made by hmc-synth)\n",
+                   r.c_str());
+      return kExitInput;
+    }
+  }
+
+  const std::string config_text = hmc::config::dump(ctx.base);
+  const std::vector<eval::Cell> cells = eval::build_grid(grid, recordings, config_text);
+  eval::CellCache cache(out_dir / "cache");
+  size_t owned = 0, cached = 0;
+  for (size_t i = 0; i < cells.size(); ++i) {
+    if (!shard.owns(i)) continue;
+    ++owned;
+    if (cache.load(cells[i])) ++cached;
+  }
+  fmt::print(
+      "hmc-eval: {} cells on {} recording(s), {} runs each; shard {}/{} owns {} ({} cached, {} to "
+      "run), {} jobs{}\n",
+      cells.size(), recordings.size(), grid.runs, shard.index, shard.count, owned, cached,
+      owned - cached, ctx.jobs,
+      report_only ? "; --report-only: nothing runs, the report takes what the cache holds" : "");
+  std::fflush(stdout);
+
+  int rc = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::unique_ptr<LoadedRecording> loaded;
+  size_t done = 0;
+  for (size_t i = 0; i < cells.size() && !report_only; ++i) {
+    if (!shard.owns(i)) continue;
+    const eval::Cell& cell = cells[i];
+    if (cache.load(cell)) {
+      fmt::print("hmc-eval: cell {} cached: {} {} {}@{} ({})\n", i,
+                 fs::path(cell.recording).filename().string(), cell.cues, cell.filter,
+                 cell.particles, cache.path_of(cell).filename().string());
+      continue;
+    }
+    try {
+      if (!loaded || loaded->name != cell.recording) {
+        loaded.reset();
+        loaded = std::make_unique<LoadedRecording>(load_recording(cell.recording, ctx.base.replay));
+      }
+      const auto c0 = std::chrono::steady_clock::now();
+      const eval::CellRecord record = run_cell(ctx, cell, *loaded);
+      cache.store(cell, record);
+      ++done;
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
+      const double total =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      fmt::print(
+          "hmc-eval: cell {} ran: {} {} {}@{}: RMS {:.1f} cm, dispersion {:.1f} cm, tracked "
+          "{:.0f}% ({}, {}/{} run, {} so far)\n",
+          i, fs::path(cell.recording).filename().string(), cell.cues, cell.filter, cell.particles,
+          record.cell.rms_mean_m * 100, record.cell.dispersion_m * 100,
+          record.cell.tracked_share_mean * 100, fmt_duration(s), done, owned - cached,
+          fmt_duration(total));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "hmc-eval: cell %zu (%s, cues %s, %s@%d) failed: %s\n", i,
+                   cell.recording.c_str(), cell.cues.c_str(), cell.filter.c_str(), cell.particles,
+                   e.what());
+      rc = kExitRuntime;
+    }
+    std::fflush(stdout);
+  }
+  loaded.reset();
+  std::error_code ignored;
+  fs::remove(ctx.work_dir, ignored);
+
+  // The report, from every cell in the cache (this shard's and any other's).
+  std::vector<eval::CellResult> results;
+  std::string report_config_note;
+  if (!report_only) {
+    for (const eval::Cell& cell : cells) {
+      if (auto record = cache.load(cell)) results.push_back({cell, *record});
+    }
+  } else {
+    // Report what the cache holds for this grid even if it was computed with another tracker
+    // config (or a build whose config has other keys): cells match on everything but the
+    // config, and all of them must share one config, or the report would mix them.
+    const auto all = cache.load_all();
+    std::set<std::string> configs;
+    for (eval::Cell cell : cells) {
+      for (const auto& [cached, record] : all) {
+        cell.config_text = cached.config_text;
+        if (eval::cell_key(cell) == eval::cell_key(cached)) {
+          results.push_back({cached, record});
+          configs.insert(cached.config_text);
+        }
+      }
+    }
+    if (configs.size() > 1) {
+      std::fprintf(stderr,
+                   "hmc-eval: --report-only: the cache in %s holds this grid's cells under %zu "
+                   "different tracker configs; report them one at a time (a fresh --out)\n",
+                   (out_dir / "cache").c_str(), configs.size());
+      return kExitUsage;
+    }
+    if (!configs.empty() && *configs.begin() != config_text) {
+      report_config_note =
+          " The cells were computed with a tracker config other than the current one (the "
+          "config text in every cache file under cache/ is the one used).";
+    }
+  }
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::string note = fmt::format(
+      "{} grid: {} of {} cells present, {} recording(s), {} seeded runs per cell (seeds {}..{}), "
+      "every frame{}, config `{}`{}. Runs used the tracker engine in-process, one TBB thread "
+      "each, {} in parallel on a {}-core machine. Filters and budgets are likelihood "
+      "evaluations per frame (`filter.budget`).",
+      full ? "Full" : "Reduced", results.size(), cells.size(), recordings.size(), grid.runs,
+      grid.base_seed, grid.base_seed + grid.runs - 1,
+      frames > 0 ? fmt::format(" (first {} frames)", frames) : std::string(),
+      fs::path(config_file).filename().string(),
+      sets.empty() ? std::string() : fmt::format(" with {} --set override(s)", sets.size()),
+      ctx.jobs, cores);
+  note += report_config_note;
+  try {
+    const fs::path report = eval::write_report(out_dir, grid, results, note);
+    fmt::print("hmc-eval: {} of {} cells in the report {} ({} ran in {})\n", results.size(),
+               cells.size(), report.string(), done, fmt_duration(total));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hmc-eval: cannot write the report: %s\n", e.what());
+    return kExitRuntime;
+  }
+  return rc;
+}
