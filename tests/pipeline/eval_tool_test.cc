@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "../common/synthetic_recording.h"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -23,21 +25,8 @@ const fs::path kRoot = fs::path(::testing::TempDir()) / "hmc_eval_tool_test";
 const std::string kEval = std::string(HMC_BINARY_DIR) + "/tools/hmc-eval";
 
 const fs::path& recording() {
-  static const fs::path dir = [] {
-    const fs::path d = kRoot / "wave20";
-    if (fs::exists(d / "truth.csv")) return d;
-    const fs::path tmp = d.string() + ".tmp" + std::to_string(::getpid());
-    fs::remove_all(tmp);
-    fs::create_directories(kRoot);
-    const std::string cmd = std::string(HMC_BINARY_DIR) +
-                            "/tools/hmc-synth --procedural wave --frames 20 --seed 3 --out " +
-                            tmp.string() + " > /dev/null 2>&1";
-    if (std::system(cmd.c_str()) != 0) return fs::path();
-    std::error_code ec;
-    fs::rename(tmp, d, ec);
-    if (ec) fs::remove_all(tmp);
-    return d;
-  }();
+  static const fs::path dir =
+      hmc::test_support::synthesize(kRoot / "wave20", "--procedural wave --frames 20 --seed 3");
   return dir;
 }
 
@@ -129,7 +118,7 @@ std::map<fs::path, fs::file_time_type> cache_files(const fs::path& dir) {
 }
 
 TEST(EvalTool, WritesTheReportAndReusesTheCache) {
-  if (recording().empty()) GTEST_SKIP() << "hmc-synth could not generate a sequence";
+  ASSERT_FALSE(recording().empty()) << "hmc-synth could not generate a sequence";
   const fs::path out = kRoot / "one";
   fs::remove_all(out);
   std::vector<std::string> args = tiny_grid(out);
@@ -170,7 +159,7 @@ TEST(EvalTool, WritesTheReportAndReusesTheCache) {
 }
 
 TEST(EvalTool, TwoShardsCoverTheGridOnceWithTheSameNumbers) {
-  if (recording().empty()) GTEST_SKIP() << "hmc-synth could not generate a sequence";
+  ASSERT_FALSE(recording().empty()) << "hmc-synth could not generate a sequence";
   const fs::path out = kRoot / "shards";
   fs::remove_all(out);
   std::vector<std::string> args = tiny_grid(out);
@@ -201,7 +190,7 @@ TEST(EvalTool, TwoShardsCoverTheGridOnceWithTheSameNumbers) {
 }
 
 TEST(EvalTool, RecordingWithoutTruthIsNamed) {
-  if (recording().empty()) GTEST_SKIP() << "hmc-synth could not generate a sequence";
+  ASSERT_FALSE(recording().empty()) << "hmc-synth could not generate a sequence";
   const fs::path bare = kRoot / "no_truth";
   fs::remove_all(bare);
   fs::copy(recording(), bare, fs::copy_options::recursive);

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "../common/synthetic_recording.h"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -21,23 +23,8 @@ const std::string kTrack = std::string(HMC_BINARY_DIR) + "/tools/hmc-track";
 const std::string kConfig = std::string(HMC_SOURCE_DIR) + "/config/default.yaml";
 
 const fs::path& recording() {
-  static const fs::path dir = [] {
-    const fs::path d = kRoot / "rec45";
-    if (fs::exists(d / "frames.csv")) return d;
-    // Generated under a private name and renamed, so parallel test processes never see a
-    // half-written recording.
-    const fs::path tmp = d.string() + ".tmp" + std::to_string(::getpid());
-    fs::remove_all(tmp);
-    fs::create_directories(kRoot);
-    const std::string cmd = std::string(HMC_BINARY_DIR) +
-                            "/tools/hmc-synth --procedural wave --frames 45 --seed 2 --out " +
-                            tmp.string() + " > /dev/null 2>&1";
-    if (std::system(cmd.c_str()) != 0) return fs::path();
-    std::error_code ec;
-    fs::rename(tmp, d, ec);
-    if (ec) fs::remove_all(tmp);
-    return d;
-  }();
+  static const fs::path dir =
+      hmc::test_support::synthesize(kRoot / "rec45", "--procedural wave --frames 45 --seed 2");
   return dir;
 }
 
@@ -80,7 +67,7 @@ TEST(TrackTool, MissingRecordingExitsWithAClearMessage) {
 }
 
 TEST(TrackTool, DamagedFramesCsvExitsNamingTheFileAndLine) {
-  if (recording().empty()) GTEST_SKIP() << "hmc-synth could not generate a sequence";
+  ASSERT_FALSE(recording().empty()) << "hmc-synth could not generate a sequence";
   const fs::path damaged = kRoot / "damaged";
   fs::remove_all(damaged);
   fs::copy(recording(), damaged, fs::copy_options::recursive);
@@ -92,7 +79,7 @@ TEST(TrackTool, DamagedFramesCsvExitsNamingTheFileAndLine) {
 }
 
 TEST(TrackTool, TruncatedImageIsNamedOrSkippedAndCounted) {
-  if (recording().empty()) GTEST_SKIP() << "hmc-synth could not generate a sequence";
+  ASSERT_FALSE(recording().empty()) << "hmc-synth could not generate a sequence";
   const fs::path damaged = kRoot / "truncated";
   fs::remove_all(damaged);
   fs::copy(recording(), damaged, fs::copy_options::recursive);
@@ -114,7 +101,7 @@ TEST(TrackTool, TruncatedImageIsNamedOrSkippedAndCounted) {
 }
 
 TEST(TrackTool, SigtermEndsCleanlyAndWritesTheSummary) {
-  if (recording().empty()) GTEST_SKIP() << "hmc-synth could not generate a sequence";
+  ASSERT_FALSE(recording().empty()) << "hmc-synth could not generate a sequence";
   const fs::path out = kRoot / "sigterm";
   fs::remove_all(out);
   int err_pipe[2];

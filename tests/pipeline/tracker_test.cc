@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "../common/synthetic_recording.h"
 #include "core/config.h"
 #include "drivers/recording/replay_source.h"
 #include "pipeline/tracker/tracker_config.h"
@@ -33,24 +34,9 @@ fs::path temp_root() {
 
 /// A short procedural sequence (the synth engineer's renderer), generated once per run.
 const fs::path& recording() {
-  static const fs::path dir = [] {
-    const fs::path d = temp_root() / ("wave" + std::to_string(kFrames));
-    if (fs::exists(d / "frames.csv")) return d;
-    // Generated under a private name and renamed, so test processes run in parallel by ctest
-    // never see a half-written recording.
-    const fs::path tmp = d.string() + ".tmp" + std::to_string(::getpid());
-    fs::remove_all(tmp);
-    fs::create_directories(temp_root());
-    const std::string cmd = std::string(HMC_BINARY_DIR) + "/tools/hmc-synth --procedural wave" +
-                            " --scene plain --subject 1 --seed 5 --frames " +
-                            std::to_string(kFrames) + " --out " + tmp.string() + " > " +
-                            (temp_root() / "synth.log").string() + " 2>&1";
-    if (std::system(cmd.c_str()) != 0) return fs::path();
-    std::error_code ec;
-    fs::rename(tmp, d, ec);
-    if (ec) fs::remove_all(tmp);  // another process won the race; its recording is complete
-    return d;
-  }();
+  static const fs::path dir = test_support::synthesize(
+      temp_root() / ("wave" + std::to_string(kFrames)),
+      "--procedural wave --scene plain --subject 1 --seed 5 --frames " + std::to_string(kFrames));
   return dir;
 }
 
@@ -92,10 +78,9 @@ RunResult run_tracker(const TrackerConfig& config, const fs::path& out,
 class TrackerTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (recording().empty()) {
-      GTEST_SKIP() << "hmc-synth could not generate a sequence; see "
-                   << (temp_root() / "synth.log");
-    }
+    ASSERT_FALSE(recording().empty())
+        << "hmc-synth could not generate a sequence; see "
+        << (temp_root() / ("wave" + std::to_string(kFrames) + ".log"));
   }
 };
 
