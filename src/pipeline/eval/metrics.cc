@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "pipeline/runtime/joint_rms.h"
+
 namespace hmc::eval {
 
 RunMetrics score_run(const RunResult& run) {
@@ -34,32 +36,26 @@ RunMetrics score_run(const RunResult& run) {
   if (lost_at >= 0) m.unrecovered = 1;
   m.mean_recovery_frames = m.recoveries > 0 ? recovery_sum / m.recoveries : 0.0;
 
-  std::array<double, kJointCount> sq{};
-  std::array<Eigen::Vector3d, kJointCount> sq_xyz;
-  sq_xyz.fill(Eigen::Vector3d::Zero());
+  // The same per-joint scoring as the tracker's summary, over the frames from the first lock.
+  pipeline::JointRmsAccumulator rms;
   bool any_truth = false;
   for (int i = 0; i < n; ++i) {
     const FrameResult& f = run.frames[i];
     any_truth |= f.has_truth;
     if (!f.has_truth || m.frames_to_lock < 0 || i < m.frames_to_lock) continue;
-    ++m.scored_frames;
-    for (int j = 0; j < kJointCount; ++j) {
-      const Eigen::Vector3d e = f.estimate[j] - f.truth[j];
-      sq[j] += e.squaredNorm();
-      sq_xyz[j] += e.cwiseAbs2();
-    }
+    rms.add(f.estimate, f.truth);
   }
   if (!any_truth) {
     throw std::invalid_argument(
         "score_run: no frame of the run has ground truth; evaluate on recordings with "
         "truth.csv (e.g. made by hmc-synth)");
   }
+  m.scored_frames = static_cast<int>(rms.frames());
   if (m.scored_frames > 0) {
-    for (int j = 0; j < kJointCount; ++j) {
-      m.rms_joint_m[j] = std::sqrt(sq[j] / m.scored_frames);
-      m.rms_m += m.rms_joint_m[j] / kJointCount;
-      m.rms_xyz_m += (sq_xyz[j] / m.scored_frames).cwiseSqrt() / kJointCount;
-    }
+    const pipeline::RmsReport report = rms.report();
+    for (int j = 0; j < kJointCount; ++j) m.rms_joint_m[j] = report.joints[j].rms_m;
+    m.rms_m = report.mean_rms_m;
+    m.rms_xyz_m = Eigen::Vector3d(report.mean_axis_rms_m.data());
   } else {
     // Never locked: the estimate was never trusted, so the error is undefined, not zero.
     m.rms_m = std::nan("");

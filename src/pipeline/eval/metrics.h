@@ -10,12 +10,13 @@
 #include <string_view>
 #include <vector>
 
+#include "model/body_model.h"
+
 namespace hmc::eval {
 
 /// The scored joints, in the order and with the names of DESIGN.md ("Outputs").
-inline constexpr int kJointCount = 8;
-inline constexpr std::array<std::string_view, kJointCount> kJointNames{
-    "head", "shoulder_l", "elbow_l", "wrist_l", "shoulder_r", "elbow_r", "wrist_r", "torso"};
+inline constexpr int kJointCount = model::kJointCount;
+inline constexpr const auto& kJointNames = model::kJointNames;
 
 enum class TrackStatus { kSearching, kTracking, kLost };
 
