@@ -37,5 +37,10 @@ cues:
     # head. Turn it on for close-range use where faces are large and speed matters less.
     use_face_detector: false
 
+projector:
+  # No cue reads the right camera's contour (3D blobs score in W), so skip it: about 40% of the
+  # per-particle cost; the right view of ModelView is then left empty.
+  project_right: false
+
 log:
   level: info
