@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "../common/netns.h"
 #include "core/clock.h"
 #include "drivers/aravis/aravis_stereo.h"
 #include "drivers/recording/recorder.h"
@@ -402,27 +403,7 @@ TEST(AravisStereoLive, BadInputGivesErrorsNamingTheCamera) {
 // Runs the tests inside a private network namespace (see the file comment). Listing the
 // tests (ctest's discovery) needs no namespace.
 int main(int argc, char** argv) {
-  bool listing = false;
-  for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--gtest_list_tests") == 0) listing = true;
-  }
-  if (!listing && std::getenv("HMC_IN_NETNS") == nullptr) {
-    char self[PATH_MAX] = {};
-    const ssize_t n = readlink("/proc/self/exe", self, sizeof(self) - 1);
-    if (n <= 0) {
-      std::perror("readlink /proc/self/exe");
-      return 1;
-    }
-    std::string script = std::string(HMC_SOURCE_DIR) + "/tools/run-in-netns.sh";
-    std::vector<char*> args;
-    args.push_back(script.data());
-    args.push_back(self);
-    for (int i = 1; i < argc; ++i) args.push_back(argv[i]);
-    args.push_back(nullptr);
-    execv(script.c_str(), args.data());
-    std::perror(("cannot run " + script).c_str());
-    return 1;
-  }
+  if (hmc::test_support::reexec_in_netns(argc, argv)) return 1;
   if (std::getenv("HMC_TEST_DEBUG") != nullptr) spdlog::set_level(spdlog::level::debug);
   testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();
