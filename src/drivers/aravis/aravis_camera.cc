@@ -352,6 +352,11 @@ void AravisCamera::start_stream() {
   ErrorSlot error;
   payload_ = arv_camera_get_payload(camera_, error.out());
   if (error || payload_ == 0) fail("cannot read the payload size", error.message());
+  if (arv_camera_is_gv_device(camera_)) {
+    arv_camera_gv_set_stream_options(camera_, s.packet_socket
+                                                  ? ARV_GV_STREAM_OPTION_NONE
+                                                  : ARV_GV_STREAM_OPTION_PACKET_SOCKET_DISABLED);
+  }
   stream_ = arv_camera_create_stream(camera_, nullptr, nullptr, error.out());
   if (stream_ == nullptr || error) {
     fail("cannot create the stream", error.message() +

@@ -74,6 +74,11 @@ struct CameraSourceConfig {
   ResendPolicy resend = ResendPolicy::kAlways;
   /// GigE receive socket buffer, bytes; 0 sizes it automatically from the payload.
   int socket_buffer_bytes = 0;
+  /// GigE: receive through a raw packet socket instead of a UDP socket. Cheaper at high data
+  /// rates, but Aravis 0.8 opens it unfiltered, so a stream opened while another camera on
+  /// the same interface streams can take that camera's frame numbers and then discard its own
+  /// frames as late for a long time; keep it off unless each camera has its own interface.
+  bool packet_socket = false;
   /// Stream buffers preallocated and queued to the camera, count.
   int buffers = 8;
 
@@ -96,6 +101,7 @@ struct CameraSourceConfig {
     a("packet_delay_ns", packet_delay_ns, config::Range{0, 1e9});
     a("resend", resend, kResendPolicyNames);
     a("socket_buffer_bytes", socket_buffer_bytes, config::Range{0, 1 << 30});
+    a("packet_socket", packet_socket);
     a("buffers", buffers, config::Range{2, 256});
   }
   void validate() const;

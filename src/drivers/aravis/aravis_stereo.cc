@@ -70,6 +70,7 @@ struct AravisStereo::Channel {
   SlotQueue queued;
   bool connected = false;
   int64_t last_frame_ns = 0;
+  int incomplete_since_frame = 0;  ///< why a camera went quiet: broken frames or silence
   uint64_t frames = 0;
   uint64_t lost = 0;
   uint64_t reopens = 0;
@@ -206,6 +207,7 @@ bool AravisStereo::reopen(Channel& ch) {
     ch.connected = true;
     ch.reopens += 1;
     ch.last_frame_ns = monotonic_now_ns();
+    ch.incomplete_since_frame = 0;
     offset_known_ = false;  // the reopened camera counts its frames from a new origin
   }
   spdlog::info("{}: reconnected", ch.label);
@@ -270,13 +272,15 @@ void AravisStereo::capture_loop(Channel& ch) {
           }
           ch.frames += 1;
           ch.last_frame_ns = now;
+          ch.incomplete_since_frame = 0;
         } else {
           ch.free.push(slot);
+          if (got == AravisCamera::Grab::kIncomplete) ch.incomplete_since_frame += 1;
           if (ch.camera->control_lost()) {
             lost_why = "control channel lost";
           } else if (now - ch.last_frame_ns > lost_after_ns) {
-            lost_why =
-                fmt::format("no complete frame for {} ms", (now - ch.last_frame_ns) / 1'000'000);
+            lost_why = fmt::format("no complete frame for {} ms, {} incomplete ones",
+                                   (now - ch.last_frame_ns) / 1'000'000, ch.incomplete_since_frame);
           }
         }
       }
