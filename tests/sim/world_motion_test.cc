@@ -201,6 +201,8 @@ TEST_F(World, EveryProceduralMotionMovesPlausibly) {
     EXPECT_LT(bone_drift(frames), 1e-9);
     if (name == "steps") {
       EXPECT_GT(x_max - x_min, 0.4);  // +-25 cm side steps
+    } else if (name == "crossing") {
+      EXPECT_GT(x_max - x_min, 1.9);  // +-1 m across the room
     } else {
       EXPECT_LT(x_max - x_min, 0.05);
     }

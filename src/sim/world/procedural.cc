@@ -161,14 +161,37 @@ void steps(double t, Pose& p) {
   p.rot(kForearmR, 0, -15, 0);
 }
 
+void crossing(double t, Pose& p) {
+  rest(p);
+  // Walks sideways across the room and back, +-1 m every 8 s (up to 0.8 m/s), stepping once a
+  // second, facing the rig and gesturing with the right hand now and then.
+  p.root_x = 100 * std::sin(kTwoPi * t / 8.0);
+  p.root_y = -1.5 * std::abs(std::sin(kTwoPi * t / 1.0));
+  const double step = std::sin(kTwoPi * t / 1.0);
+  const double lift_l = std::max(0.0, step);
+  const double lift_r = std::max(0.0, -step);
+  p.rot(kThighL, 0, -15 * lift_l, 8 * lift_l);
+  p.rot(kShinL, 0, 30 * lift_l, 0);
+  p.rot(kThighR, 0, -15 * lift_r, -8 * lift_r);
+  p.rot(kShinR, 0, 30 * lift_r, 0);
+  const double gesture = std::max(0.0, std::sin(kTwoPi * t / 5.0));
+  p.rot(kUpperArmL, 10, 10 * step, 0);
+  p.rot(kUpperArmR, -10 - 50 * gesture, -10 * step - 30 * gesture, 0);
+  p.rot(kForearmL, 0, -15, 0);
+  p.rot(kForearmR, 0, -15 - 60 * gesture, 0);
+}
+
 using PoseFunction = void (*)(double, Pose&);
 
 struct Named {
   const char* name;
   PoseFunction pose;
 };
-constexpr Named kMotions[] = {
-    {"wave", wave}, {"reach", reach}, {"exercise", exercise}, {"steps", steps}};
+constexpr Named kMotions[] = {{"wave", wave},
+                              {"reach", reach},
+                              {"exercise", exercise},
+                              {"steps", steps},
+                              {"crossing", crossing}};
 
 }  // namespace
 

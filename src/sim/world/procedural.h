@@ -15,7 +15,8 @@ namespace hmc::sim {
 
 /// The names make_procedural_motion accepts: "wave" (right arm waving overhead), "reach"
 /// (alternate forward reaches), "exercise" (both arms raised sideways and forwards), "steps"
-/// (small side steps and turns of the whole body, arms swinging).
+/// (small side steps and turns of the whole body, arms swinging), "crossing" (walks sideways
+/// +-1 m across the room and back every 8 s, a fixed camera's view too narrow to keep it).
 std::vector<std::string> procedural_motion_names();
 
 /// A procedural motion `duration_s` long sampled at `fps` (the BVH frame rate; Motion
