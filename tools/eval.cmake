@@ -7,3 +7,8 @@ hmc_tool(hmc-eval
 if(TARGET hmc-synth)
   add_dependencies(hmc-eval hmc-synth)
 endif()
+# hmc-score-live: scores a live run (hmc-track --live against hmc-fake-rig) against the ground
+# truth of the recording the fake rig served, through its --served-log.
+hmc_tool(hmc-score-live
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/hmc-score-live.cc
+  DEPS hmc_pipeline_eval hmc_model CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)

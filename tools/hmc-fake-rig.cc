@@ -9,14 +9,23 @@
 // a pseudo-terminal (its path is printed, kept at a stable symlink --ptu-link, and written as
 // ptu.port into --write-rig), and every frame is sent as the head sees it at the simulated
 // angles of the moment: the recording's image is warped by the rotation from the angles it was
-// recorded at (frames.csv pan/tilt) to the simulator's current ones. A pure rotation of a
-// camera about its centre maps its image by the homography K R K^-1 (R: old camera
-// coordinates into the new camera's, through the mount of rig.yaml `ptu`, or the camera on the
-// rotation axes when the recording has none, which is also what --write-rig then writes).
-// This is exact for the rotation and ignores the parallax of the camera's offset from the
-// axes (centimetres against metres to the scene); what was outside the recorded view is black.
+// recorded at (frames.csv pan/tilt) to the simulator's current ones (sim/fake_rig/view.h): a
+// rotation of the rays for a camera on the rotation axes, through the mount of rig.yaml `ptu`
+// (or the camera on the axes when the recording has none, which --write-rig then writes); for
+// a camera off the axes (the right one) through the plane at the person's depth (truth.csv of
+// a synthetic recording; a pure rotation without truth), lens distortion undone and redone.
+// What was outside the recorded view is black.
+// --crop WxH serves the central WxH window of the recording (same pixel scale, a narrower
+// field of view), so a head that turns finds the person in the rest of a wider recording.
+//
+// --served-log FILE writes one CSV line per fill, what each camera sent and when:
+//   t_mono_ns,camera,frame,index,t_device_ns,pan_rad,tilt_rad
+// (host monotonic time of the fill, 0 left / 1 right, fills since streaming started, the
+// recording frame served, the frame's device timestamp, the head's angles in that view), so a
+// live run can be scored against the recording's ground truth (hmc-eval --live-run).
 //
 // Stops on SIGINT or SIGTERM, or after --duration seconds.
+#include <fmt/format.h>
 #include <glib-unix.h>
 #include <glib.h>
 #include <unistd.h>
@@ -24,18 +33,22 @@
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Geometry>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <opencv2/core/eigen.hpp>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 
+#include "core/clock.h"
 #include "core/logging.h"
 #include "drivers/recording/replay_source.h"
+#include "drivers/recording/truth_csv.h"
 #include "model/calibration.h"
 #include "sim/fake_rig/fake_rig.h"
+#include "sim/fake_rig/view.h"
 #include "sim/ptu/ptu_simulator.h"
 
 namespace {
@@ -44,6 +57,9 @@ struct Loaded {
   hmc::sim::ServedFrames frames;
   hmc::model::StereoCalibration calibration;
   std::vector<std::pair<double, double>> pan_tilt;  ///< recorded angles per frame, rad
+  /// Per frame, the mean of the true joints in W (the plane views are mapped through), m;
+  /// NaN where the recording has no truth.
+  std::vector<Eigen::Vector3d> person_W;
 };
 
 Loaded load_recording(const std::string& dir, int max_frames) {
@@ -57,6 +73,20 @@ Loaded load_recording(const std::string& dir, int max_frames) {
     out.frames.left.push_back(frame.left.clone());
     out.frames.right.push_back(frame.right.clone());
     out.pan_tilt.emplace_back(frame.pan_rad, frame.tilt_rad);
+    Eigen::Vector3d mean = Eigen::Vector3d::Constant(std::nan(""));
+    const std::ptrdiff_t row = hmc::drivers::find_truth(source.truth(), frame.seq);
+    if (row >= 0) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      int n = 0;
+      for (const Eigen::Vector3d& p : source.truth()[static_cast<std::size_t>(row)].joints_W) {
+        if (p.allFinite()) {
+          sum += p;
+          ++n;
+        }
+      }
+      if (n > 0) mean = sum / n;
+    }
+    out.person_W.push_back(mean);
   }
   if (out.frames.left.empty()) throw std::runtime_error("recording " + dir + " has no frames");
   return out;
@@ -91,35 +121,77 @@ void write_rig(const std::string& file, const hmc::model::StereoCalibration& cal
   if (!out) throw std::runtime_error("cannot write " + file);
 }
 
-/// R_W_C of the left camera at these angles (model/calibration.h: T_W_base Ry Rx T_tilt_C).
-Eigen::Matrix3d R_W_C(const hmc::model::PtuMount& m, double pan_rad, double tilt_rad) {
-  return m.T_W_base.linear() * Eigen::AngleAxisd(pan_rad, Eigen::Vector3d::UnitY()).matrix() *
-         Eigen::AngleAxisd(tilt_rad, Eigen::Vector3d::UnitX()).matrix() * m.T_tilt_cam.linear();
+/// The calibration of the central `size` window of each camera (principal point moved).
+hmc::model::StereoCalibration cropped(hmc::model::StereoCalibration c, cv::Size size) {
+  for (auto* camera : {&c.left, &c.right}) {
+    if (size.width > camera->width || size.height > camera->height) {
+      throw std::runtime_error(fmt::format("--crop {}x{} is larger than the recording's {}x{}",
+                                           size.width, size.height, camera->width, camera->height));
+    }
+    camera->K(0, 2) -= 0.5 * (camera->width - size.width);
+    camera->K(1, 2) -= 0.5 * (camera->height - size.height);
+    camera->width = size.width;
+    camera->height = size.height;
+  }
+  return c;
 }
 
-cv::Matx33d to_cv(const Eigen::Matrix3d& m) {
-  cv::Matx33d out;
-  cv::eigen2cv(m, out);
-  return out;
-}
+/// The served-log CSV (see the file comment); both cameras' threads write to it.
+class ServedLog {
+ public:
+  explicit ServedLog(const std::string& file) : file_(std::fopen(file.c_str(), "w")) {
+    if (file_ == nullptr) throw std::runtime_error("cannot write the served log " + file);
+    std::fprintf(file_, "t_mono_ns,camera,frame,index,t_device_ns,pan_rad,tilt_rad\n");
+  }
+  ~ServedLog() { std::fclose(file_); }
+  ServedLog(const ServedLog&) = delete;
+  ServedLog& operator=(const ServedLog&) = delete;
+  void write(const hmc::sim::FillInfo& fill, double pan_rad, double tilt_rad) {
+    const int64_t now = hmc::monotonic_now_ns();
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::fprintf(file_, "%lld,%d,%llu,%zu,%lld,%.9g,%.9g\n", static_cast<long long>(now),
+                 fill.camera, static_cast<unsigned long long>(fill.frame), fill.index,
+                 static_cast<long long>(fill.t_device_ns), pan_rad, tilt_rad);
+    std::fflush(file_);  // a run that is killed still leaves what it served
+  }
 
-/// Renders each fill as seen at the simulator's current angles (see the file comment).
-hmc::sim::FrameRenderer pan_tilt_renderer(const Loaded& loaded, hmc::sim::PtuSimulator& unit) {
+ private:
+  std::mutex mutex_;
+  std::FILE* file_;
+};
+
+/// Renders each fill as the head sees it (see the file comment): at the simulator's current
+/// angles when there is one (`unit`), else at the recorded ones, through the served cameras'
+/// intrinsics (`serve`, a crop of the recording's); logs each fill when `log` is given.
+hmc::sim::FrameRenderer view_renderer(const Loaded& loaded,
+                                      const hmc::model::StereoCalibration& serve,
+                                      hmc::sim::PtuSimulator* unit, ServedLog* log) {
   const hmc::model::StereoCalibration& c = loaded.calibration;
-  const hmc::model::PtuMount mount = *c.ptu;
-  const std::array<Eigen::Matrix3d, 2> K{c.left.K, c.right.K};
-  const Eigen::Matrix3d R_right_left = c.R;
+  const cv::Size size(serve.left.width, serve.left.height);
+  const bool same_view = unit == nullptr && size == cv::Size(c.left.width, c.left.height);
+  // One per camera: each is used only by its camera's streaming thread.
+  auto views =
+      std::make_shared<std::array<hmc::sim::TurnedView, 2>>(std::array<hmc::sim::TurnedView, 2>{
+          hmc::sim::TurnedView(c.left, serve.left), hmc::sim::TurnedView(c.right, serve.right)});
   const std::vector<std::pair<double, double>> recorded = loaded.pan_tilt;
-  return [mount, K, R_right_left, recorded, &unit](int camera, std::size_t index,
-                                                   const cv::Mat& served, cv::Mat& out) {
-    const hmc::sim::SimAngles now = unit.angles();
-    const auto [pan0, tilt0] = index < recorded.size() ? recorded[index] : std::pair{0.0, 0.0};
-    // Left camera coordinates of the recorded view into the current view's.
-    Eigen::Matrix3d R_now_then =
-        R_W_C(mount, now.pan_rad, now.tilt_rad).transpose() * R_W_C(mount, pan0, tilt0);
-    if (camera == 1) R_now_then = R_right_left * R_now_then * R_right_left.transpose();
-    hmc::sim::warp_view(served, hmc::sim::rotation_homography(to_cv(K[camera]), to_cv(R_now_then)),
-                        out);
+  const std::vector<Eigen::Vector3d> person_W = loaded.person_W;
+  return [=](const hmc::sim::FillInfo& fill, const cv::Mat& served, cv::Mat& out) {
+    const auto [pan0, tilt0] =
+        fill.index < recorded.size() ? recorded[fill.index] : std::pair{0.0, 0.0};
+    double pan = pan0, tilt = tilt0;
+    if (unit != nullptr) {
+      const hmc::sim::SimAngles now = unit->angles();
+      pan = now.pan_rad;
+      tilt = now.tilt_rad;
+    }
+    if (log != nullptr) log->write(fill, pan, tilt);
+    if (same_view) return false;
+    const Eigen::Vector3d person = fill.index < person_W.size()
+                                       ? person_W[fill.index]
+                                       : Eigen::Vector3d::Constant(std::nan(""));
+    (*views)[fill.camera].render(
+        served, hmc::sim::view_map(c, fill.camera, pan0, tilt0, pan, tilt, person), out);
+    return true;
   };
 }
 
@@ -141,6 +213,8 @@ int main(int argc, char** argv) {
   double duration_s = 0.0;
   bool with_ptu = false;
   std::string ptu_link;
+  std::string crop;
+  std::string served_log_file;
   hmc::sim::FakeRigConfig fake;
   auto* source = app.add_option("--recording", recording, "recording directory to serve");
   app.add_option("--pattern", pattern, "serve a generated test pattern of WxH instead")
@@ -165,6 +239,11 @@ int main(int argc, char** argv) {
   app.add_option("--ptu-link", ptu_link,
                  "stable symlink to the PTU pty (default: ttyPTU beside --write-rig, else "
                  "/tmp/hmc-fake-rig-<pid>.ptu)");
+  app.add_option("--crop", crop,
+                 "serve the central WxH window of the recording (a narrower view; with --ptu "
+                 "the head finds the rest of the recording as it turns)");
+  app.add_option("--served-log", served_log_file,
+                 "write a CSV line per fill: time, camera, recording frame, head angles");
   CLI11_PARSE(app, argc, argv);
 
   hmc::LogConfig log_config;
@@ -189,7 +268,19 @@ int main(int argc, char** argv) {
       }
     }
     fake.validate();
-    // The simulated unit outlives the cameras whose renderer reads it.
+    hmc::model::StereoCalibration serve = loaded.calibration;
+    if (!crop.empty()) {
+      int width = 0, height = 0;
+      if (std::sscanf(crop.c_str(), "%dx%d", &width, &height) != 2 || width <= 0 || height <= 0) {
+        throw std::runtime_error("--crop wants WxH, e.g. 320x240, not '" + crop + "'");
+      }
+      serve = cropped(loaded.calibration, cv::Size(width, height));
+      fake.sensor_width = width;
+      fake.sensor_height = height;
+    }
+    // The log and the simulated unit outlive the cameras whose renderer uses them.
+    std::unique_ptr<ServedLog> served_log;
+    if (!served_log_file.empty()) served_log = std::make_unique<ServedLog>(served_log_file);
     std::unique_ptr<hmc::sim::PtuSimulator> unit;
     hmc::sim::FrameRenderer renderer;
     if (with_ptu) {
@@ -203,15 +294,18 @@ int main(int argc, char** argv) {
       sim_config.link_path = ptu_link;
       unit = std::make_unique<hmc::sim::PtuSimulator>(sim_config);
       if (!loaded.calibration.ptu) loaded.calibration.ptu = hmc::model::PtuMount{};
-      if (loaded.pan_tilt.empty()) loaded.pan_tilt.assign(loaded.frames.left.size(), {0.0, 0.0});
-      renderer = pan_tilt_renderer(loaded, *unit);
+      serve.ptu = loaded.calibration.ptu;
       spdlog::info("PTU-D46 simulator on {} ({})", unit->port_path(), unit->slave_path());
       std::printf("ptu: %s\n", unit->port_path().c_str());
       std::fflush(stdout);
     }
+    if (loaded.pan_tilt.empty()) loaded.pan_tilt.assign(loaded.frames.left.size(), {0.0, 0.0});
+    if (unit || served_log || !crop.empty()) {
+      renderer = view_renderer(loaded, serve, unit.get(), served_log.get());
+    }
     hmc::sim::FakeRig rig(std::move(loaded.frames), fake, std::move(renderer));
     if (!write_rig_file.empty()) {
-      write_rig(write_rig_file, loaded.calibration, fake, sync_mode, pixel_format,
+      write_rig(write_rig_file, serve, fake, sync_mode, pixel_format,
                 unit ? unit->port_path() : std::string());
       spdlog::info("wrote {}", write_rig_file);
       // For scripts and tests: the rig file is complete and the cameras listen.

@@ -12,6 +12,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -20,14 +21,19 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
 #include <vector>
 
 #include "../common/netns.h"
 #include "drivers/recording/replay_source.h"
 #include "model/calibration.h"
+#include "pipeline/eval/live_score.h"
 #include "sim/fake_rig/fake_rig.h"
+#include "sim/fake_rig/view.h"
 
 extern char** environ;
 
@@ -151,7 +157,7 @@ TEST(FakeRigView, PanningRightMovesTheSceneLeftByFocalTimesTangent) {
 
   cv::Mat served(240, 320, CV_8UC3, cv::Scalar::all(0)), out;
   served(cv::Rect(158, 118, 5, 5)).setTo(cv::Scalar::all(255));  // a dot at the centre
-  hmc::sim::warp_view(served, H, out);
+  hmc::sim::warp_view(served, H, served.size(), out);
   ASSERT_EQ(out.size(), served.size());
   cv::Point peak;
   cv::Mat grey;
@@ -160,8 +166,97 @@ TEST(FakeRigView, PanningRightMovesTheSceneLeftByFocalTimesTangent) {
   EXPECT_NEAR(peak.x, 160 - 500 * std::tan(pan), 2.0);
   EXPECT_NEAR(peak.y, 120, 2.0);
   // No rotation: the image is served as recorded.
-  hmc::sim::warp_view(served, hmc::sim::rotation_homography(K, cv::Matx33d::eye()), out);
+  hmc::sim::warp_view(served, hmc::sim::rotation_homography(K, cv::Matx33d::eye()), served.size(),
+                      out);
   EXPECT_EQ(cv::norm(out, served, cv::NORM_INF), 0.0);
+}
+
+/// A one-frame recording of a person 0.8 m to the side, the head at pan `pan_rad` (hmc-synth).
+fs::path still_recording(const std::string& name, double pan_rad) {
+  const fs::path d = work_dir() / name;
+  const fs::path config = work_dir() / (name + ".yaml");
+  std::ofstream(config) << "placement: {lateral_m: 0.8}\nptu: {keyframes: [[0, " << pan_rad
+                        << ", 0]]}\n";
+  const std::string cmd = kBin + "hmc-synth --procedural wave --frames 1 --seed 1 --config " +
+                          config.string() + " --out " + d.string() + " > " +
+                          (work_dir() / (name + ".log")).string() + " 2>&1";
+  return std::system(cmd.c_str()) == 0 ? d : fs::path();
+}
+
+/// The shift, px, that aligns `b` onto `a` in the window around `centre` (phase correlation
+/// of the blurred grey images, so the cameras' pixel noise does not count).
+cv::Point2d misalignment(const cv::Mat& a, const cv::Mat& b, cv::Point2d centre) {
+  const cv::Rect window =
+      cv::Rect(cv::Point(static_cast<int>(centre.x) - 64, static_cast<int>(centre.y) - 96),
+               cv::Size(128, 192)) &
+      cv::Rect(0, 0, a.cols, a.rows);
+  cv::Mat ga, gb;
+  cv::cvtColor(a(window), ga, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(b(window), gb, cv::COLOR_BGR2GRAY);
+  ga.convertTo(ga, CV_64F);
+  gb.convertTo(gb, CV_64F);
+  cv::GaussianBlur(ga, ga, cv::Size(5, 5), 1.5);
+  cv::GaussianBlur(gb, gb, cv::Size(5, 5), 1.5);
+  return cv::phaseCorrelate(ga, gb);
+}
+
+// The fake rig's turned view against a rendering made with the head really turned: the
+// person must land where the turned cameras see them, in both cameras, so that stereo depth
+// stays right while the gaze loop moves the head. The right camera sits off the pan axis and
+// moves; mapped as a pure rotation it would be a pixel off (4 % of the disparity).
+TEST(FakeRigView, TurnedViewMatchesARenderingAtThoseAngles) {
+  const double pan = 0.3;
+  const fs::path at_zero = still_recording("still0", 0.0);
+  const fs::path turned = still_recording("still1", pan);
+  ASSERT_FALSE(at_zero.empty() || turned.empty()) << "hmc-synth failed; see " << work_dir();
+  hmc::drivers::ReplaySource a(at_zero), b(turned);
+  hmc::StereoFrame fa, fb;
+  ASSERT_TRUE(a.next(fa));
+  ASSERT_TRUE(b.next(fb));
+  ASSERT_TRUE(a.has_truth());
+  Eigen::Vector3d person = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : a.truth().front().joints_W) person += p;
+  person /= static_cast<double>(a.truth().front().joints_W.size());
+  const hmc::model::StereoCalibration& c = a.calibration();
+  const Eigen::Vector3d no_plane = Eigen::Vector3d::Constant(std::nan(""));
+  for (int camera = 0; camera < 2; ++camera) {
+    SCOPED_TRACE(camera);
+    const cv::Mat& from = camera == 0 ? fa.left : fa.right;
+    const cv::Mat& want = camera == 0 ? fb.left : fb.right;
+    const hmc::model::CameraCalibration& lens = camera == 0 ? c.left : c.right;
+    hmc::sim::TurnedView view(lens, lens);
+    cv::Mat plane, rotation;
+    view.render(from, hmc::sim::view_map(c, camera, 0.0, 0.0, pan, 0.0, person), plane);
+    view.render(from, hmc::sim::view_map(c, camera, 0.0, 0.0, pan, 0.0, no_plane), rotation);
+    // Where the person is in the turned view (W is the left camera at zero angles).
+    cv::Vec3d rvec(0.0, -pan, 0.0);  // W -> turned camera: Ry(pan)^T
+    cv::Mat R_cam_W;
+    cv::Rodrigues(rvec, R_cam_W);
+    Eigen::Matrix3d R_turned;
+    cv::cv2eigen(R_cam_W, R_turned);
+    Eigen::Isometry3d T_cam_W = Eigen::Isometry3d::Identity();
+    T_cam_W.linear() = R_turned;
+    if (camera == 1) {
+      Eigen::Isometry3d T_right_left = Eigen::Isometry3d::Identity();
+      T_right_left.linear() = c.R;
+      T_right_left.translation() = c.T;
+      T_cam_W = T_right_left * T_cam_W;
+    }
+    const Eigen::Vector3d p_cam = T_cam_W * person;
+    const cv::Point2d centre(lens.K(0, 0) * p_cam.x() / p_cam.z() + lens.K(0, 2),
+                             lens.K(1, 1) * p_cam.y() / p_cam.z() + lens.K(1, 2));
+    ASSERT_TRUE(centre.inside(cv::Rect2d(0, 0, from.cols, from.rows)));
+    const cv::Point2d off_plane = misalignment(want, plane, centre);
+    const cv::Point2d off_rotation = misalignment(want, rotation, centre);
+    std::printf(
+        "camera %d: person misaligned by (%.2f, %.2f) px through its plane, (%.2f, %.2f) "
+        "as a pure rotation\n",
+        camera, off_plane.x, off_plane.y, off_rotation.x, off_rotation.y);
+    EXPECT_LT(std::hypot(off_plane.x, off_plane.y), 0.5);
+    if (camera == 1) {
+      EXPECT_GT(std::abs(off_rotation.x), std::abs(off_plane.x));
+    }
+  }
 }
 
 TEST(LiveLoop, TracksSteersTheSimulatedHeadAndRecords) {
@@ -228,6 +323,121 @@ TEST(LiveLoop, TracksSteersTheSimulatedHeadAndRecords) {
   EXPECT_GT(recorded_max, 0.0);
   hmc::StereoFrame f;
   EXPECT_TRUE(replay.next(f));
+}
+
+/// A person walking sideways +-1 m across the room and back (hmc-synth "crossing", 8 s).
+const fs::path& crossing_recording() {
+  static const fs::path dir = [] {
+    const fs::path d = work_dir() / "crossing";
+    const std::string cmd = kBin + "hmc-synth --procedural crossing --frames 240 --seed 5 --out " +
+                            d.string() + " > " + (work_dir() / "crossing.log").string() + " 2>&1";
+    return std::system(cmd.c_str()) == 0 ? d : fs::path();
+  }();
+  return dir;
+}
+
+struct LiveRun {
+  ToolRun track;
+  fs::path rig;
+  fs::path served_log;
+  fs::path out;
+  int fake_rig_exit = -1;
+};
+
+/// hmc-fake-rig serving `recording` (with `fake_args`) and hmc-track --live on it for
+/// `frames` frames (with `track_args`).
+LiveRun run_live(const std::string& name, const fs::path& recording,
+                 const std::vector<std::string>& fake_args,
+                 const std::vector<std::string>& track_args, int frames) {
+  LiveRun run;
+  run.rig = work_dir() / (name + "-rig.yaml");
+  run.served_log = work_dir() / (name + "-served.csv");
+  run.out = work_dir() / (name + "-out");
+  std::vector<std::string> args{"--recording",  recording.string(),
+                                "--write-rig",  run.rig.string(),
+                                "--served-log", run.served_log.string(),
+                                "--duration",   "50",
+                                "--ptu-link",   (work_dir() / (name + "-ttyPTU")).string()};
+  args.insert(args.end(), fake_args.begin(), fake_args.end());
+  FakeRigProcess fake(args);
+  if (!fake.started() || fake.wait_for_line("rig: ") != run.rig.string()) return run;
+  std::vector<std::string> track{"--config",       kConfig,          "--live",
+                                 "--rig",          run.rig.string(), "--out",
+                                 run.out.string(), "--max-frames",   std::to_string(frames)};
+  track.insert(track.end(), track_args.begin(), track_args.end());
+  run.track = run_track(track, name);
+  run.fake_rig_exit = fake.stop();
+  return run;
+}
+
+hmc::pipeline::LiveScore score(const LiveRun& run, const fs::path& recording) {
+  return hmc::pipeline::score_live_run(recording, run.served_log, run.out / "poses.jsonl",
+                                       hmc::model::load_stereo_calibration(run.rig));
+}
+
+// Issue 8's end-to-end figure: the live path (fake GigE cameras, the driver's pairing and
+// clock mapping, the real-time gate) tracks a recording about as well as its replay does.
+TEST(LiveLoop, LiveTrackingIsAsAccurateAsTheReplayOfTheSameRecording) {
+  const fs::path& rec = crossing_recording();
+  ASSERT_FALSE(rec.empty()) << "hmc-synth failed; see " << work_dir() / "crossing.log";
+  const int frames = 200;  // fewer than the recording's 240: the served loop never wraps
+  const ToolRun replay =
+      run_track({"--config", kConfig, "--replay", rec.string(), "--out",
+                 (work_dir() / "replay-out").string(), "--max-frames", std::to_string(frames)},
+                "replay");
+  ASSERT_EQ(replay.exit_code, 0) << replay.err;
+  std::ifstream summary_in(work_dir() / "replay-out" / "summary.json");
+  const double replay_rms = nlohmann::json::parse(summary_in)["rms"]["mean_m"].get<double>();
+
+  const LiveRun live = run_live("live", rec, {}, {}, frames);
+  ASSERT_EQ(live.track.exit_code, 0) << live.track.err;
+  EXPECT_EQ(live.fake_rig_exit, 0);
+  EXPECT_NE(live.track.out.find("left camera"), std::string::npos) << live.track.out;
+  const hmc::pipeline::LiveScore s = score(live, rec);
+  std::printf("live: %lld poses, %lld matched, %lld tracking, RMS %.1f cm; replay RMS %.1f cm\n",
+              static_cast<long long>(s.poses), static_cast<long long>(s.matched),
+              static_cast<long long>(s.tracking), 100.0 * s.rms.mean_rms_m, 100.0 * replay_rms);
+  RecordProperty("live_rms_mm", static_cast<int>(1000.0 * s.rms.mean_rms_m));
+  RecordProperty("replay_rms_mm", static_cast<int>(1000.0 * replay_rms));
+  EXPECT_EQ(s.poses, frames);
+  EXPECT_GE(s.matched, s.poses - 2);  // every pose is a frame the rig served
+  EXPECT_GE(s.tracking, s.poses * 3 / 4);
+  EXPECT_GT(s.rms.frames, 0);
+  EXPECT_LE(s.rms.mean_rms_m, 1.5 * replay_rms + 0.03);
+}
+
+// Issue 9's closed loop on images: the rig serves a view too narrow to keep a person who walks
+// +-1 m across the room (a 320x240 window of the 640x480 recording, 32 degrees wide); the
+// tracker, the gaze loop and the simulated PTU keep the head in the image, and without the
+// loop (--no-ptu: the head stays put) the person leaves it.
+TEST(LiveLoop, GazeLoopKeepsAPersonWalkingAcrossInView) {
+  const fs::path& rec = crossing_recording();
+  ASSERT_FALSE(rec.empty()) << "hmc-synth failed; see " << work_dir() / "crossing.log";
+  const int frames = 230;
+  const std::vector<std::string> narrow{"--ptu", "--crop", "320x240"};
+  const LiveRun on = run_live("gaze-on", rec, narrow, {}, frames);
+  ASSERT_EQ(on.track.exit_code, 0) << on.track.err;
+  const LiveRun off = run_live("gaze-off", rec, narrow, {"--no-ptu"}, frames);
+  ASSERT_EQ(off.track.exit_code, 0) << off.track.err;
+  const hmc::pipeline::LiveScore with_loop = score(on, rec);
+  const hmc::pipeline::LiveScore without = score(off, rec);
+  const auto& head = with_loop.rms.joints[0];  // model::kJointNames[0]
+  std::printf(
+      "head in the image: %.1f %% of %lld frames with the gaze loop, %.1f %% of %lld "
+      "without; with the loop RMS %.1f cm (head %.1f cm) over %lld frames\n",
+      100.0 * with_loop.in_view_fraction(), static_cast<long long>(with_loop.fills),
+      100.0 * without.in_view_fraction(), static_cast<long long>(without.fills),
+      100.0 * with_loop.rms.mean_rms_m, 100.0 * head.rms_m,
+      static_cast<long long>(with_loop.rms.frames));
+  RecordProperty("in_view_with_loop_permille",
+                 static_cast<int>(1000.0 * with_loop.in_view_fraction()));
+  RecordProperty("in_view_without_permille", static_cast<int>(1000.0 * without.in_view_fraction()));
+  EXPECT_GE(with_loop.fills, frames - 10);
+  EXPECT_GE(with_loop.in_view_fraction(), 0.95);
+  EXPECT_LT(without.in_view_fraction(), 0.75);  // the scenario does leave a fixed view
+  EXPECT_GE(with_loop.tracking, with_loop.poses * 3 / 4);
+  EXPECT_LT(head.rms_m, 0.10);                // the head the loop steers by stays tracked
+  EXPECT_LT(with_loop.rms.mean_rms_m, 0.45);  // and the body does not run away
 }
 
 TEST(LiveLoop, APtuThatCannotBeOpenedIsAClearError) {

@@ -67,19 +67,26 @@ uint64_t FrameClock::frame_for(int camera, int64_t t_ns) {
   return frame_;
 }
 
-cv::Matx33d rotation_homography(const cv::Matx33d& K, const cv::Matx33d& R_now_then) {
-  return K * R_now_then * K.inv();
+cv::Matx33d rotation_homography(const cv::Matx33d& K_now, const cv::Matx33d& R_now_then,
+                                const cv::Matx33d& K_then) {
+  return K_now * R_now_then * K_then.inv();
 }
 
-void warp_view(const cv::Mat& served, const cv::Matx33d& H, cv::Mat& out) {
-  cv::warpPerspective(served, out, cv::Mat(H), served.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+cv::Matx33d rotation_homography(const cv::Matx33d& K, const cv::Matx33d& R_now_then) {
+  return rotation_homography(K, R_now_then, K);
+}
+
+void warp_view(const cv::Mat& served, const cv::Matx33d& H, cv::Size size, cv::Mat& out) {
+  cv::warpPerspective(served, out, cv::Mat(H), size, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
                       cv::Scalar::all(0));
 }
 
-void FrameClock::note_tick(int camera, int64_t tick) {
+uint64_t FrameClock::note_tick(int camera, int64_t tick) {
   std::lock_guard<std::mutex> lock(mutex_);
+  if (first_tick_ < 0 || tick < first_tick_) first_tick_ = tick;
   last_tick_[camera] = tick;
   if (last_tick_[1 - camera] == tick) ++both_;
+  return static_cast<uint64_t>(tick - first_tick_);
 }
 
 uint64_t FrameClock::ticks_served_by_both() const {
@@ -106,19 +113,21 @@ FakeGigECamera::FakeGigECamera(const std::string& address, const std::string& se
         serial, address));
   }
   ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(camera_);
-  // The sensor is the served image, so the driver's calibrated region fits exactly.
+  // The sensor is the sent image, so the driver's calibrated region fits exactly.
   const cv::Mat& first = frames_.front();
-  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_WIDTH, first.cols);
-  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_HEIGHT, first.rows);
-  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_WIDTH, first.cols);
-  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_HEIGHT, first.rows);
+  sensor_ = cv::Size(config.sensor_width > 0 ? config.sensor_width : first.cols,
+                     config.sensor_height > 0 ? config.sensor_height : first.rows);
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_WIDTH, sensor_.width);
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_HEIGHT, sensor_.height);
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_WIDTH, sensor_.width);
+  arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_HEIGHT, sensor_.height);
   arv_fake_camera_write_register(fake, ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US,
                                  static_cast<uint32_t>(1e6 / config.frame_rate_hz));
   arv_fake_camera_set_trigger_frequency(fake, config.trigger_poll_hz);
   set_packet_loss(config.packet_loss);
   arv_fake_camera_set_fill_pattern(fake, &FakeGigECamera::fill, this);
-  spdlog::info("fake camera {} on {}: {} frames of {}x{}", serial, address, frames_.size(),
-               first.cols, first.rows);
+  spdlog::info("fake camera {} on {}: {} frames of {}x{}, sent as {}x{}", serial, address,
+               frames_.size(), first.cols, first.rows, sensor_.width, sensor_.height);
 }
 
 FakeGigECamera::~FakeGigECamera() {
@@ -139,7 +148,7 @@ void FakeGigECamera::fill_buffer(ArvBuffer* buffer, uint32_t pixel_format) {
   ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(camera_);
   served_.fetch_add(1);
   const auto stamp = static_cast<int64_t>(arv_buffer_get_timestamp(buffer));
-  std::size_t index = 0;
+  uint64_t frame = 0;
   guint32 period_us = 0;
   arv_fake_camera_read_register(fake, ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US,
                                 &period_us);
@@ -150,12 +159,12 @@ void FakeGigECamera::fill_buffer(ArvBuffer* buffer, uint32_t pixel_format) {
     // its tick, as a sensor stamps its exposure, not with the late moment it was filled.
     const int64_t period_ns = int64_t{period_us} * 1000;
     const int64_t tick = stamp / period_ns;
-    index = static_cast<std::size_t>(tick) % frames_.size();
-    clock_.note_tick(camera_index_, tick);
+    frame = clock_.note_tick(camera_index_, tick);
     arv_buffer_set_timestamp(buffer, static_cast<guint64>(tick * period_ns));
   } else {
-    index = clock_.frame_for(camera_index_, stamp) % frames_.size();
+    frame = clock_.frame_for(camera_index_, stamp);
   }
+  const std::size_t index = static_cast<std::size_t>(frame % frames_.size());
   // Aravis 0.8.26 leaves the whole payload to the callback: width x height x bytes per pixel.
   const int width = arv_buffer_get_image_width(buffer);
   const int height = arv_buffer_get_image_height(buffer);
@@ -164,8 +173,18 @@ void FakeGigECamera::fill_buffer(ArvBuffer* buffer, uint32_t pixel_format) {
   const std::size_t capacity = arv_fake_camera_get_payload(fake);
   const cv::Mat* image = &frames_[index];
   if (renderer_ != nullptr) {
-    (*renderer_)(camera_index_, index, frames_[index], rendered_);
-    if (rendered_.size() == image->size() && rendered_.type() == image->type()) image = &rendered_;
+    const FillInfo fill{camera_index_, index, frame,
+                        static_cast<int64_t>(arv_buffer_get_timestamp(buffer))};
+    if ((*renderer_)(fill, frames_[index], rendered_)) {
+      if (rendered_.size() == sensor_ && rendered_.type() == image->type()) {
+        image = &rendered_;
+      } else {
+        spdlog::warn(
+            "fake camera {}: the renderer made a {}x{} image for a {}x{} sensor; sending "
+            "the served frame",
+            serial_, rendered_.cols, rendered_.rows, sensor_.width, sensor_.height);
+      }
+    }
   }
   if (bpp == 0 ||
       !encode_image(*image, pixel_format, width, height, data,
@@ -194,6 +213,13 @@ FakeRig::FakeRig(ServedFrames frames, const FakeRigConfig& config, FrameRenderer
       throw std::invalid_argument(
           fmt::format("fake rig: frame {} is not {}x{} on both sides", i, size.width, size.height));
     }
+  }
+  const bool resized = (config_.sensor_width > 0 && config_.sensor_width != size.width) ||
+                       (config_.sensor_height > 0 && config_.sensor_height != size.height);
+  if (resized && !renderer_) {
+    throw std::invalid_argument(fmt::format(
+        "fake rig: a {}x{} sensor serving {}x{} frames needs a renderer to make its images",
+        config_.sensor_width, config_.sensor_height, size.width, size.height));
   }
   start_camera(0);
   start_camera(1);

@@ -6,9 +6,10 @@
 // Bayer*8, RGB8; encoded from the served BGR image), frame rate, and trigger mode (free run
 // or software trigger). The two sides of a pair show the same recording frame: in free run
 // the fake cameras fire just after multiples of the frame period on the real-time clock, and
-// the tick number picks the frame; with the software trigger the cameras share a FrameClock,
-// so fills of both cameras within a fraction of a period of each other (one trigger) serve
-// the same frame and each new trigger serves the next.
+// the tick number picks the frame (counted from the first tick either camera served, so a
+// recording plays from its first frame when streaming starts); with the software trigger the
+// cameras share a FrameClock, so fills of both cameras within a fraction of a period of each other
+// (one trigger) serve the same frame and each new trigger serves the next.
 //
 // Run it inside a private network namespace (tools/run-in-netns.sh) where lo carries
 // 127.0.0.1 and 127.0.0.2.
@@ -58,6 +59,10 @@ struct FakeRigConfig {
   double trigger_poll_hz = 1000.0;
   /// Fraction of GVSP packets the cameras drop, to exercise loss handling, unitless.
   double packet_loss = 0.0;
+  /// Size of the image the cameras send, px; 0 sends the served frames' size. A different
+  /// size needs a renderer that produces it (e.g. a narrower view cut from a wider recording).
+  int sensor_width = 0;
+  int sensor_height = 0;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -68,23 +73,39 @@ struct FakeRigConfig {
     a("frame_rate_hz", frame_rate_hz, config::Range{0.1, 1000.0});
     a("trigger_poll_hz", trigger_poll_hz, config::Range{1.0, 10000.0});
     a("packet_loss", packet_loss, config::Range{0.0, 1.0});
+    a("sensor_width", sensor_width, config::Range{0, 65535});
+    a("sensor_height", sensor_height, config::Range{0, 65535});
   }
   void validate() const;
 };
 
-/// Renders what a camera sends for one fill: `served` is the recording's frame `index` for
-/// `camera` (0 left, 1 right); the result goes to `out` (same size and type). Called from that
-/// camera's streaming thread, so it must be thread-safe across the two cameras.
-using FrameRenderer =
-    std::function<void(int camera, std::size_t index, const cv::Mat& served, cv::Mat& out)>;
+/// One fill of a fake camera, for a renderer: which camera, which served frame, and when.
+struct FillInfo {
+  int camera = 0;         ///< 0 left, 1 right
+  std::size_t index = 0;  ///< the served frame (position in ServedFrames)
+  uint64_t frame = 0;     ///< fills of this rig so far: free-run ticks or triggers since the first
+  int64_t t_device_ns = 0;  ///< the timestamp the frame is sent with (camera clock), ns
+};
 
-/// The homography that turns an image taken by a camera of intrinsics `K` into the image the
-/// same camera sees after a pure rotation about its centre: H = K R K^-1, with R = R_now_then
-/// mapping the earlier camera's coordinates into the current camera's.
+/// Renders what a camera sends for one fill from the served frame into `out` (reused between
+/// fills), which must then have the sensor size (FakeRigConfig) and the served frame's type;
+/// returns false to send the served frame as it is. Called from that camera's streaming
+/// thread, so it must be thread-safe across the two cameras.
+using FrameRenderer =
+    std::function<bool(const FillInfo& fill, const cv::Mat& served, cv::Mat& out)>;
+
+/// The homography that turns an image taken by a camera of intrinsics `K_then` into the image
+/// a camera of intrinsics `K_now` at the same centre sees after a pure rotation:
+/// H = K_now R K_then^-1, with R = R_now_then mapping the earlier camera's coordinates into
+/// the current camera's.
+cv::Matx33d rotation_homography(const cv::Matx33d& K_now, const cv::Matx33d& R_now_then,
+                                const cv::Matx33d& K_then);
+/// The same camera before and after: H = K R K^-1.
 cv::Matx33d rotation_homography(const cv::Matx33d& K, const cv::Matx33d& R_now_then);
 
-/// Warps `served` by `H` into `out` (bilinear; black where the earlier view saw nothing).
-void warp_view(const cv::Mat& served, const cv::Matx33d& H, cv::Mat& out);
+/// Warps `served` by `H` into `out` of `size` (bilinear; black where the earlier view saw
+/// nothing).
+void warp_view(const cv::Mat& served, const cv::Matx33d& H, cv::Size size, cv::Mat& out);
 
 /// Picks the served frame for each fill of the rig's cameras (see the file comment).
 /// Thread-safe: the cameras' streaming threads call it.
@@ -95,14 +116,16 @@ class FrameClock {
   explicit FrameClock(int64_t window_ns) : window_ns_(window_ns) {}
   /// The frame number for a fill of `camera` (0 or 1) stamped `t_ns`.
   uint64_t frame_for(int camera, int64_t t_ns);
-  /// Notes that `camera` served free-run tick `tick`, to count the ticks both cameras served.
-  void note_tick(int camera, int64_t tick);
+  /// Notes that `camera` served free-run tick `tick`, to count the ticks both cameras served;
+  /// returns the tick's number counted from the first tick any camera served.
+  uint64_t note_tick(int camera, int64_t tick);
   /// Free-run ticks that both cameras served (the pairs a perfect receiver could make).
   uint64_t ticks_served_by_both() const;
 
  private:
   mutable std::mutex mutex_;
   std::array<int64_t, 2> last_tick_{-1, -1};
+  int64_t first_tick_ = -1;
   uint64_t both_ = 0;
   int64_t window_ns_;
   int64_t last_t_ns_ = 0;
@@ -142,6 +165,7 @@ class FakeGigECamera {
   FrameClock& clock_;
   int camera_index_;
   const FrameRenderer* renderer_;
+  cv::Size sensor_;
   cv::Mat rendered_;  ///< the renderer's output, reused (the camera's streaming thread only)
   _ArvGvFakeCamera* camera_ = nullptr;
   std::atomic<uint64_t> served_{0};

@@ -1,0 +1,156 @@
+#include "pipeline/eval/live_score.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+
+#include "drivers/recording/csv.h"
+#include "drivers/recording/frames_csv.h"
+#include "drivers/recording/truth_csv.h"
+#include "pipeline/gaze/gaze_controller.h"
+
+namespace hmc::pipeline {
+
+namespace fs = std::filesystem;
+
+std::vector<ServedFill> read_served_log(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error("cannot read the served log " + file.string());
+  const std::string header = "t_mono_ns,camera,frame,index,t_device_ns,pan_rad,tilt_rad";
+  std::string line;
+  if (!std::getline(in, line) || line != header) {
+    throw std::runtime_error(
+        fmt::format("{}:1: expected the header '{}' (hmc-fake-rig "
+                    "--served-log writes it)",
+                    file.string(), header));
+  }
+  std::vector<ServedFill> out;
+  std::vector<std::string_view> fields;
+  for (int number = 2; std::getline(in, line); ++number) {
+    if (line.empty()) continue;
+    drivers::csv::split(line, fields);
+    ServedFill f;
+    int64_t camera = 0;
+    uint64_t index = 0;
+    if (fields.size() != 7 || !drivers::csv::parse(fields[0], f.t_mono_ns) ||
+        !drivers::csv::parse(fields[1], camera) || !drivers::csv::parse(fields[2], f.frame) ||
+        !drivers::csv::parse(fields[3], index) || !drivers::csv::parse(fields[4], f.t_device_ns) ||
+        !drivers::csv::parse(fields[5], f.pan_rad) || !drivers::csv::parse(fields[6], f.tilt_rad) ||
+        (camera != 0 && camera != 1)) {
+      throw std::runtime_error(fmt::format("{}:{}: malformed line '{}' (7 fields: {})",
+                                           file.string(), number, line, header));
+    }
+    f.camera = static_cast<int>(camera);
+    f.index = static_cast<std::size_t>(index);
+    out.push_back(f);
+  }
+  return out;
+}
+
+bool in_left_view(const model::StereoCalibration& served, const Eigen::Vector3d& p_W,
+                  double pan_rad, double tilt_rad) {
+  // Without a mount W is the left camera (model/stereo_rig.h) and the angles do not apply.
+  const Eigen::Vector3d p_cam =
+      served.ptu ? gaze_T_W_cam(*served.ptu, pan_rad, tilt_rad).inverse() * p_W : p_W;
+  if (!(p_cam.z() > 0.0)) return false;
+  const Eigen::Vector3d uv = served.left.K * (p_cam / p_cam.z());
+  return uv.x() >= 0.0 && uv.x() < served.left.width && uv.y() >= 0.0 &&
+         uv.y() < served.left.height;
+}
+
+LiveScore score_live_run(const fs::path& recording, const fs::path& served_log,
+                         const fs::path& poses_jsonl, const model::StereoCalibration& served,
+                         const LiveScoreOptions& options) {
+  const std::vector<drivers::FrameRow> rows = drivers::read_frames_csv(recording / "frames.csv");
+  const fs::path truth_file = recording / "truth.csv";
+  if (!fs::exists(truth_file)) {
+    throw std::runtime_error(truth_file.string() +
+                             " does not exist: a live run is scored against a synthetic "
+                             "recording's ground truth (hmc-synth writes it)");
+  }
+  const std::vector<drivers::TruthRow> truth = drivers::read_truth_csv(truth_file);
+  // The truth of recording frame `index`, or null when that frame has none.
+  auto truth_of = [&](std::size_t index) -> const drivers::TruthRow* {
+    if (index >= rows.size()) return nullptr;
+    const std::ptrdiff_t row = drivers::find_truth(truth, rows[index].seq);
+    return row >= 0 ? &truth[static_cast<std::size_t>(row)] : nullptr;
+  };
+
+  std::vector<ServedFill> left;
+  for (const ServedFill& f : read_served_log(served_log)) {
+    if (f.camera == 0) left.push_back(f);
+  }
+  std::sort(left.begin(), left.end(),
+            [](const ServedFill& a, const ServedFill& b) { return a.t_mono_ns < b.t_mono_ns; });
+
+  std::ifstream in(poses_jsonl);
+  if (!in) throw std::runtime_error("cannot read " + poses_jsonl.string());
+  LiveScore score;
+  JointRmsAccumulator rms;
+  int64_t first_t = 0, last_t = 0;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (line.empty()) continue;
+    nlohmann::json pose;
+    try {
+      pose = nlohmann::json::parse(line);
+    } catch (const nlohmann::json::exception& e) {
+      throw std::runtime_error(fmt::format("{}:{}: {}", poses_jsonl.string(), number, e.what()));
+    }
+    ++score.poses;
+    const int64_t t = pose.at("t_device_ns").get<int64_t>();
+    if (score.poses == 1) first_t = t;
+    first_t = std::min(first_t, t);
+    last_t = std::max(last_t, t);
+    // The left fill nearest the pose's frame time.
+    auto it = std::lower_bound(left.begin(), left.end(), t,
+                               [](const ServedFill& f, int64_t v) { return f.t_mono_ns < v; });
+    const ServedFill* best = nullptr;
+    for (auto c : {it, it == left.begin() ? it : std::prev(it)}) {
+      if (c == left.end()) continue;
+      if (best == nullptr || std::abs(c->t_mono_ns - t) < std::abs(best->t_mono_ns - t)) {
+        best = &*c;
+      }
+    }
+    if (best == nullptr || std::abs(best->t_mono_ns - t) > options.match_tolerance_ns) continue;
+    ++score.matched;
+    const bool tracking = pose.at("status").get<std::string>() == "tracking";
+    if (tracking) ++score.tracking;
+    if (options.tracking_only && !tracking) continue;
+    const drivers::TruthRow* true_pose = truth_of(best->index);
+    if (true_pose == nullptr) continue;
+    JointRmsAccumulator::Joints estimate;
+    const nlohmann::json& joints = pose.at("joints");
+    for (std::size_t j = 0; j < model::kJointCount; ++j) {
+      const nlohmann::json& p = joints.at(model::kJointNames[j]);
+      for (int k = 0; k < 3; ++k) {
+        estimate[j][k] = p.at(k).is_number() ? p.at(k).get<double>() : std::nan("");
+      }
+    }
+    rms.add(estimate, true_pose->joints_W);
+  }
+  score.rms = rms.report();
+
+  const std::size_t head = static_cast<std::size_t>(
+      std::find(model::kJointNames.begin(), model::kJointNames.end(), "head") -
+      model::kJointNames.begin());
+  for (const ServedFill& f : left) {
+    if (score.poses == 0 || f.t_mono_ns < first_t - options.match_tolerance_ns ||
+        f.t_mono_ns > last_t + options.match_tolerance_ns) {
+      continue;
+    }
+    const drivers::TruthRow* true_pose = truth_of(f.index);
+    if (true_pose == nullptr || head >= model::kJointCount) continue;
+    ++score.fills;
+    if (in_left_view(served, true_pose->joints_W[head], f.pan_rad, f.tilt_rad)) {
+      ++score.head_in_view;
+    }
+  }
+  return score;
+}
+
+}  // namespace hmc::pipeline
