@@ -84,15 +84,26 @@ TEST(PrepareAllocations, SteadyStateStagesReuseTheirBuffers) {
   EdgeMeasurement ed;
   ColourPrepare colour;
   ColourMeasurement c;
+  const SkinModel skin =
+      SkinModel::load(std::filesystem::path(HMC_SOURCE_DIR) / "config/skin/default.yaml");
+  Blobs3DConfig b3_config;
+  b3_config.use_face_detector = false;
+  Blobs3DPrepare blobs3d(skin, *scene.rig, b3_config);
+  Blobs3DMeasurement b3;
   edges.process(frame, ed);
   colour.process(frame, c);
+  blobs3d.process(frame, b3);
   const uchar* ed_data = ed.distance.data;
   const uchar* c_data = c.bins.data;
+  const uchar* motion_data = b3.motion.data;
+  ASSERT_NE(motion_data, nullptr) << "the 3d cue's motion gate is on by default";
   frame.t_left_ns += 100'000'000;
   edges.process(frame, ed);
   colour.process(frame, c);
+  blobs3d.process(frame, b3);
   EXPECT_EQ(ed.distance.data, ed_data);
   EXPECT_EQ(c.bins.data, c_data);
+  EXPECT_EQ(b3.motion.data, motion_data);
 }
 
 }  // namespace

@@ -89,6 +89,7 @@ TEST(Blobs3D, HeadIsScoredAgainstTheNearestHeadSizedBlob) {
     Blobs3DConfig c;
     c.use_face_detector = false;
     c.head_nearest_candidate = nearest;
+    c.head_area_m2 = 0.0;  // largest first, so the clutter is the labelled head
     Blobs3DPrepare prepare(skin, *scene.rig, c);
     Blobs3DMeasurement m;
     prepare.process(f, m);
@@ -108,6 +109,104 @@ TEST(Blobs3D, HeadIsScoredAgainstTheNearestHeadSizedBlob) {
     } else {
       // The head term only sees the clutter, 70 cm away: truncated at truncate_m.
       EXPECT_FLOAT_EQ(*d, static_cast<float>(c.truncate_m));
+    }
+  }
+}
+
+// Ranked by closeness to a face's skin area, a face-sized blob outranks a larger skin-coloured
+// patch of the wall behind (whose metric area grows with depth^2) as the labelled head.
+TEST(Blobs3D, FaceSizedBlobOutranksALargerFarPatch) {
+  const testing::Scene scene;
+  const SkinModel skin = shipped_skin();
+  const Eigen::Vector3d head(0.02, -0.45, 2.0), wall(0.8, -0.4, 4.0);
+  PreprocessedFrame f;
+  draw_spheres(scene, {head, wall}, {0.1, 0.12}, f);
+  for (const double head_area : {0.035, 0.0}) {
+    Blobs3DConfig c;
+    c.use_face_detector = false;
+    c.head_area_m2 = head_area;
+    Blobs3DPrepare prepare(skin, *scene.rig, c);
+    Blobs3DMeasurement m;
+    prepare.process(f, m);
+    ASSERT_EQ(m.point_count, 2);
+    ASSERT_GE(m.head, 0);
+    ASSERT_EQ(m.head_candidate_count, 2);
+    // 1 px of disparity is ~0.5 m of depth at 4 m, so the wall is only checked to 30 cm.
+    const bool by_size = head_area > 0.0;
+    EXPECT_LT((m.head_W - (by_size ? head : wall)).norm(), by_size ? 0.08 : 0.3) << head_area;
+    EXPECT_LT((m.head_candidates_W[1] - (by_size ? wall : head)).norm(), by_size ? 0.3 : 0.08);
+  }
+}
+
+// Two skin-coloured objects larger than the hands take the "two largest remaining blobs";
+// with hand_nearest_candidate each model hand is scored against the nearest plausible blob
+// other than the head's, so a model with its hands on the real hands scores near zero.
+TEST(Blobs3D, HandsAreScoredAgainstTheNearestBlobOtherThanTheHead) {
+  const testing::Scene scene;
+  const SkinModel skin = shipped_skin();
+  const Eigen::Vector3d head(0.02, -0.45, 2.0), hand_l(0.35, 0.0, 2.0), hand_r(-0.35, 0.0, 2.0);
+  const Eigen::Vector3d clutter_a(-0.9, 0.3, 2.3), clutter_b(0.9, 0.3, 2.3);
+  PreprocessedFrame f;
+  draw_spheres(scene, {head, hand_l, hand_r, clutter_a, clutter_b}, {0.1, 0.05, 0.05, 0.09, 0.09},
+               f);
+  model::ModelView view;
+  view.mask = model::PartMask::kFullBody;
+  view.head_W = head;
+  view.hand_l_W = hand_l;
+  view.hand_r_W = hand_r;
+  for (const bool nearest : {true, false}) {
+    Blobs3DConfig c;
+    c.use_face_detector = false;
+    c.hand_nearest_candidate = nearest;
+    Blobs3DPrepare prepare(skin, *scene.rig, c);
+    Blobs3DMeasurement m;
+    prepare.process(f, m);
+    ASSERT_EQ(m.point_count, 5);
+    EXPECT_EQ(m.hand_candidate_count, nearest ? 5 : 0);
+    const std::optional<float> d = blobs3d_score(view, m);
+    ASSERT_TRUE(d.has_value());
+    if (nearest) {
+      EXPECT_LT(*d, 0.04f);
+      // Both model hands on the face do not score: the head's blob is not a hand candidate.
+      model::ModelView on_face = view;
+      on_face.hand_l_W = on_face.hand_r_W = head;
+      EXPECT_GT(*blobs3d_score(on_face, m), *d + 0.1f);
+    } else {
+      EXPECT_GT(*d, 0.2f) << "the hand terms see the larger clutter blobs";
+    }
+  }
+}
+
+// A blob cut differently in the two images (here a skin-coloured collar joins the face in the
+// right image only) moves the right centroid; the intensity-refined disparity keeps the depth.
+TEST(Blobs3D, RefinedDisparityIgnoresADifferentCutInOneImage) {
+  const testing::Scene scene;
+  const SkinModel skin = shipped_skin();
+  const Eigen::Vector3d head(0.02, -0.3, 2.4);
+  PreprocessedFrame f;
+  draw_spheres(scene, {head}, {0.1}, f);
+  const Eigen::Vector2d r = scene.rig->project_right(scene.T_W_C.inverse() * head);
+  const double r_px = scene.rig->fx() * 0.1 / 2.4;
+  // A patch on the right of the face, touching it, in the right image only.
+  cv::rectangle(f.right,
+                cv::Rect(cvRound(r.x() + 0.6 * r_px), cvRound(r.y() - 0.4 * r_px),
+                         cvRound(1.2 * r_px), cvRound(0.8 * r_px)),
+                testing::kSkinBgr, cv::FILLED);
+  cv::cvtColor(f.right, f.grey_right, cv::COLOR_BGR2GRAY);
+  for (const double refine : {6.0, 0.0}) {
+    Blobs3DConfig c;
+    c.use_face_detector = false;
+    c.match.refine_disparity_px = refine;
+    Blobs3DPrepare prepare(skin, *scene.rig, c);
+    Blobs3DMeasurement m;
+    prepare.process(f, m);
+    ASSERT_EQ(m.point_count, 1);
+    // Along the viewing ray, the error is almost all depth.
+    const double depth_error = (m.points[0].p_W - head).norm();
+    if (refine > 0.0) {
+      EXPECT_LT(depth_error, 0.08);
+    } else {
+      EXPECT_GT(depth_error, 0.2) << "the centroids alone should be fooled by the cut";
     }
   }
 }

@@ -135,6 +135,7 @@ TEST(CueLikelihood, AbsentCueContributesNothing) {
   measured.blobs3d.point_count = 0;
   measured.blobs3d.head = -1;
   measured.blobs3d.hands = {-1, -1};
+  measured.blobs3d.hand_candidate_count = 0;
   CueLikelihood with_3d(*scene.body, *scene.projector, config_with("ed,sd,3d"));
   CueLikelihood without_3d(*scene.body, *scene.projector, config_with("ed,sd"));
   with_3d.set_frame(measured.pointers(scene));

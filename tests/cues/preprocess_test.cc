@@ -196,5 +196,26 @@ TEST(MotionMask, RemembersMotionForMemorySeconds) {
   EXPECT_THROW(motion.process(colour, 0, mask), std::invalid_argument);
 }
 
+// With first_frame_motion_s shorter than the memory, a pixel that never changed stops counting
+// as moving once that time has passed, not only after memory_s.
+TEST(MotionMask, FirstFrameCountsAsMotionForItsOwnTime) {
+  MotionMaskConfig config;
+  config.memory_s = 2.0;
+  config.dilate_px = 0;
+  config.first_frame_motion_s = 0.3;
+  MotionMask motion(config);
+  const cv::Mat frame(60, 80, CV_8UC1, cv::Scalar(100));
+  cv::Mat mask;
+  motion.process(frame, 0, mask);
+  EXPECT_EQ(cv::countNonZero(mask), 60 * 80);
+  motion.process(frame, 200'000'000, mask);
+  EXPECT_EQ(cv::countNonZero(mask), 60 * 80) << "0.2 s: still within first_frame_motion_s";
+  cv::Mat moved = frame.clone();
+  moved(cv::Rect(10, 10, 10, 10)).setTo(200);
+  motion.process(moved, 500'000'000, mask);
+  EXPECT_EQ(mask.at<uint8_t>(15, 15), 255) << "moved now";
+  EXPECT_EQ(mask.at<uint8_t>(40, 60), 0) << "never moved, 0.5 s > 0.3 s";
+}
+
 }  // namespace
 }  // namespace hmc::cues

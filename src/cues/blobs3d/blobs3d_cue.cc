@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 namespace hmc::cues {
@@ -13,6 +14,68 @@ struct Candidate {
   int right = -1;
 };
 
+constexpr int kMaxRefineSamples = 400;
+constexpr int kMaxRefineShifts = 201;
+
+/// Disparity of the left blob `box` (its pixels set in `mask`) refined around `d0` within
+/// [d_lo, d_hi]: the integer shift minimising the zero-mean SAD of the left grey pixels against
+/// the right row, then a V through its neighbours. The zero mean absorbs a gain
+/// difference between the cameras. Returns d0 when too few pixels can be compared.
+double refine_disparity(const cv::Mat& grey_l, const cv::Mat& grey_r, const cv::Mat& mask,
+                        const cv::Rect& box, double d0, double search, double d_lo, double d_hi) {
+  const cv::Rect b = box & cv::Rect(0, 0, mask.cols, mask.rows);
+  if (b.area() <= 0) return d0;
+  // A stride keeps large blobs at about kMaxRefineSamples pixels.
+  const int step =
+      std::max(1, static_cast<int>(std::ceil(std::sqrt(b.area() / double{kMaxRefineSamples}))));
+  const int lo = static_cast<int>(std::ceil(std::max(d_lo, d0 - search)));
+  const int hi = std::min(static_cast<int>(std::floor(std::min(d_hi, d0 + search))),
+                          lo + kMaxRefineShifts - 1);
+  if (hi - lo < 2) return d0;
+  std::array<double, kMaxRefineShifts> cost;
+  int best = -1;
+  for (int d = lo; d <= hi; ++d) {
+    // Two passes over the samples: the means, then the zero-mean absolute differences.
+    double sum_l = 0.0, sum_r = 0.0;
+    int n = 0;
+    for (int y = b.y; y < b.y + b.height; y += step) {
+      const uint8_t* m = mask.ptr<uint8_t>(y);
+      const uint8_t* l = grey_l.ptr<uint8_t>(y);
+      const uint8_t* r = grey_r.ptr<uint8_t>(y);
+      for (int x = b.x; x < b.x + b.width; x += step) {
+        if (m[x] == 0 || x - d < 0 || x - d >= grey_r.cols) continue;
+        sum_l += l[x];
+        sum_r += r[x - d];
+        ++n;
+      }
+    }
+    double& c = cost[d - lo];
+    c = std::numeric_limits<double>::infinity();
+    if (n < 8) continue;
+    const double offset = (sum_l - sum_r) / n;
+    double sad = 0.0;
+    for (int y = b.y; y < b.y + b.height; y += step) {
+      const uint8_t* m = mask.ptr<uint8_t>(y);
+      const uint8_t* l = grey_l.ptr<uint8_t>(y);
+      const uint8_t* r = grey_r.ptr<uint8_t>(y);
+      for (int x = b.x; x < b.x + b.width; x += step) {
+        if (m[x] == 0 || x - d < 0 || x - d >= grey_r.cols) continue;
+        sad += std::abs(l[x] - r[x - d] - offset);
+      }
+    }
+    c = sad / n;
+    if (best < 0 || c < cost[best - lo]) best = d;
+  }
+  if (best < 0) return d0;
+  if (best == lo || best == hi) return best;
+  // SAD grows about linearly with the shift, so the sub-pixel step fits a symmetric V
+  // (equiangular line fit) rather than a parabola, which would pull towards the integer.
+  const double cm = cost[best - 1 - lo], c0 = cost[best - lo], cp = cost[best + 1 - lo];
+  const double rise = std::max(cm, cp) - c0;
+  if (!std::isfinite(rise) || rise <= 1e-9) return best;
+  return best + std::clamp(0.5 * (cm - cp) / rise, -0.5, 0.5);
+}
+
 }  // namespace
 
 Blobs3DPrepare::Blobs3DPrepare(const SkinModel& model, const model::StereoRig& rig,
@@ -20,7 +83,8 @@ Blobs3DPrepare::Blobs3DPrepare(const SkinModel& model, const model::StereoRig& r
     : model_(model),
       rig_(rig),
       config_(config),
-      detectors_{SkinBlobDetector(config.blobs), SkinBlobDetector(config.blobs)} {
+      detectors_{SkinBlobDetector(config.blobs), SkinBlobDetector(config.blobs)},
+      motion_(config.motion) {
   config_.validate();
   config_.match.validate();
   if (config_.use_face_detector) face_ = std::make_unique<FaceDetector>(config_.face);
@@ -35,14 +99,19 @@ void Blobs3DPrepare::process(const PreprocessedFrame& in, Blobs3DMeasurement& ou
     model_.back_project(*colour[k], out.probability[k]);
     detectors_[k].process(out.probability[k], *colour[k], out.mask[k], out.blobs[k]);
   }
-  match_and_triangulate(in.T_W_C, out);
+  match_and_triangulate(in, out);
+  if (config_.min_moving_fraction > 0.0) {
+    motion_.process(in.grey_left, in.t_left_ns, out.motion);
+    measure_motion(out);
+  }
   find_faces(in.grey_left, out);
   label(in.T_W_C, out);
   out.valid = true;
 }
 
-void Blobs3DPrepare::match_and_triangulate(const Eigen::Isometry3d& T_W_C,
+void Blobs3DPrepare::match_and_triangulate(const PreprocessedFrame& in,
                                            Blobs3DMeasurement& out) const {
+  const Eigen::Isometry3d& T_W_C = in.T_W_C;
   const StereoMatchConfig& mc = config_.match;
   const double fb = rig_.fx() * rig_.baseline_m();
   const double d_min = fb / mc.max_depth_m;
@@ -88,15 +157,45 @@ void Blobs3DPrepare::match_and_triangulate(const Eigen::Isometry3d& T_W_C,
     const SkinBlob& b = R.blobs[cand.right];
     // Rectified pair: triangulate at the mean row so row noise does not bias depth.
     const double y = 0.5 * (a.centroid.y() + b.centroid.y());
+    double disparity = a.centroid.x() - b.centroid.x();
+    if (mc.refine_disparity_px > 0.0) {
+      disparity = refine_disparity(in.grey_left, in.grey_right, out.mask[0], a.box, disparity,
+                                   mc.refine_disparity_px, d_min, d_max);
+    }
     Blob3D& p = out.points[out.point_count];
-    p.p_C = rig_.triangulate({a.centroid.x(), y}, {b.centroid.x(), y});
+    p.p_C = rig_.triangulate({a.centroid.x(), y}, {a.centroid.x() - disparity, y});
     p.p_W = T_W_C * p.p_C;
     const double z = p.p_C.z();
     p.metric_area_m2 =
         static_cast<float>(0.5 * (a.area + b.area) * z * z / (rig_.fx() * rig_.fy()));
+    p.moving_fraction = 1.0f;  // until measure_motion says otherwise
     p.left = cand.left;
     p.right = cand.right;
     ++out.point_count;
+  }
+}
+
+void Blobs3DPrepare::measure_motion(Blobs3DMeasurement& out) const {
+  const cv::Mat& skin = out.mask[0];
+  for (int i = 0; i < out.point_count; ++i) {
+    Blob3D& p = out.points[i];
+    // Only blobs that could be a head or hand are counted (a floor blob is thousands of pixels).
+    if (p.metric_area_m2 < config_.min_metric_area_m2 ||
+        p.metric_area_m2 > config_.max_metric_area_m2) {
+      continue;
+    }
+    const cv::Rect box = out.blobs[0].blobs[p.left].box & cv::Rect(0, 0, skin.cols, skin.rows);
+    int pixels = 0, moving = 0;
+    for (int y = box.y; y < box.y + box.height; ++y) {
+      const uint8_t* s = skin.ptr<uint8_t>(y);
+      const uint8_t* m = out.motion.ptr<uint8_t>(y);
+      for (int x = box.x; x < box.x + box.width; ++x) {
+        if (s[x] == 0) continue;
+        ++pixels;
+        if (m[x] != 0) ++moving;
+      }
+    }
+    p.moving_fraction = pixels > 0 ? static_cast<float>(moving) / pixels : 0.0f;
   }
 }
 
@@ -149,14 +248,24 @@ void Blobs3DPrepare::label(const Eigen::Isometry3d& T_W_C, Blobs3DMeasurement& o
     }
   }
   out.head_from_face = out.head >= 0;
+  // Head-likeness of a blob without a face: lower is better.
+  const auto head_rank = [&](const Blob3D& p) -> double {
+    if (config_.head_area_m2 <= 0.0) return -static_cast<double>(p.metric_area_m2);
+    return std::abs(
+        std::log(std::max(static_cast<double>(p.metric_area_m2), 1e-9) / config_.head_area_m2));
+  };
   if (out.head < 0) {
-    float best_area = 0.0f;
     for (int i = 0; i < out.point_count; ++i) {
       const Blob3D& p = out.points[i];
-      if (plausible(p) && p.metric_area_m2 > best_area) {
-        best_area = p.metric_area_m2;
+      if (plausible(p) && (out.head < 0 || head_rank(p) < head_rank(out.points[out.head]))) {
         out.head = i;
       }
+    }
+  }
+  out.hand_candidate_count = 0;
+  if (config_.hand_nearest_candidate) {
+    for (int i = 0; i < out.point_count; ++i) {
+      if (plausible(out.points[i])) out.hand_candidates[out.hand_candidate_count++] = i;
     }
   }
   for (int slot = 0; slot < 2; ++slot) {
@@ -179,20 +288,22 @@ void Blobs3DPrepare::label(const Eigen::Isometry3d& T_W_C, Blobs3DMeasurement& o
   out.head_scored_candidates = 0;
   if (out.head < 0) return;
   out.head_W = head_position_W(out.points[out.head]);
+  out.head_candidate_points[out.head_candidate_count] = out.head;
   out.head_candidates_W[out.head_candidate_count++] = out.head_W;
   out.head_scored_candidates = 1;
   if (out.head_from_face) return;
-  // The other plausible blobs, largest metric area first (a selection sort over <= 16 points).
+  // The other plausible blobs, most head-like first (a selection sort over <= 16 points).
   std::array<bool, Blobs3DMeasurement::kMaxPoints> taken{};
   taken[out.head] = true;
   for (;;) {
     int best = -1;
     for (int i = 0; i < out.point_count; ++i) {
       if (taken[i] || !plausible(out.points[i])) continue;
-      if (best < 0 || out.points[i].metric_area_m2 > out.points[best].metric_area_m2) best = i;
+      if (best < 0 || head_rank(out.points[i]) < head_rank(out.points[best])) best = i;
     }
     if (best < 0) break;
     taken[best] = true;
+    out.head_candidate_points[out.head_candidate_count] = best;
     out.head_candidates_W[out.head_candidate_count++] = head_position_W(out.points[best]);
   }
   if (config_.head_nearest_candidate) out.head_scored_candidates = out.head_candidate_count;
@@ -206,15 +317,37 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
   };
   float sum = 0.0f;
   int terms = 0;
+  int head_point = -1;  // the blob the model head took
   if (m.head >= 0) {
     float head = dist(view.head_W, m.head_W);
+    head_point = m.head;
     for (int i = 1; i < m.head_scored_candidates; ++i) {
-      head = std::min(head, dist(view.head_W, m.head_candidates_W[i]));
+      const float d = dist(view.head_W, m.head_candidates_W[i]);
+      if (d < head) {
+        head = d;
+        head_point = m.head_candidate_points[i];
+      }
     }
     sum += head;
     ++terms;
   }
-  if (view.mask == model::PartMask::kFullBody) {
+  if (view.mask == model::PartMask::kFullBody && m.hand_candidate_count > 0) {
+    // Nearest candidate per model hand; the head's blob is left out so that model hands
+    // cannot rest on the face.
+    float hand_l = t, hand_r = t;
+    bool any = false;
+    for (int i = 0; i < m.hand_candidate_count; ++i) {
+      const int k = m.hand_candidates[i];
+      if (k == head_point) continue;
+      any = true;
+      hand_l = std::min(hand_l, dist(view.hand_l_W, m.points[k].p_W));
+      hand_r = std::min(hand_r, dist(view.hand_r_W, m.points[k].p_W));
+    }
+    if (any) {
+      sum += hand_l + hand_r;
+      terms += 2;
+    }
+  } else if (view.mask == model::PartMask::kFullBody) {
     const int hands = m.hand_count();
     if (hands == 2) {
       const Eigen::Vector3d& a = m.points[m.hands[0]].p_W;

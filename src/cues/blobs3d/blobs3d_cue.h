@@ -1,22 +1,27 @@
 // Cue `3d`, 3D skin blobs (paper IV-A.4). Per frame: skin probability and skin blobs in both
 // rectified images (small nearby blobs merged, see SkinBlobDetector), left/right blobs matched
 // (same rows up to a tolerance, disparity within the working depth range, similar area and
-// chromaticity; greedy by cost, one-to-one), matched centroids triangulated into C then W.
+// chromaticity; greedy by cost, one-to-one), the centroid disparity refined by matching the
+// left blob's grey pixels along the row (zero-mean SAD, sub-pixel), then triangulated into C
+// then W.
 //
 // Labelling (the paper's "simple heuristics involving detected blob 3D position and a face
-// detector"):
+// detector"), among blobs of plausible metric area that moved recently (min_moving_fraction):
 //  - head: the largest triangulated blob whose left centroid lies in a Viola-Jones face box
-//    (largest face first). Without a face, the blob of largest metric area (pixel area
-//    scaled by depth^2 / f^2), because a face is the largest skin patch of a person in front
-//    of a robot; blobs whose metric area is implausible for a head or hand are never used.
-//  - head candidates: without a face, every blob of plausible metric area (largest first) is a
-//    head candidate and a particle's head is scored against the nearest of them
-//    (head_nearest_candidate), so a skin-coloured object larger than the face (wooden furniture,
-//    a photograph) cannot capture the head term; with a face, only the face-labelled blob.
+//    (largest face first). Without a face, the blob whose metric area (pixel area scaled by
+//    depth^2 / f^2) is nearest a face's (head_area_m2, in log ratio; or the largest with
+//    head_area_m2 = 0); blobs whose metric area is implausible for a head or hand are never
+//    used.
+//  - head candidates: without a face, every blob of plausible metric area (most head-like
+//    first, as for the head) is a head candidate and a particle's head is scored against the
+//    nearest of them (head_nearest_candidate), so a skin-coloured object larger than the face
+//    (wooden furniture, a photograph) cannot capture the head term; with a face, only the
+//    face-labelled blob.
 //  - hands: the two largest remaining blobs by metric area, unlabelled. Each particle pairs
 //    its model hands with them by the cheaper of the two assignments, so crossed arms or a
 //    person turned away cannot swap left and right; with one hand blob, the nearer model hand
-//    takes it.
+//    takes it. With hand_nearest_candidate (default) each model hand instead takes the nearest
+//    plausible blob other than the one its model head took.
 // Per particle: D = mean over the available terms (head, and hands for the full-body mask) of
 // min(truncate_m, |H_model - H_blob|), m. With no usable term the cue is absent: it returns
 // no value and the likelihood leaves it out (no penalty).
@@ -32,6 +37,7 @@
 
 #include "core/config.h"
 #include "cues/blobs3d/face_detector.h"
+#include "cues/preprocess/motion_mask.h"
 #include "cues/preprocess/preprocessed_frame.h"
 #include "cues/skin/skin_blobs.h"
 #include "cues/skin/skin_model.h"
@@ -51,6 +57,11 @@ struct StereoMatchConfig {
   /// Working depth range; bounds the disparity searched, m.
   double min_depth_m = 0.5;
   double max_depth_m = 6.0;
+  /// Refine a matched pair's centroid disparity by intensity matching of the left blob's
+  /// pixels within this many pixels of it (0 = centroids only), px. At 320 px and 2.5 m one
+  /// pixel of disparity is ~17 cm of depth, and a blob cut differently in the two images
+  /// (face merged with the neck or a white collar in one view) moves its centroid by several.
+  double refine_disparity_px = 6.0;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -59,6 +70,7 @@ struct StereoMatchConfig {
     a("max_chroma_distance", max_chroma_distance, config::Range{0.0, 2.0});
     a("min_depth_m", min_depth_m, config::Range{0.05, 100.0});
     a("max_depth_m", max_depth_m, config::Range{0.1, 1000.0});
+    a("refine_disparity_px", refine_disparity_px, config::Range{0.0, 100.0});
   }
   void validate() const {
     if (min_depth_m >= max_depth_m) {
@@ -84,11 +96,29 @@ struct Blobs3DConfig {
   /// Without a face, score the model head against the nearest blob of plausible metric area
   /// instead of the single largest one, true/false.
   bool head_nearest_candidate = true;
+  /// Typical skin area of a face seen from the front, neck included, m^2. Without a face,
+  /// head candidates are ranked by |log(area / head_area_m2)|, so a far skin-coloured patch of
+  /// the wall, whose metric area grows with depth^2, does not outrank the face; 0 ranks them
+  /// by largest metric area first.
+  double head_area_m2 = 0.035;
+  /// Score each model hand against the nearest plausible blob other than the one the model
+  /// head took, instead of against the two largest remaining blobs (which are furniture in a
+  /// cluttered room as often as hands), true/false.
+  bool hand_nearest_candidate = true;
   /// Search faces only around the largest triangulated skin blobs (upscaled when small)
   /// rather than in the whole image: ~10x cheaper, and finds smaller faces.
   bool face_on_skin_blobs_only = true;
   /// How many skin blobs, largest metric area first, are searched for a face, count.
   int face_candidates = 3;
+  /// Smallest share of a blob's left-image pixels that moved within motion.memory_s for it to
+  /// be a head or hand, fraction (0 = no motion gate). People move; skin-coloured furniture,
+  /// wood and photographs on the wall do not, and without the gate they become head and hand
+  /// candidates that re-initialisation jumps to.
+  double min_moving_fraction = 0.1;
+  /// Motion mask of the gate, on the left grey image. Its threshold is above the sensor
+  /// noise of textured furniture, its memory shorter than the moving edges' so that a static
+  /// object is recognised sooner, and the first frame counts as motion for 0.3 s only.
+  MotionMaskConfig motion{30, 1.0, 2, 0.3};
   SkinBlobConfig blobs;
   StereoMatchConfig match;
   FaceDetectorConfig face;
@@ -102,8 +132,12 @@ struct Blobs3DConfig {
     a("head_offset_m", head_offset_m, config::Range{-0.5, 0.5});
     a("use_face_detector", use_face_detector);
     a("head_nearest_candidate", head_nearest_candidate);
+    a("head_area_m2", head_area_m2, config::Range{0.0, 10.0});
+    a("hand_nearest_candidate", hand_nearest_candidate);
     a("face_on_skin_blobs_only", face_on_skin_blobs_only);
     a("face_candidates", face_candidates, config::Range{1, 16});
+    a("min_moving_fraction", min_moving_fraction, config::Range{0.0, 1.0});
+    a("motion", motion);
     a("blobs", blobs);
     a("match", match);
     a("face", face);
@@ -120,16 +154,18 @@ struct Blob3D {
   Eigen::Vector3d p_C = Eigen::Vector3d::Zero();  ///< centroid in C, m
   Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  ///< centroid in W, m
   float metric_area_m2 = 0.0f;                    ///< approximate skin area, m^2
-  int left = -1;                                  ///< index into the left blobs
-  int right = -1;                                 ///< index into the right blobs
+  float moving_fraction = 1.0f;  ///< share of its left pixels that moved recently, fraction
+  int left = -1;                 ///< index into the left blobs
+  int right = -1;                ///< index into the right blobs
 };
 
 /// Measurement of cue `3d` for one frame; also the detections the filters use to
 /// (re-)initialise (head and hand positions in W, face boxes).
 struct Blobs3DMeasurement {
   static constexpr int kMaxPoints = SkinBlobs::kMaxBlobs;
-  std::array<cv::Mat, 2> probability;       ///< CV_8UC1 skin probability, left / right
-  std::array<cv::Mat, 2> mask;              ///< CV_8UC1 skin blob masks, left / right
+  std::array<cv::Mat, 2> probability;  ///< CV_8UC1 skin probability, left / right
+  std::array<cv::Mat, 2> mask;         ///< CV_8UC1 skin blob masks, left / right
+  cv::Mat motion;  ///< CV_8UC1 motion mask of the left image (255 = moved), when gated
   std::array<SkinBlobs, 2> blobs;           ///< 2D blobs, left / right, largest first
   std::array<Blob3D, kMaxPoints> points{};  ///< triangulated blobs
   int point_count = 0;
@@ -148,13 +184,20 @@ struct Blobs3DMeasurement {
   /// Leading entries of head_candidates_W the model head is scored against (1, or all of them
   /// with head_nearest_candidate and no face).
   int head_scored_candidates = 0;
+  /// Index into `points` of each head candidate.
+  std::array<int, kMaxPoints> head_candidate_points{};
+  /// With hand_nearest_candidate: indices into `points` of every blob of plausible metric area,
+  /// which each model hand is scored against (the nearest, other than the head's blob).
+  std::array<int, kMaxPoints> hand_candidates{};
+  int hand_candidate_count = 0;
   float truncate_m = 0.5f;
   bool valid = false;
 
   int hand_count() const { return (hands[0] >= 0 ? 1 : 0) + (hands[1] >= 0 ? 1 : 0); }
   /// Whether the cue has anything to say for this part mask.
   bool available(model::PartMask mask) const {
-    return valid && (head >= 0 || (mask == model::PartMask::kFullBody && hand_count() > 0));
+    return valid && (head >= 0 || (mask == model::PartMask::kFullBody &&
+                                   (hand_count() > 0 || hand_candidate_count > 0)));
   }
 };
 
@@ -170,18 +213,21 @@ class Blobs3DPrepare {
   const Blobs3DConfig& config() const { return config_; }
 
  private:
-  void match_and_triangulate(const Eigen::Isometry3d& T_W_C, Blobs3DMeasurement& out) const;
+  void match_and_triangulate(const PreprocessedFrame& in, Blobs3DMeasurement& out) const;
   void find_faces(const cv::Mat& grey, Blobs3DMeasurement& out);
   void label(const Eigen::Isometry3d& T_W_C, Blobs3DMeasurement& out) const;
   bool plausible(const Blob3D& p) const {
     return p.metric_area_m2 >= config_.min_metric_area_m2 &&
-           p.metric_area_m2 <= config_.max_metric_area_m2;
+           p.metric_area_m2 <= config_.max_metric_area_m2 &&
+           p.moving_fraction >= config_.min_moving_fraction;
   }
+  void measure_motion(Blobs3DMeasurement& out) const;
 
   const SkinModel& model_;
   const model::StereoRig& rig_;
   Blobs3DConfig config_;
   std::array<SkinBlobDetector, 2> detectors_;
+  MotionMask motion_;
   std::unique_ptr<FaceDetector> face_;
 };
 

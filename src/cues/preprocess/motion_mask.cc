@@ -22,7 +22,10 @@ void MotionMask::process(const cv::Mat& grey, int64_t t_ns, cv::Mat& mask) {
   if (!has_previous_ || previous_.size() != grey.size()) {
     grey.copyTo(previous_);
     last_motion_s_.create(grey.size(), CV_32F);
-    last_motion_s_.setTo(0.0f);
+    // As if every pixel last moved so that it stays "moving" for first_frame_motion_s.
+    const double first =
+        config_.first_frame_motion_s < 0.0 ? config_.memory_s : config_.first_frame_motion_s;
+    last_motion_s_.setTo(static_cast<float>(first - config_.memory_s));
     t0_ns_ = t_ns;
     has_previous_ = true;
     mask.setTo(255);

@@ -19,12 +19,16 @@ struct MotionMaskConfig {
   double memory_s = 3.0;
   /// Dilation radius applied to the raw difference, px (fills the inside of moving parts).
   int dilate_px = 4;
+  /// How long every pixel counts as moving after the first frame (no history yet), s;
+  /// negative means memory_s.
+  double first_frame_motion_s = -1.0;
 
   template <typename Archive>
   void serialize(Archive& a) {
     a("threshold", threshold, config::Range{1, 255});
     a("memory_s", memory_s, config::Range{0.0, 60.0});
     a("dilate_px", dilate_px, config::Range{0, 50});
+    a("first_frame_motion_s", first_frame_motion_s, config::Range{-1.0, 60.0});
   }
 };
 
@@ -34,7 +38,8 @@ class MotionMask {
 
   /// Updates with the grey image of the frame taken at `t_ns` and writes the mask (CV_8UC1,
   /// 255 = moving) into `mask` (allocated once). On the first frame, and after a size change,
-  /// every pixel counts as moving: with no history nothing can be ruled out.
+  /// every pixel counts as moving (for first_frame_motion_s): with no history nothing can be
+  /// ruled out.
   void process(const cv::Mat& grey, int64_t t_ns, cv::Mat& mask);
   void reset();
 
