@@ -2,9 +2,13 @@
 add_library(hmc_warnings INTERFACE)
 target_compile_options(hmc_warnings INTERFACE -Wall -Wextra -Werror -Wno-deprecated-enum-enum-conversion)
 if(HMC_SANITIZE)
-  target_compile_options(hmc_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+  # No vptr check: oneTBB's flow graph header downcasts its own task objects in a way the check
+  # rejects ("forward_task_bypass ... invalid vptr"), which stops every graph run; the other
+  # UBSan checks and ASan stay fatal.
+  target_compile_options(hmc_warnings INTERFACE -fsanitize=address,undefined -fno-sanitize=vptr
+                                                -fno-omit-frame-pointer
                                                 -fno-sanitize-recover=undefined)
-  target_link_options(hmc_warnings INTERFACE -fsanitize=address,undefined)
+  target_link_options(hmc_warnings INTERFACE -fsanitize=address,undefined -fno-sanitize=vptr)
 endif()
 
 # hmc_library(NAME SOURCES ... DEPS ...): a library target for one src/ folder.
