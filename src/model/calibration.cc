@@ -140,6 +140,21 @@ void emit_transform(YAML::Emitter& out, const Eigen::Isometry3d& T) {
 
 }  // namespace
 
+Eigen::Isometry3d PtuMount::T_W_cam(double pan_rad, double tilt_rad) const {
+  Eigen::Isometry3d T_base_tilt = Eigen::Isometry3d::Identity();
+  T_base_tilt.linear() = (Eigen::AngleAxisd(pan_rad, Eigen::Vector3d::UnitY()) *
+                          Eigen::AngleAxisd(tilt_rad, Eigen::Vector3d::UnitX()))
+                             .toRotationMatrix();
+  return T_W_base * T_base_tilt * T_tilt_cam;
+}
+
+Eigen::Isometry3d StereoCalibration::T_left_right() const {
+  Eigen::Isometry3d T_right_left = Eigen::Isometry3d::Identity();
+  T_right_left.linear() = R;
+  T_right_left.translation() = T;
+  return T_right_left.inverse();
+}
+
 StereoCalibration parse_stereo_calibration(const std::string& yaml_text,
                                            const std::string& source) {
   YAML::Node root;

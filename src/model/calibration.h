@@ -25,6 +25,9 @@ struct CameraCalibration {
 struct PtuMount {
   Eigen::Isometry3d T_W_base = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_tilt_cam = Eigen::Isometry3d::Identity();  ///< "T_tilt_C" in rig.yaml
+
+  /// The chain above: the (physical, unrectified) left camera in W at these angles, rad.
+  Eigen::Isometry3d T_W_cam(double pan_rad, double tilt_rad) const;
 };
 
 struct StereoCalibration {
@@ -36,6 +39,8 @@ struct StereoCalibration {
 
   /// Baseline length |T|, m.
   double baseline() const { return T.norm(); }
+  /// The right camera in left camera coordinates (the inverse of x_right = R x_left + T).
+  Eigen::Isometry3d T_left_right() const;
 };
 
 /// Reads rig.yaml. Throws std::runtime_error naming the file and key for a missing file, a

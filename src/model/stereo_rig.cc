@@ -74,9 +74,7 @@ StereoRig::StereoRig(const StereoCalibration& calib, cv::Size processing_size)
 
 Eigen::Isometry3d StereoRig::T_W_C(double pan_rad, double tilt_rad) const {
   if (!calib_.ptu) return T_cam_C_;
-  Eigen::Isometry3d T_base_tilt = Eigen::Isometry3d::Identity();
-  T_base_tilt.linear() = rot_y(pan_rad) * rot_x(tilt_rad);
-  return calib_.ptu->T_W_base * T_base_tilt * calib_.ptu->T_tilt_cam * T_cam_C_;
+  return calib_.ptu->T_W_cam(pan_rad, tilt_rad) * T_cam_C_;
 }
 
 Eigen::Vector3d StereoRig::triangulate(const Eigen::Vector2d& left_px,

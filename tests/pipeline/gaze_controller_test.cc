@@ -86,7 +86,7 @@ TEST(GazeGeometry, AimPutsThePointOnTheOpticalAxis) {
   EXPECT_NEAR(e.tilt_rad, 0.0, 1e-9);
   EXPECT_GT(aim[0], 0.3);  // right: positive pan
   EXPECT_GT(aim[1], 0.0);  // up: positive tilt
-  const Eigen::Vector3d p_cam = gaze_T_W_cam(mount, aim[0], aim[1]).inverse() * head_W;
+  const Eigen::Vector3d p_cam = mount.T_W_cam(aim[0], aim[1]).inverse() * head_W;
   EXPECT_GT(p_cam.z(), 0.0);
   EXPECT_NEAR(p_cam.x(), 0.0, 1e-9);
   EXPECT_NEAR(p_cam.y(), 0.0, 1e-9);

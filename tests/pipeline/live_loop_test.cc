@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "../common/netns.h"
+#include "../common/synthetic_recording.h"
 #include "drivers/recording/replay_source.h"
 #include "model/calibration.h"
 #include "pipeline/eval/live_score.h"
@@ -56,12 +57,8 @@ fs::path work_dir() {
 
 /// A short recording of a person stepping sideways (hmc-synth), made once per process.
 const fs::path& recording() {
-  static const fs::path dir = [] {
-    const fs::path d = work_dir() / "steps";
-    const std::string cmd = kBin + "hmc-synth --procedural steps --frames 60 --seed 3 --out " +
-                            d.string() + " > " + (work_dir() / "synth.log").string() + " 2>&1";
-    return std::system(cmd.c_str()) == 0 ? d : fs::path();
-  }();
+  static const fs::path dir = hmc::test_support::synthesize(
+      work_dir() / "steps", "--procedural steps --frames 60 --seed 3");
   return dir;
 }
 
@@ -177,10 +174,8 @@ fs::path still_recording(const std::string& name, double pan_rad) {
   const fs::path config = work_dir() / (name + ".yaml");
   std::ofstream(config) << "placement: {lateral_m: 0.8}\nptu: {keyframes: [[0, " << pan_rad
                         << ", 0]]}\n";
-  const std::string cmd = kBin + "hmc-synth --procedural wave --frames 1 --seed 1 --config " +
-                          config.string() + " --out " + d.string() + " > " +
-                          (work_dir() / (name + ".log")).string() + " 2>&1";
-  return std::system(cmd.c_str()) == 0 ? d : fs::path();
+  return hmc::test_support::synthesize(
+      d, "--procedural wave --frames 1 --seed 1 --config " + config.string());
 }
 
 /// The shift, px, that aligns `b` onto `a` in the window around `centre` (phase correlation
@@ -236,12 +231,7 @@ TEST(FakeRigView, TurnedViewMatchesARenderingAtThoseAngles) {
     cv::cv2eigen(R_cam_W, R_turned);
     Eigen::Isometry3d T_cam_W = Eigen::Isometry3d::Identity();
     T_cam_W.linear() = R_turned;
-    if (camera == 1) {
-      Eigen::Isometry3d T_right_left = Eigen::Isometry3d::Identity();
-      T_right_left.linear() = c.R;
-      T_right_left.translation() = c.T;
-      T_cam_W = T_right_left * T_cam_W;
-    }
+    if (camera == 1) T_cam_W = c.T_left_right().inverse() * T_cam_W;
     const Eigen::Vector3d p_cam = T_cam_W * person;
     const cv::Point2d centre(lens.K(0, 0) * p_cam.x() / p_cam.z() + lens.K(0, 2),
                              lens.K(1, 1) * p_cam.y() / p_cam.z() + lens.K(1, 2));
@@ -260,7 +250,7 @@ TEST(FakeRigView, TurnedViewMatchesARenderingAtThoseAngles) {
 }
 
 TEST(LiveLoop, TracksSteersTheSimulatedHeadAndRecords) {
-  ASSERT_FALSE(recording().empty()) << "hmc-synth failed; see " << work_dir() / "synth.log";
+  ASSERT_FALSE(recording().empty()) << "hmc-synth failed; see " << work_dir() / "steps.log";
   const fs::path rig_file = work_dir() / "rig.yaml";
   FakeRigProcess fake({"--recording", recording().string(), "--ptu", "--write-rig",
                        rig_file.string(), "--duration", "55"});
@@ -325,14 +315,15 @@ TEST(LiveLoop, TracksSteersTheSimulatedHeadAndRecords) {
   EXPECT_TRUE(replay.next(f));
 }
 
-/// A person walking sideways +-1 m across the room and back (hmc-synth "crossing", 8 s).
+fs::path crossing_dir() {
+  return fs::path(::testing::TempDir()) / "hmc_live_loop_data" / "crossing240";
+}
+
+/// A person walking sideways +-1 m across the room and back (hmc-synth "crossing", 8 s), shared
+/// by the test processes ctest runs (synthesize() writes it once, atomically).
 const fs::path& crossing_recording() {
-  static const fs::path dir = [] {
-    const fs::path d = work_dir() / "crossing";
-    const std::string cmd = kBin + "hmc-synth --procedural crossing --frames 240 --seed 5 --out " +
-                            d.string() + " > " + (work_dir() / "crossing.log").string() + " 2>&1";
-    return std::system(cmd.c_str()) == 0 ? d : fs::path();
-  }();
+  static const fs::path dir =
+      hmc::test_support::synthesize(crossing_dir(), "--procedural crossing --frames 240 --seed 5");
   return dir;
 }
 
@@ -379,7 +370,7 @@ hmc::pipeline::LiveScore score(const LiveRun& run, const fs::path& recording) {
 // clock mapping, the real-time gate) tracks a recording about as well as its replay does.
 TEST(LiveLoop, LiveTrackingIsAsAccurateAsTheReplayOfTheSameRecording) {
   const fs::path& rec = crossing_recording();
-  ASSERT_FALSE(rec.empty()) << "hmc-synth failed; see " << work_dir() / "crossing.log";
+  ASSERT_FALSE(rec.empty()) << "hmc-synth failed; see " << crossing_dir().string() << ".log";
   const int frames = 200;  // fewer than the recording's 240: the served loop never wraps
   const ToolRun replay =
       run_track({"--config", kConfig, "--replay", rec.string(), "--out",
@@ -412,7 +403,7 @@ TEST(LiveLoop, LiveTrackingIsAsAccurateAsTheReplayOfTheSameRecording) {
 // loop (--no-ptu: the head stays put) the person leaves it.
 TEST(LiveLoop, GazeLoopKeepsAPersonWalkingAcrossInView) {
   const fs::path& rec = crossing_recording();
-  ASSERT_FALSE(rec.empty()) << "hmc-synth failed; see " << work_dir() / "crossing.log";
+  ASSERT_FALSE(rec.empty()) << "hmc-synth failed; see " << crossing_dir().string() << ".log";
   const int frames = 230;
   const std::vector<std::string> narrow{"--ptu", "--crop", "320x240"};
   const LiveRun on = run_live("gaze-on", rec, narrow, {}, frames);

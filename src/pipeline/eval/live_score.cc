@@ -11,7 +11,6 @@
 #include "drivers/recording/csv.h"
 #include "drivers/recording/frames_csv.h"
 #include "drivers/recording/truth_csv.h"
-#include "pipeline/gaze/gaze_controller.h"
 
 namespace hmc::pipeline {
 
@@ -55,7 +54,7 @@ bool in_left_view(const model::StereoCalibration& served, const Eigen::Vector3d&
                   double pan_rad, double tilt_rad) {
   // Without a mount W is the left camera (model/stereo_rig.h) and the angles do not apply.
   const Eigen::Vector3d p_cam =
-      served.ptu ? gaze_T_W_cam(*served.ptu, pan_rad, tilt_rad).inverse() * p_W : p_W;
+      served.ptu ? served.ptu->T_W_cam(pan_rad, tilt_rad).inverse() * p_W : p_W;
   if (!(p_cam.z() > 0.0)) return false;
   const Eigen::Vector3d uv = served.left.K * (p_cam / p_cam.z());
   return uv.x() >= 0.0 && uv.x() < served.left.width && uv.y() >= 0.0 &&

@@ -26,17 +26,9 @@ void GazeConfig::validate() const {
   }
 }
 
-Eigen::Isometry3d gaze_T_W_cam(const model::PtuMount& mount, double pan_rad, double tilt_rad) {
-  Eigen::Isometry3d T_base_tilt = Eigen::Isometry3d::Identity();
-  T_base_tilt.linear() = (Eigen::AngleAxisd(pan_rad, Eigen::Vector3d::UnitY()) *
-                          Eigen::AngleAxisd(tilt_rad, Eigen::Vector3d::UnitX()))
-                             .toRotationMatrix();
-  return mount.T_W_base * T_base_tilt * mount.T_tilt_cam;
-}
-
 GazeError gaze_error(const model::PtuMount& mount, const Eigen::Vector3d& p_W, double pan_rad,
                      double tilt_rad) {
-  const Eigen::Vector3d p_cam = gaze_T_W_cam(mount, pan_rad, tilt_rad).inverse() * p_W;
+  const Eigen::Vector3d p_cam = mount.T_W_cam(pan_rad, tilt_rad).inverse() * p_W;
   return {std::atan2(p_cam.x(), p_cam.z()),
           std::atan2(-p_cam.y(), std::hypot(p_cam.x(), p_cam.z()))};
 }

@@ -104,9 +104,6 @@ struct GazeError {
   double tilt_rad = 0.0;  ///< positive: the point is above the image centre
 };
 
-/// T_W_cam for the given angles (the chain of model/calibration.h's PtuMount).
-Eigen::Isometry3d gaze_T_W_cam(const model::PtuMount& mount, double pan_rad, double tilt_rad);
-
 /// Offset of `p_W` from the optical axis with the head at (pan, tilt).
 GazeError gaze_error(const model::PtuMount& mount, const Eigen::Vector3d& p_W, double pan_rad,
                      double tilt_rad);

@@ -10,15 +10,6 @@ namespace hmc::sim {
 
 namespace {
 
-/// T_W_cam of the left camera at these angles (model/calibration.h: T_W_base Ry Rx T_tilt_C).
-Eigen::Isometry3d T_W_left(const model::PtuMount& m, double pan_rad, double tilt_rad) {
-  Eigen::Isometry3d T_base_tilt = Eigen::Isometry3d::Identity();
-  T_base_tilt.linear() = (Eigen::AngleAxisd(pan_rad, Eigen::Vector3d::UnitY()) *
-                          Eigen::AngleAxisd(tilt_rad, Eigen::Vector3d::UnitX()))
-                             .toRotationMatrix();
-  return m.T_W_base * T_base_tilt * m.T_tilt_cam;
-}
-
 cv::Mat to_cv(const Eigen::Matrix3d& m) {
   cv::Mat out;
   cv::eigen2cv(m, out);
@@ -31,16 +22,10 @@ Eigen::Matrix3d view_map(const model::StereoCalibration& recorded, int camera, d
                          double tilt0_rad, double pan_rad, double tilt_rad,
                          const Eigen::Vector3d& person_W) {
   const model::PtuMount mount = recorded.ptu ? *recorded.ptu : model::PtuMount{};
-  // The camera in left camera coordinates (x_right = R x_left + T).
-  Eigen::Isometry3d T_left_cam = Eigen::Isometry3d::Identity();
-  if (camera == 1) {
-    Eigen::Isometry3d T_right_left = Eigen::Isometry3d::Identity();
-    T_right_left.linear() = recorded.R;
-    T_right_left.translation() = recorded.T;
-    T_left_cam = T_right_left.inverse();
-  }
-  const Eigen::Isometry3d T_W_then = T_W_left(mount, pan0_rad, tilt0_rad) * T_left_cam;
-  const Eigen::Isometry3d T_W_now = T_W_left(mount, pan_rad, tilt_rad) * T_left_cam;
+  const Eigen::Isometry3d T_left_cam =
+      camera == 1 ? recorded.T_left_right() : Eigen::Isometry3d::Identity();
+  const Eigen::Isometry3d T_W_then = mount.T_W_cam(pan0_rad, tilt0_rad) * T_left_cam;
+  const Eigen::Isometry3d T_W_now = mount.T_W_cam(pan_rad, tilt_rad) * T_left_cam;
   // x_now = R x_then + t.
   const Eigen::Isometry3d T_now_then = T_W_now.inverse() * T_W_then;
   Eigen::Matrix3d M = T_now_then.linear();

@@ -523,11 +523,7 @@ StereoRenderer::~StereoRenderer() = default;
 
 Eigen::Isometry3d StereoRenderer::T_W_camera(int camera, double pan_rad, double tilt_rad) const {
   const Eigen::Isometry3d T_W_left = rig_->T_W_C(pan_rad, tilt_rad) * T_C_cam_;
-  if (camera == 0) return T_W_left;
-  Eigen::Isometry3d T_right_left = Eigen::Isometry3d::Identity();
-  T_right_left.linear() = calib_.R;
-  T_right_left.translation() = calib_.T;
-  return T_W_left * T_right_left.inverse();
+  return camera == 0 ? T_W_left : T_W_left * calib_.T_left_right();
 }
 
 void StereoRenderer::render(uint64_t frame, double t_s, double pan_rad, double tilt_rad,
