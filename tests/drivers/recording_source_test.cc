@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "../common/temp_dir.h"
 #include "drivers/recording/recorder.h"
 #include "drivers/recording/replay_source.h"
 #include "model/calibration.h"
@@ -23,20 +24,10 @@ namespace fs = std::filesystem;
 constexpr int kW = 64;
 constexpr int kH = 48;
 
-class TempDir {
+// A fresh directory for the test, removed at its end.
+class TempDir : public test_support::TempDir {
  public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("hmc_recsrc_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+  TempDir() : test_support::TempDir("hmc_recsrc_") {}
 };
 
 model::StereoCalibration small_calib() {

@@ -12,6 +12,7 @@
 #include <random>
 #include <thread>
 
+#include "../common/temp_dir.h"
 #include "core/clock.h"
 #include "drivers/recording/recorder.h"
 #include "drivers/recording/replay_source.h"
@@ -25,21 +26,10 @@ namespace fs = std::filesystem;
 constexpr int kW = 64;
 constexpr int kH = 48;
 
-// A fresh directory under the system temp dir, removed at the end of the test.
-class TempDir {
+// A fresh directory for the test, removed at its end.
+class TempDir : public test_support::TempDir {
  public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("hmc_rec_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+  TempDir() : test_support::TempDir("hmc_rec_") {}
 };
 
 model::StereoCalibration small_calib() {

@@ -3,13 +3,13 @@
 #include "pipeline/eval/live_score.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
+#include "../common/temp_dir.h"
 #include "drivers/recording/frames_csv.h"
 #include "drivers/recording/truth_csv.h"
 #include "pipeline/tracker/pose_output.h"
@@ -21,12 +21,7 @@ namespace fs = std::filesystem;
 
 class LiveScoreTest : public testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("hmc_live_score_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_ / "rec");
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  void SetUp() override { fs::create_directories(dir_ / "rec"); }
 
   /// Three recording frames (seq 10, 11, 12) whose joints all sit at (k, 0, 2.5) m.
   void write_recording() {
@@ -55,7 +50,8 @@ class LiveScoreTest : public testing::Test {
     return fmt::to_string(out);
   }
 
-  fs::path dir_;
+  test_support::TempDir tmp_{"hmc_live_score_"};
+  const fs::path dir_ = tmp_.path();
 };
 
 TEST_F(LiveScoreTest, PosesAreScoredAgainstTheFrameServedAtTheirTime) {
