@@ -8,13 +8,19 @@
 // With --ptu the rig is a head on a pan-tilt unit: a PTU-D46 simulator runs in this process on
 // a pseudo-terminal (its path is printed, kept at a stable symlink --ptu-link, and written as
 // ptu.port into --write-rig), and every frame is sent as the head sees it at the simulated
-// angles of the moment: the recording's image is warped by the rotation from the angles it was
-// recorded at (frames.csv pan/tilt) to the simulator's current ones (sim/fake_rig/view.h): a
-// rotation of the rays for a camera on the rotation axes, through the mount of rig.yaml `ptu`
-// (or the camera on the axes when the recording has none, which --write-rig then writes); for
-// a camera off the axes (the right one) through the plane at the person's depth (truth.csv of
-// a synthetic recording; a pure rotation without truth), lens distortion undone and redone.
-// What was outside the recorded view is black.
+// angles of the moment. How (--view):
+//   world (the default for a recording hmc-synth made, which holds world.yaml): the recording's
+//     synthetic world is rendered again, each stereo pair once, at the angles when its first
+//     fill comes and at the recording frame's time, through the served cameras (a crop of the
+//     recorded ones with --crop). The head sees the rest of the room as it turns, and the
+//     person from its new viewpoint; at the recorded angles the frame is the recording's own.
+//   warp (any other recording): the recording's image is warped by the rotation from the
+//     angles it was recorded at (frames.csv pan/tilt) to the simulator's current ones
+//     (sim/fake_rig/view.h): a rotation of the rays for a camera on the rotation axes, through
+//     the mount of rig.yaml `ptu` (or the camera on the axes when the recording has none,
+//     which --write-rig then writes); for a camera off the axes (the right one) through the
+//     plane at the person's depth (truth.csv of a synthetic recording; a pure rotation without
+//     truth), lens distortion undone and redone. What was outside the recorded view is black.
 // --crop WxH serves the central WxH window of the recording (same pixel scale, a narrower
 // field of view), so a head that turns finds the person in the rest of a wider recording.
 //
@@ -39,6 +45,7 @@
 #include <fstream>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -50,6 +57,7 @@
 #include "sim/fake_rig/fake_rig.h"
 #include "sim/fake_rig/view.h"
 #include "sim/ptu/ptu_simulator.h"
+#include "sim/synth/synthetic_world.h"
 
 namespace {
 
@@ -57,36 +65,59 @@ struct Loaded {
   hmc::sim::ServedFrames frames;
   hmc::model::StereoCalibration calibration;
   std::vector<std::pair<double, double>> pan_tilt;  ///< recorded angles per frame, rad
+  std::vector<int64_t> t_ns;                        ///< recorded (left) frame times, ns
   /// Per frame, the mean of the true joints in W (the plane views are mapped through), m;
   /// NaN where the recording has no truth.
   std::vector<Eigen::Vector3d> person_W;
 };
 
-Loaded load_recording(const std::string& dir, int max_frames) {
+/// Reads a recording; with `images` false only its index (frames.csv, rig.yaml, truth.csv),
+/// and every frame is then one black image of the recording's size (the world view renders
+/// what is sent, so nothing is decoded).
+Loaded load_recording(const std::string& dir, int max_frames, bool images) {
   hmc::drivers::ReplayConfig replay;
   replay.max_frames = max_frames;
   hmc::drivers::ReplaySource source(dir, replay);
   Loaded out;
   out.calibration = source.calibration();
-  hmc::StereoFrame frame;
-  while (source.next(frame)) {
-    out.frames.left.push_back(frame.left.clone());
-    out.frames.right.push_back(frame.right.clone());
-    out.pan_tilt.emplace_back(frame.pan_rad, frame.tilt_rad);
+  const auto person_at = [&](uint64_t seq) {
     Eigen::Vector3d mean = Eigen::Vector3d::Constant(std::nan(""));
-    const std::ptrdiff_t row = hmc::drivers::find_truth(source.truth(), frame.seq);
-    if (row >= 0) {
-      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      int n = 0;
-      for (const Eigen::Vector3d& p : source.truth()[static_cast<std::size_t>(row)].joints_W) {
-        if (p.allFinite()) {
-          sum += p;
-          ++n;
-        }
+    const std::ptrdiff_t row = hmc::drivers::find_truth(source.truth(), seq);
+    if (row < 0) return mean;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (const Eigen::Vector3d& p : source.truth()[static_cast<std::size_t>(row)].joints_W) {
+      if (p.allFinite()) {
+        sum += p;
+        ++n;
       }
-      if (n > 0) mean = sum / n;
     }
-    out.person_W.push_back(mean);
+    if (n > 0) mean = sum / n;
+    return mean;
+  };
+  if (images) {
+    hmc::StereoFrame frame;
+    while (source.next(frame)) {
+      out.frames.left.push_back(frame.left.clone());
+      out.frames.right.push_back(frame.right.clone());
+      out.pan_tilt.emplace_back(frame.pan_rad, frame.tilt_rad);
+      out.t_ns.push_back(frame.t_left_ns);
+      out.person_W.push_back(person_at(frame.seq));
+    }
+  } else {
+    const auto& rows = source.rows();
+    const std::size_t n =
+        max_frames > 0 ? std::min(rows.size(), static_cast<std::size_t>(max_frames)) : rows.size();
+    // Copies of one Mat share its pixels.
+    const cv::Mat black =
+        cv::Mat::zeros(out.calibration.left.height, out.calibration.left.width, CV_8UC3);
+    for (std::size_t i = 0; i < n; ++i) {
+      out.frames.left.push_back(black);
+      out.frames.right.push_back(black);
+      out.pan_tilt.emplace_back(rows[i].pan_rad, rows[i].tilt_rad);
+      out.t_ns.push_back(rows[i].t_left_ns);
+      out.person_W.push_back(person_at(rows[i].seq));
+    }
   }
   if (out.frames.left.empty()) throw std::runtime_error("recording " + dir + " has no frames");
   return out;
@@ -160,12 +191,63 @@ class ServedLog {
   std::FILE* file_;
 };
 
+/// The world view (see the file comment): each stereo pair is rendered once, by whichever
+/// camera's fill for it comes first, at the angles of that moment; the other camera's fill
+/// gets its side of the same pair. The last two pairs are kept, so a camera that lags its twin
+/// by a frame still gets its side. Both cameras' streaming threads call fill().
+class WorldPairs {
+ public:
+  WorldPairs(const hmc::sim::WorldConfig& world, const hmc::model::StereoCalibration& serve,
+             std::vector<int64_t> t_ns)
+      : world_(world, serve, std::filesystem::path(HMC_SOURCE_CONFIG_DIR) / "skeletons"),
+        t_ns_(std::move(t_ns)) {}
+
+  /// Writes camera `fill.camera`'s side of the fill's pair into `out`; `pan_rad`/`tilt_rad`
+  /// are the angles now, and become the angles the pair was rendered at.
+  void fill(const hmc::sim::FillInfo& fill, double& pan_rad, double& tilt_rad, cv::Mat& out) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Pair* pair = nullptr;
+    for (Pair& p : pairs_) {
+      if (p.valid && p.frame == fill.frame) pair = &p;
+    }
+    if (pair == nullptr) {
+      pair = &pairs_[next_];
+      next_ = 1 - next_;
+      const double t_s =
+          fill.index < t_ns_.size() ? 1e-9 * static_cast<double>(t_ns_[fill.index]) : 0.0;
+      world_.render(fill.index, t_s, pan_rad, tilt_rad, pair->images);
+      pair->frame = fill.frame;
+      pair->pan_rad = pan_rad;
+      pair->tilt_rad = tilt_rad;
+      pair->valid = true;
+    }
+    pan_rad = pair->pan_rad;
+    tilt_rad = pair->tilt_rad;
+    (fill.camera == 0 ? pair->images.left : pair->images.right).copyTo(out);
+  }
+
+ private:
+  struct Pair {
+    hmc::sim::StereoImages images;
+    uint64_t frame = 0;
+    double pan_rad = 0.0, tilt_rad = 0.0;
+    bool valid = false;
+  };
+  std::mutex mutex_;
+  hmc::sim::SyntheticWorld world_;
+  std::vector<int64_t> t_ns_;
+  std::array<Pair, 2> pairs_;
+  int next_ = 0;
+};
+
 /// Renders each fill as the head sees it (see the file comment): at the simulator's current
 /// angles when there is one (`unit`), else at the recorded ones, through the served cameras'
-/// intrinsics (`serve`, a crop of the recording's); logs each fill when `log` is given.
+/// intrinsics (`serve`, a crop of the recording's): from the world when `world` is given, else
+/// by warping the recorded frame; logs each fill when `log` is given.
 hmc::sim::FrameRenderer view_renderer(const Loaded& loaded,
                                       const hmc::model::StereoCalibration& serve,
-                                      hmc::sim::PtuSimulator* unit, ServedLog* log) {
+                                      hmc::sim::PtuSimulator* unit,
+                                      std::shared_ptr<WorldPairs> world, ServedLog* log) {
   const hmc::model::StereoCalibration& c = loaded.calibration;
   const cv::Size size(serve.left.width, serve.left.height);
   const bool same_view = unit == nullptr && size == cv::Size(c.left.width, c.left.height);
@@ -183,6 +265,11 @@ hmc::sim::FrameRenderer view_renderer(const Loaded& loaded,
       const hmc::sim::SimAngles now = unit->angles();
       pan = now.pan_rad;
       tilt = now.tilt_rad;
+    }
+    if (world) {
+      world->fill(fill, pan, tilt, out);
+      if (log != nullptr) log->write(fill, pan, tilt);
+      return true;
     }
     if (log != nullptr) log->write(fill, pan, tilt);
     if (same_view) return false;
@@ -215,6 +302,7 @@ int main(int argc, char** argv) {
   std::string ptu_link;
   std::string crop;
   std::string served_log_file;
+  std::string view = "auto";
   hmc::sim::FakeRigConfig fake;
   auto* source = app.add_option("--recording", recording, "recording directory to serve");
   app.add_option("--pattern", pattern, "serve a generated test pattern of WxH instead")
@@ -242,6 +330,10 @@ int main(int argc, char** argv) {
   app.add_option("--crop", crop,
                  "serve the central WxH window of the recording (a narrower view; with --ptu "
                  "the head finds the rest of the recording as it turns)");
+  app.add_option("--view", view,
+                 "how a turned or cropped view is made: world (render the recording's "
+                 "world.yaml), warp (warp the recorded image), auto (world when there is one)")
+      ->check(CLI::IsMember({"auto", "world", "warp"}));
   app.add_option("--served-log", served_log_file,
                  "write a CSV line per fill: time, camera, recording frame, head angles");
   CLI11_PARSE(app, argc, argv);
@@ -250,9 +342,22 @@ int main(int argc, char** argv) {
   hmc::LoggingSession logging(log_config, "hmc-fake-rig");
   try {
     Loaded loaded;
+    std::optional<hmc::sim::WorldConfig> world_config;
+    const bool new_view = with_ptu || !crop.empty();
     if (!recording.empty()) {
-      loaded = load_recording(recording, max_frames);
+      const bool has_world =
+          std::filesystem::exists(std::filesystem::path(recording) / hmc::sim::kWorldFileName);
+      if (view == "world" && !has_world) {
+        throw std::runtime_error("--view world: " + recording + " has no " +
+                                 hmc::sim::kWorldFileName +
+                                 " (recordings hmc-synth makes have one); use --view warp");
+      }
+      if (view == "world" || (view == "auto" && has_world && new_view)) {
+        world_config = hmc::sim::load_world(recording);
+      }
+      loaded = load_recording(recording, max_frames, !world_config);
     } else {
+      if (view == "world") throw std::runtime_error("--view world needs a --recording");
       int width = 640, height = 480;
       if (!pattern.empty() && std::sscanf(pattern.c_str(), "%dx%d", &width, &height) != 2) {
         throw std::runtime_error("--pattern wants WxH, e.g. 640x480, not '" + pattern + "'");
@@ -300,8 +405,14 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     }
     if (loaded.pan_tilt.empty()) loaded.pan_tilt.assign(loaded.frames.left.size(), {0.0, 0.0});
-    if (unit || served_log || !crop.empty()) {
-      renderer = view_renderer(loaded, serve, unit.get(), served_log.get());
+    std::shared_ptr<WorldPairs> world;
+    if (world_config) {
+      world = std::make_shared<WorldPairs>(*world_config, serve, loaded.t_ns);
+      spdlog::info("rendering the world of {} ({}) at the head's angles", recording,
+                   world_config->motion);
+    }
+    if (unit || served_log || world || !crop.empty()) {
+      renderer = view_renderer(loaded, serve, unit.get(), world, served_log.get());
     }
     hmc::sim::FakeRig rig(std::move(loaded.frames), fake, std::move(renderer));
     if (!write_rig_file.empty()) {

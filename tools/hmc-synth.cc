@@ -34,10 +34,9 @@
 #include "sim/render/renderer.h"
 #include "sim/render/scene.h"
 #include "sim/render/subject.h"
+#include "sim/synth/synthetic_world.h"
 #include "sim/world/bvh.h"
 #include "sim/world/motion.h"
-#include "sim/world/procedural.h"
-#include "sim/world/skeleton_map.h"
 
 namespace {
 
@@ -180,31 +179,28 @@ int synthesize(const Request& req) {
     calib.ptu = model::PtuMount{};
   }
 
-  sim::Bvh bvh;
-  std::string motion_name;
-  if (!req.procedural.empty()) {
-    bvh = sim::make_procedural_motion(req.procedural, req.procedural_duration_s);
-    motion_name = "procedural:" + req.procedural;
-  } else {
-    bvh = sim::load_bvh(req.motion_file);
-    motion_name = req.motion_file;
-  }
-  const std::vector<sim::SkeletonMap> maps = sim::load_skeleton_maps(req.config_dir / "skeletons");
-  const sim::SkeletonMap& map = req.skeleton.empty() ? sim::pick_skeleton_map(bvh, maps)
-                                                     : sim::find_skeleton_map(req.skeleton, maps);
-  const sim::Motion motion(bvh, map, cfg.placement);
-  const int frames = req.frames > 0 ? req.frames : motion.frame_count_at(req.fps);
-
-  auto scene = std::make_shared<const sim::Scene>(
-      scene_config, req.scene,
-      sim::stage_origin(cfg.placement.lateral_m, cfg.placement.distance_m,
-                        cfg.placement.camera_height_m));
-  sim::StereoRenderer renderer(calib, cfg.render, subject, scene, req.seed);
+  sim::WorldConfig world_config;
+  world_config.motion = !req.procedural.empty()
+                            ? "procedural:" + req.procedural
+                            : fs::absolute(req.motion_file).lexically_normal().string();
+  world_config.procedural_duration_s = req.procedural_duration_s;
+  world_config.skeleton_map = req.skeleton;
+  world_config.seed = req.seed;
+  world_config.placement = cfg.placement;
+  world_config.render = cfg.render;
+  world_config.subject_id = req.subject;
+  world_config.subject = subject;
+  world_config.scene_name = req.scene;
+  world_config.scene = scene_config;
+  sim::SyntheticWorld world(world_config, calib, req.config_dir / "skeletons");
+  const std::string motion_name =
+      !req.procedural.empty() ? "procedural:" + req.procedural : req.motion_file;
+  const int frames = req.frames > 0 ? req.frames : world.motion().frame_count_at(req.fps);
 
   drivers::Recorder recorder(req.out, calib, cfg.recorder);
   recorder.write_meta({{"generator", "hmc-synth"},
                        {"motion", motion_name},
-                       {"skeleton_map", map.name},
+                       {"skeleton_map", world.config().skeleton_map},
                        {"subject", std::to_string(req.subject)},
                        {"subject_description", subject.description},
                        {"scene", req.scene},
@@ -212,13 +208,10 @@ int synthesize(const Request& req) {
                        {"distance_m", fmt::format("{}", cfg.placement.distance_m)},
                        {"fps", fmt::format("{}", req.fps)},
                        {"frames", std::to_string(frames)}});
+  sim::write_world(req.out, world.config());
   if (req.overlay) fs::create_directories(req.out / "overlay");
 
   sim::MotionFrame motion_frame;
-  const sim::PoseAt pose_at = [&](double t, sim::PointSet& out) {
-    motion.sample(t, motion_frame);
-    out = motion_frame.points;
-  };
   // PNG encoding costs about as much as rendering, so frame i is written on a second thread
   // while frame i + 1 renders; two image sets alternate so neither is overwritten in use.
   // Only one write is in flight at a time (Recorder is thread-compatible).
@@ -233,8 +226,9 @@ int synthesize(const Request& req) {
     const double t = i / req.fps;
     double pan = 0, tilt = 0;
     ptu_at(cfg.ptu, t, pan, tilt);
-    renderer.render(static_cast<uint64_t>(i), t, pan, tilt, pose_at, images[slot]);
-    pose_at(t, truths[slot]);
+    world.render(static_cast<uint64_t>(i), t, pan, tilt, images[slot]);
+    world.points(t, motion_frame);
+    truths[slot] = motion_frame.points;
     StereoFrame& frame = frames_out[slot];
     frame.seq = static_cast<uint64_t>(i);
     frame.t_left_ns = static_cast<int64_t>(std::llround(t * 1e9));
@@ -244,8 +238,9 @@ int synthesize(const Request& req) {
     frame.left = images[slot].left;
     frame.right = images[slot].right;
     if (req.overlay) {
-      draw_overlay(images[slot].left, calib.left, renderer.T_W_camera(0, pan, tilt).inverse(),
-                   truths[slot], overlays[slot]);
+      draw_overlay(images[slot].left, calib.left,
+                   world.renderer().T_W_camera(0, pan, tilt).inverse(), truths[slot],
+                   overlays[slot]);
     }
     if (writing.valid()) writing.get();  // rethrows a failed write
     writing = std::async(std::launch::async, [&, slot, i] {
@@ -265,8 +260,8 @@ int synthesize(const Request& req) {
   fmt::print(
       "{}: {} frames ({:.1f} s at {} fps) of {} on map {}, subject {}, scene {}: {:.1f} s, "
       "{:.1f} stereo frames/s\n",
-      req.out.string(), frames, frames / req.fps, req.fps, motion_name, map.name, req.subject,
-      req.scene, seconds, frames / std::max(seconds, 1e-9));
+      req.out.string(), frames, frames / req.fps, req.fps, motion_name, world.config().skeleton_map,
+      req.subject, req.scene, seconds, frames / std::max(seconds, 1e-9));
   return frames;
 }
 
@@ -302,7 +297,7 @@ int main(int argc, char** argv) {
   auto* source = app.add_option_group("motion", "where the motion comes from");
   source->add_option("--motion", req.motion_file, "a BVH file");
   source->add_option("--procedural", req.procedural,
-                     "a built-in motion: wave, reach, exercise, steps");
+                     "a built-in motion: wave, reach, exercise, steps, crossing");
   source->add_flag("--standard", standard, "the four standard evaluation sequences");
   source->require_option(1);
   app.add_option("--out", out, "output recording directory (or parent, with --standard)")

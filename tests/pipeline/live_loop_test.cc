@@ -35,6 +35,7 @@
 #include "pipeline/eval/live_score.h"
 #include "sim/fake_rig/fake_rig.h"
 #include "sim/fake_rig/view.h"
+#include "sim/synth/synthetic_world.h"
 
 extern char** environ;
 
@@ -247,6 +248,65 @@ TEST(FakeRigView, TurnedViewMatchesARenderingAtThoseAngles) {
       EXPECT_GT(std::abs(off_rotation.x), std::abs(off_plane.x));
     }
   }
+}
+
+// hmc-fake-rig --ptu renders the recording's world (world.yaml) at the simulator's angles:
+// the head is turned through the pty with hmc-ptu, hmc-track --live records what the GigE
+// cameras delivered, and each recorded frame is exactly the world rendered through the served
+// (cropped) cameras at the angles the served log gives for it, a view no recorded image holds.
+TEST(FakeRigView, WorldIsRenderedAtTheSimulatorsAngles) {
+  const fs::path still = still_recording("still0", 0.0);
+  ASSERT_FALSE(still.empty()) << "hmc-synth failed; see " << work_dir();
+  ASSERT_TRUE(fs::exists(still / hmc::sim::kWorldFileName));
+  const fs::path rig_file = work_dir() / "world-rig.yaml";
+  const fs::path served_log = work_dir() / "world-served.csv";
+  FakeRigProcess fake({"--recording", still.string(), "--ptu", "--crop", "320x240", "--write-rig",
+                       rig_file.string(), "--served-log", served_log.string(), "--ptu-link",
+                       (work_dir() / "world-ttyPTU").string(), "--duration", "50"});
+  ASSERT_TRUE(fake.started());
+  const std::string ptu_port = fake.wait_for_line("ptu: ");
+  ASSERT_FALSE(ptu_port.empty()) << "see " << work_dir() / "fake-rig.err";
+  ASSERT_EQ(fake.wait_for_line("rig: "), rig_file.string());
+  const double pan = 0.3, tilt = -0.05;
+  const std::string goto_cmd = "timeout 30 " + kBin + "hmc-ptu --port " + ptu_port + " goto " +
+                               std::to_string(pan) + " " + std::to_string(tilt) + " > " +
+                               (work_dir() / "world-goto.out").string() + " 2>&1";
+  ASSERT_EQ(std::system(goto_cmd.c_str()), 0) << "see " << work_dir() / "world-goto.out";
+  const fs::path recorded = work_dir() / "world-recorded";
+  const ToolRun r = run_track(
+      {"--config", kConfig, "--live", "--rig", rig_file.string(), "--no-ptu", "--out",
+       (work_dir() / "world-out").string(), "--max-frames", "4", "--record", recorded.string()},
+      "world-track");
+  EXPECT_EQ(fake.stop(), 0);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+
+  // The head stood still at the commanded angles (to the unit's resolution) while recording.
+  const std::vector<hmc::pipeline::ServedFill> fills = hmc::pipeline::read_served_log(served_log);
+  ASSERT_FALSE(fills.empty());
+  const hmc::pipeline::ServedFill& last = fills.back();
+  EXPECT_NEAR(last.pan_rad, pan, 1e-3);
+  EXPECT_NEAR(last.tilt_rad, tilt, 1e-3);
+
+  const hmc::model::StereoCalibration served = hmc::model::load_stereo_calibration(rig_file);
+  ASSERT_EQ(served.left.width, 320);
+  hmc::sim::SyntheticWorld world(hmc::sim::load_world(still), served,
+                                 fs::path(HMC_SOURCE_DIR) / "config" / "skeletons");
+  hmc::sim::StereoImages want;
+  world.render(0, 0.0, last.pan_rad, last.tilt_rad, want);  // the one-frame recording's frame
+  hmc::drivers::ReplaySource replay(recorded);
+  hmc::StereoFrame f;
+  int frames = 0;
+  while (replay.next(f)) {
+    ASSERT_EQ(f.left.size(), want.left.size());
+    EXPECT_EQ(cv::norm(f.left, want.left, cv::NORM_INF), 0.0) << "left, frame " << frames;
+    EXPECT_EQ(cv::norm(f.right, want.right, cv::NORM_INF), 0.0) << "right, frame " << frames;
+    ++frames;
+  }
+  EXPECT_GE(frames, 2);
+  // The turned view is not the recorded one: the person moved across the image.
+  hmc::sim::StereoImages at_zero;
+  world.render(0, 0.0, 0.0, 0.0, at_zero);
+  EXPECT_GT(cv::norm(at_zero.left, want.left, cv::NORM_L1) / want.left.total(), 5.0);
 }
 
 TEST(LiveLoop, TracksSteersTheSimulatedHeadAndRecords) {
