@@ -15,19 +15,6 @@ namespace {
 
 const std::filesystem::path kConfig = std::filesystem::path(HMC_SOURCE_DIR) / "config";
 
-/// The default head, its central width x height window (a crop, as --crop serves).
-model::StereoCalibration served_cameras(int width, int height) {
-  model::StereoCalibration c = model::default_stereo_calibration();
-  for (auto* camera : {&c.left, &c.right}) {
-    camera->K(0, 2) -= 0.5 * (camera->width - width);
-    camera->K(1, 2) -= 0.5 * (camera->height - height);
-    camera->width = width;
-    camera->height = height;
-  }
-  c.ptu = model::PtuMount{};
-  return c;
-}
-
 void BM_RenderWorldPair(benchmark::State& st) {
   const int width = static_cast<int>(st.range(0));
   const bool turning = st.range(1) != 0;
@@ -38,7 +25,11 @@ void BM_RenderWorldPair(benchmark::State& st) {
   config.scene_name = cluttered ? "cluttered" : "plain";
   config.scene = load_scene_config(kConfig, config.scene_name);
   config.placement.subject_height_m = config.subject.height_m;
-  SyntheticWorld world(config, served_cameras(width, width * 3 / 4), kConfig / "skeletons");
+  // A crop of the default head, as hmc-fake-rig --crop serves, on a PTU.
+  model::StereoCalibration cameras =
+      model::central_crop(model::default_stereo_calibration(), width, width * 3 / 4);
+  cameras.ptu = model::PtuMount{};
+  SyntheticWorld world(config, cameras, kConfig / "skeletons");
   StereoImages images;
   uint64_t frame = 0;
   for (auto _ : st) {

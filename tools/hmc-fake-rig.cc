@@ -152,21 +152,6 @@ void write_rig(const std::string& file, const hmc::model::StereoCalibration& cal
   if (!out) throw std::runtime_error("cannot write " + file);
 }
 
-/// The calibration of the central `size` window of each camera (principal point moved).
-hmc::model::StereoCalibration cropped(hmc::model::StereoCalibration c, cv::Size size) {
-  for (auto* camera : {&c.left, &c.right}) {
-    if (size.width > camera->width || size.height > camera->height) {
-      throw std::runtime_error(fmt::format("--crop {}x{} is larger than the recording's {}x{}",
-                                           size.width, size.height, camera->width, camera->height));
-    }
-    camera->K(0, 2) -= 0.5 * (camera->width - size.width);
-    camera->K(1, 2) -= 0.5 * (camera->height - size.height);
-    camera->width = size.width;
-    camera->height = size.height;
-  }
-  return c;
-}
-
 /// The served-log CSV (see the file comment); both cameras' threads write to it.
 class ServedLog {
  public:
@@ -379,7 +364,11 @@ int main(int argc, char** argv) {
       if (std::sscanf(crop.c_str(), "%dx%d", &width, &height) != 2 || width <= 0 || height <= 0) {
         throw std::runtime_error("--crop wants WxH, e.g. 320x240, not '" + crop + "'");
       }
-      serve = cropped(loaded.calibration, cv::Size(width, height));
+      try {
+        serve = hmc::model::central_crop(loaded.calibration, width, height);
+      } catch (const std::invalid_argument& e) {
+        throw std::runtime_error(std::string("--crop: ") + e.what());
+      }
       fake.sensor_width = width;
       fake.sensor_height = height;
     }

@@ -237,6 +237,21 @@ void save_stereo_calibration(const StereoCalibration& calib, const std::filesyst
   if (!out) throw std::runtime_error(file.string() + ": write failed (disk full?)");
 }
 
+StereoCalibration central_crop(StereoCalibration calib, int width, int height) {
+  for (CameraCalibration* camera : {&calib.left, &calib.right}) {
+    if (width <= 0 || height <= 0 || width > camera->width || height > camera->height) {
+      throw std::invalid_argument("cannot crop a " + std::to_string(camera->width) + "x" +
+                                  std::to_string(camera->height) + " camera to " +
+                                  std::to_string(width) + "x" + std::to_string(height));
+    }
+    camera->K(0, 2) -= 0.5 * (camera->width - width);
+    camera->K(1, 2) -= 0.5 * (camera->height - height);
+    camera->width = width;
+    camera->height = height;
+  }
+  return calib;
+}
+
 StereoCalibration default_stereo_calibration() {
   StereoCalibration c;
   CameraCalibration cam;

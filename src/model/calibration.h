@@ -56,6 +56,12 @@ StereoCalibration parse_stereo_calibration(const std::string& yaml_text, const s
 void save_stereo_calibration(const StereoCalibration& calib, const std::filesystem::path& file);
 std::string format_stereo_calibration(const StereoCalibration& calib);
 
+/// The central `width` x `height` window of each camera of `calib`: the same lenses and pixel
+/// scale, a narrower field of view (principal points moved by half the size difference; what
+/// a sensor's centred region of interest delivers). Throws std::invalid_argument naming the
+/// sizes when the window is larger than a camera's image or not positive.
+StereoCalibration central_crop(StereoCalibration calib, int width, int height);
+
 /// A Bumblebee-class default head: 640x480, 12 cm baseline, ~60 degree horizontal field, mild
 /// barrel distortion, no PTU.
 StereoCalibration default_stereo_calibration();

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <utility>
 
 namespace hmc::model {
 namespace {
@@ -80,6 +83,29 @@ TEST(Calibration, ShippedRigsLoad) {
     ++n;
   }
   EXPECT_GE(n, 1);
+}
+
+// A centred region of interest: the same rays land (W-H)/2 pixels further up and left.
+TEST(Calibration, CentralCropKeepsTheRaysOfTheWindow) {
+  const StereoCalibration full = default_stereo_calibration();
+  const StereoCalibration crop = central_crop(full, 320, 240);
+  for (const auto& [f, c] : {std::pair{full.left, crop.left}, std::pair{full.right, crop.right}}) {
+    EXPECT_EQ(c.width, 320);
+    EXPECT_EQ(c.height, 240);
+    const Eigen::Vector3d ray(0.1, -0.05, 1.0);
+    const Eigen::Vector3d p_full = f.K * ray, p_crop = c.K * ray;
+    EXPECT_NEAR(p_crop.x() / p_crop.z(), p_full.x() / p_full.z() - 160.0, 1e-9);
+    EXPECT_NEAR(p_crop.y() / p_crop.z(), p_full.y() / p_full.z() - 120.0, 1e-9);
+    EXPECT_EQ(c.D, f.D);
+  }
+  EXPECT_EQ(crop.T, full.T);
+  try {
+    central_crop(full, 800, 240);
+    ADD_FAILURE() << "a window wider than the image was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("640x480 camera to 800x240"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace
