@@ -35,6 +35,11 @@ function(hmc_test name)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
+  if(HMC_SANITIZE)
+    # Unoptimised, instrumented code runs tens of times slower (the eval tool's grid: 4 s in
+    # Release, over 3 min under ASan).
+    math(EXPR ARG_TIMEOUT "${ARG_TIMEOUT} * 6")
+  endif()
   set(properties TIMEOUT ${ARG_TIMEOUT})
   if(ARG_LABELS)
     list(APPEND properties LABELS "${ARG_LABELS}")

@@ -182,10 +182,12 @@ class ServedLog {
 /// by a frame still gets its side. Both cameras' streaming threads call fill().
 class WorldPairs {
  public:
+  /// `frame_rate_hz`: the cameras' rate, against which slow renders are reported.
   WorldPairs(const hmc::sim::WorldConfig& world, const hmc::model::StereoCalibration& serve,
-             std::vector<int64_t> t_ns)
+             std::vector<int64_t> t_ns, double frame_rate_hz)
       : world_(world, serve, std::filesystem::path(HMC_SOURCE_CONFIG_DIR) / "skeletons"),
-        t_ns_(std::move(t_ns)) {}
+        t_ns_(std::move(t_ns)),
+        period_ns_(static_cast<int64_t>(1e9 / frame_rate_hz)) {}
 
   /// Writes camera `fill.camera`'s side of the fill's pair into `out`; `pan_rad`/`tilt_rad`
   /// are the angles now, and become the angles the pair was rendered at.
@@ -200,7 +202,19 @@ class WorldPairs {
       next_ = 1 - next_;
       const double t_s =
           fill.index < t_ns_.size() ? 1e-9 * static_cast<double>(t_ns_[fill.index]) : 0.0;
+      const int64_t start = hmc::monotonic_now_ns();
       world_.render(fill.index, t_s, pan_rad, tilt_rad, pair->images);
+      const int64_t took = hmc::monotonic_now_ns() - start;
+      // A pair that takes most of a period makes the cameras miss ticks, and two cameras
+      // that serve different ticks cannot be paired: say so instead of going quiet.
+      if (10 * took > 8 * period_ns_ && slow_renders_++ % 100 == 0) {
+        spdlog::warn(
+            "world view: a stereo pair took {:.1f} ms to render, most of the {:.1f} ms frame "
+            "period ({} such pairs so far); the cameras will skip frames. Serve a smaller view "
+            "(--crop), a lower --fps, or a plainer scene",
+            1e-6 * static_cast<double>(took), 1e-6 * static_cast<double>(period_ns_),
+            slow_renders_);
+      }
       pair->frame = fill.frame;
       pair->pan_rad = pan_rad;
       pair->tilt_rad = tilt_rad;
@@ -223,6 +237,8 @@ class WorldPairs {
   std::vector<int64_t> t_ns_;
   std::array<Pair, 2> pairs_;
   int next_ = 0;
+  int64_t period_ns_;
+  uint64_t slow_renders_ = 0;
 };
 
 /// Renders each fill as the head sees it (see the file comment): at the simulator's current
@@ -396,7 +412,7 @@ int main(int argc, char** argv) {
     if (loaded.pan_tilt.empty()) loaded.pan_tilt.assign(loaded.frames.left.size(), {0.0, 0.0});
     std::shared_ptr<WorldPairs> world;
     if (world_config) {
-      world = std::make_shared<WorldPairs>(*world_config, serve, loaded.t_ns);
+      world = std::make_shared<WorldPairs>(*world_config, serve, loaded.t_ns, fake.frame_rate_hz);
       spdlog::info("rendering the world of {} ({}) at the head's angles", recording,
                    world_config->motion);
     }

@@ -250,11 +250,13 @@ TEST(FakeRigView, TurnedViewMatchesARenderingAtThoseAngles) {
   }
 }
 
-// hmc-fake-rig --ptu renders the recording's world (world.yaml) at the simulator's angles:
+// hmc-fake-rig --ptu renders the recording's world (world.yaml) at the simulator's angles
+// (a real-time run: the world must render within a frame period for the two cameras to serve
+// the same tick, so it is a LiveLoop test, left to Release like the others):
 // the head is turned through the pty with hmc-ptu, hmc-track --live records what the GigE
 // cameras delivered, and each recorded frame is exactly the world rendered through the served
 // (cropped) cameras at the angles the served log gives for it, a view no recorded image holds.
-TEST(FakeRigView, WorldIsRenderedAtTheSimulatorsAngles) {
+TEST(LiveLoop, WorldIsRenderedAtTheSimulatorsAngles) {
   const fs::path still = still_recording("still0", 0.0);
   ASSERT_FALSE(still.empty()) << "hmc-synth failed; see " << work_dir();
   ASSERT_TRUE(fs::exists(still / hmc::sim::kWorldFileName));
