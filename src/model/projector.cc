@@ -2,11 +2,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
 
 namespace hmc::model {
 namespace {
 
 constexpr double kNearPlaneM = 0.05;
+// The constructor caps the samples over both sides of all segments at kMaxContourPoints, so no
+// side has more than half of them.
+constexpr int kMaxSide = CameraView::kMaxContourPoints / 2;
+// Slack on Capsule2 bounding-box tests, far above float rounding, so a box test never rejects
+// a point Capsule2::contains accepts.
+constexpr float kBoxMarginPx = 0.01f;
 // A contour point closer than this to an occluder's surface along its ray is not hidden by it,
 // so segments that merely touch at a joint do not erase each other's outlines.
 constexpr double kOcclusionToleranceM = 0.01;
@@ -54,40 +63,101 @@ struct Capsule2 {
   }
 };
 
-/// Does the open segment from camera k's eye to b (C coordinates) pass through the solid cone
-/// before the parameter t_end (< 1, so a point is not hidden by a surface it lies on)?
-bool blocks(const PlacedCone& pc, int k, const Eigen::Vector3d& b_C, double t_end) {
-  const Eigen::Vector3d& a = pc.eye_S[k];
-  Eigen::Vector3d b = pc.R_S_C * (b_C - pc.t_C_S);
-  b.z() *= pc.inv_depth_ratio;
-  const Eigen::Vector3d d = b - a;
-  double t0 = 1e-9;
-  double t1 = t_end;
-  // Clip to the axial slab.
-  if (std::abs(d.y()) < 1e-12) {
-    if (a.y() < pc.ymin || a.y() > pc.ymax) return false;
-  } else {
-    const double inv_dy = 1.0 / d.y();
-    double ta = (pc.ymin - a.y()) * inv_dy;
-    double tb = (pc.ymax - a.y()) * inv_dy;
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-    if (t1 < t0) return false;
-  }
-  // h(t) = x^2 + z^2 - r(y)^2 <= 0 somewhere on [t0, t1]? r >= 0 holds in the slab, so this is
-  // exactly "inside the solid". Minimum of a quadratic on an interval: ends and vertex.
-  const double ra = pc.eye_radius[k];
-  const double rd = pc.beta * d.y();
-  const double A = d.x() * d.x() + d.z() * d.z() - rd * rd;
-  const double B = 2.0 * (a.x() * d.x() + a.z() * d.z() - ra * rd);
-  const double Cq = pc.eye_h[k];
-  const auto h = [&](double t) { return (A * t + B) * t + Cq; };
-  if (h(t0) <= 0.0 || h(t1) <= 0.0) return true;
-  // Vertex at tv = -B / 2A inside (t0, t1) with h(tv) = Cq - B^2 / 4A <= 0, without dividing.
-  const double two_a = 2.0 * A;
-  return A > 0.0 && -B > two_a * t0 && -B < two_a * t1 && 2.0 * two_a * Cq <= B * B;
+/// Can any point of the image segment [pf, qf] lie inside the capsule? Compares bounding boxes
+/// with a margin far above float rounding, so it never rejects what contains() accepts.
+bool segment_may_touch(const Capsule2& c, const Eigen::Vector2f& pf, const Eigen::Vector2f& qf) {
+  if (c.all) return true;
+  return !(std::max(pf.x(), qf.x()) < c.lo.x() - kBoxMarginPx ||
+           std::min(pf.x(), qf.x()) > c.hi.x() + kBoxMarginPx ||
+           std::max(pf.y(), qf.y()) < c.lo.y() - kBoxMarginPx ||
+           std::min(pf.y(), qf.y()) > c.hi.y() + kBoxMarginPx);
 }
+
+/// The samples of one contour ruling: sample i is p0 + i dp in C, so everything about it is a
+/// low-degree polynomial in i.
+struct Ruling {
+  /// |p - eye|^2 = l0 + l1 i + l2 i^2, for the occlusion tolerance.
+  double l0 = 0.0, l1 = 0.0, l2 = 0.0;
+  std::array<double, kMaxSide> z;  ///< depth in C, m
+  std::array<float, kMaxSide> u;   ///< image x, px
+  std::array<float, kMaxSide> v;   ///< image y, px
+  std::array<bool, kMaxSide> hidden;
+};
+
+/// The occlusion test of one ruling's samples against one occluder. The ray from camera k's eye
+/// e to sample i, in the occluder's frame with z scaled by 1/depth_ratio, is d(i) = d0 + i dd;
+/// along it h(t) = x^2 + z^2 - r(y)^2 = A t^2 + B t + cq, with A and B polynomials in i.
+struct RayTest {
+  // Deliberately uninitialised: set() fills every field before use, and one is made per
+  // ruling and occluder, often enough for zeroing to show in profiles.
+  bool eye_in_slab;
+  double dy0, dy1;          ///< d.y = dy0 + dy1 i
+  double a0, a1, a2;        ///< A = a0 + a1 i + a2 i^2
+  double b0, b1;            ///< B = b0 + b1 i
+  double cq;                ///< h at the eye
+  double slab_lo, slab_hi;  ///< ymin - e.y, ymax - e.y
+
+  void set(const PlacedCone& occ, int k, const Eigen::Vector3d& p0_C, const Eigen::Vector3d& dp_C) {
+    const Eigen::Vector3d& e = occ.eye_S[k];
+    Eigen::Vector3d d0 = occ.R_S_C * (p0_C - occ.t_C_S);
+    d0.z() *= occ.inv_depth_ratio;
+    d0 -= e;
+    Eigen::Vector3d dd = occ.R_S_C * dp_C;
+    dd.z() *= occ.inv_depth_ratio;
+    // In (x, z, beta y) with metric diag(1, 1, -1): A = d.d and B = 2 w.d, w = (e.x, e.z, r(e.y)).
+    const double u0 = d0.x(), u1 = d0.z(), u2 = occ.beta * d0.y();
+    const double v0 = dd.x(), v1 = dd.z(), v2 = occ.beta * dd.y();
+    const double w0 = e.x(), w1 = e.z(), w2 = occ.eye_radius[k];
+    dy0 = d0.y();
+    dy1 = dd.y();
+    a0 = u0 * u0 + u1 * u1 - u2 * u2;
+    a1 = 2.0 * (u0 * v0 + u1 * v1 - u2 * v2);
+    a2 = v0 * v0 + v1 * v1 - v2 * v2;
+    b0 = 2.0 * (w0 * u0 + w1 * u1 - w2 * u2);
+    b1 = 2.0 * (w0 * v0 + w1 * v1 - w2 * v2);
+    cq = occ.eye_h[k];
+    slab_lo = occ.ymin - e.y();
+    slab_hi = occ.ymax - e.y();
+    eye_in_slab = e.y() >= occ.ymin && e.y() <= occ.ymax;
+  }
+
+  /// Does the open segment from the eye to sample i pass through the solid cone before
+  /// t_end = 1 - tolerance / |p - eye| (< 1, so a point is not hidden by a surface it lies on)?
+  bool hides(const Ruling& ruling, double i) const {
+    const double A = (a2 * i + a1) * i + a0;
+    const double B = b1 * i + b0;
+    // Cheap sufficient conditions for "no", needing neither t_end nor the slab: with h convex
+    // (A > 0), the whole line misses the cone, or h only grows from the eye on, or h still
+    // falls at the contour point (t = 1) and is positive there.
+    if (A > 0.0 &&
+        (B * B < 4.0 * A * cq || (B >= 0.0 && cq > 0.0) || (-B >= 2.0 * A && A + B + cq > 0.0))) {
+      return false;
+    }
+    const double dist = std::sqrt((ruling.l2 * i + ruling.l1) * i + ruling.l0);
+    const double t_end = std::max(0.0, 1.0 - kOcclusionToleranceM / dist);
+    if (!(t_end > 0.0)) return false;
+    double t0 = 1e-9;
+    double t1 = t_end;
+    // Clip to the axial slab.
+    const double dy = dy0 + dy1 * i;
+    if (std::abs(dy) < 1e-12) {
+      if (!eye_in_slab) return false;
+    } else {
+      const double inv_dy = 1.0 / dy;
+      const double ta = slab_lo * inv_dy, tb = slab_hi * inv_dy;
+      t0 = std::max(t0, std::min(ta, tb));
+      t1 = std::min(t1, std::max(ta, tb));
+      if (t1 < t0) return false;
+    }
+    // h(t) <= 0 somewhere on [t0, t1]? r >= 0 holds in the slab, so this is exactly "inside
+    // the solid". Minimum of a quadratic on an interval: ends and vertex.
+    const auto h = [&](double t) { return (A * t + B) * t + cq; };
+    if (h(t0) <= 0.0 || h(t1) <= 0.0) return true;
+    // Vertex at tv = -B / 2A inside (t0, t1) with h(tv) = cq - B^2 / 4A <= 0, without dividing.
+    const double two_a = 2.0 * A;
+    return A > 0.0 && -B > two_a * t0 && -B < two_a * t1 && 2.0 * two_a * cq <= B * B;
+  }
+};
 
 }  // namespace
 
@@ -104,6 +174,14 @@ Projector::Projector(const BodyModel& model, const StereoRig& rig, const Project
     const double scale = static_cast<double>(CameraView::kMaxContourPoints) / total;
     for (int s = 0; s < kSegmentCount; ++s) {
       samples_[s] = std::max(2, static_cast<int>(std::floor(samples_[s] * scale)));
+    }
+  }
+  // project() keeps one side's samples in fixed scratch arrays; the cap above implies this.
+  for (int s = 0; s < kSegmentCount; ++s) {
+    if (samples_[s] > kMaxSide) {
+      throw std::logic_error("Projector: segment " + std::to_string(s) + " has " +
+                             std::to_string(samples_[s]) + " samples per side, more than " +
+                             std::to_string(kMaxSide));
     }
   }
 }
@@ -138,8 +216,10 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
       pc.eye_h[k] = e.x() * e.x() + e.z() * e.z() - pc.eye_radius[k] * pc.eye_radius[k];
     }
     pc.r_max = std::max(c.r0, c.r1) * std::max(1.0, c.depth_ratio);
-    const double za = (T_C_S * Eigen::Vector3d(0.0, c.y0, 0.0)).z();
-    const double zb = (T_C_S * Eigen::Vector3d(0.0, c.y1, 0.0)).z();
+    // Axis points are y times the y column: without -ffast-math a full product with the zero
+    // components would not be folded away.
+    const double za = pc.t_C_S.z() + c.y0 * pc.R_C_S(2, 1);
+    const double zb = pc.t_C_S.z() + c.y1 * pc.R_C_S(2, 1);
     pc.z_min = std::min(za, zb) - pc.r_max;
     pc.z_max = std::max(za, zb) + pc.r_max;
   }
@@ -159,9 +239,9 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
     CameraView& view = out.cameras[k];
     const Eigen::Vector3d eye_C(k == 0 ? 0.0 : rig_.baseline_m(), 0.0, 0.0);
     const auto project = [&](const Eigen::Vector3d& p) -> Eigen::Vector2f {
-      const double z = std::max(p.z(), kNearPlaneM);
-      return {static_cast<float>(fx * (p.x() - eye_C.x()) / z + cx),
-              static_cast<float>(fy * p.y() / z + cy)};
+      const double inv_z = 1.0 / std::max(p.z(), kNearPlaneM);
+      return {static_cast<float>(fx * (p.x() - eye_C.x()) * inv_z + cx),
+              static_cast<float>(fy * p.y() * inv_z + cy)};
     };
     view.head = project(head_C);
     view.hand_l = project(hand_l_C);
@@ -176,8 +256,8 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
         continue;
       }
       const Cone& c = *pc.cone;
-      const Eigen::Vector3d a = pc.R_C_S * Eigen::Vector3d(0.0, c.y0, 0.0) + pc.t_C_S;
-      const Eigen::Vector3d b = pc.R_C_S * Eigen::Vector3d(0.0, c.y1, 0.0) + pc.t_C_S;
+      const Eigen::Vector3d a = c.y0 * pc.R_C_S.col(1) + pc.t_C_S;
+      const Eigen::Vector3d b = c.y1 * pc.R_C_S.col(1) + pc.t_C_S;
       sv.a = project(a);
       sv.b = project(b);
       sv.in_front = a.z() > kNearPlaneM && b.z() > kNearPlaneM;
@@ -204,6 +284,7 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
 
     int count = 0;
     int total = 0;
+    Ruling ruling;  // scratch, reused by every ruling of this camera
     for (int s = 0; s < kSegmentCount; ++s) {
       const PlacedCone& pc = placed[s];
       if (!pc.active) continue;
@@ -212,11 +293,15 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
       // contour condition e.x cos(phi) + e.z sin(phi) = r0 - beta*y0 + beta*e.y is then
       // independent of y, so both contours are rulings.
       const Eigen::Vector3d& e = pc.eye_S[k];
-      const double rho = std::hypot(e.x(), e.z());
+      const double rho = std::sqrt(e.x() * e.x() + e.z() * e.z());
       const double rhs = pc.alpha + pc.beta * e.y();
       if (rho <= 1e-9 || std::abs(rhs) >= rho) continue;  // seen end-on or from inside
-      const double psi = std::atan2(e.z(), e.x());
-      const double half = std::acos(rhs / rho);
+      // The rulings sit at phi = psi +- acos(rhs / rho) with psi = atan2(e.z, e.x); angle
+      // addition gives their cos and sin without any trigonometric call.
+      const double inv_rho = 1.0 / rho;
+      const double cpsi = e.x() * inv_rho, spsi = e.z() * inv_rho;
+      const double q = rhs * inv_rho;
+      const double sh = std::sqrt(std::max(0.0, 1.0 - q * q));
       // Occluders worth testing point by point: nearer somewhere, and overlapping in the image.
       std::array<int, kSegmentCount> occluders;
       int occluder_count = 0;
@@ -227,29 +312,70 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
         }
       }
       const int n = samples_[s];
-      for (const double phi : {psi + half, psi - half}) {
-        const double cphi = std::cos(phi), sphi = std::sin(phi);
+      const double dy = (c.y1 - c.y0) / n;
+      const double y_first = c.y0 + 0.5 * dy;
+      const double r_first = pc.alpha + pc.beta * y_first;
+      const double dr = pc.beta * dy;
+      const std::array<std::array<double, 2>, 2> rulings{
+          {{cpsi * q - spsi * sh, spsi * q + cpsi * sh},
+           {cpsi * q + spsi * sh, spsi * q - cpsi * sh}}};
+      for (const auto& [cphi, sphi] : rulings) {
+        // Sample i sits at y = y0 + (i + 0.5) dy with r affine in y, so it is affine in i in
+        // every frame: p_C = p0 + i dp, and so is each occlusion ray.
+        const Eigen::Vector3d p0 =
+            pc.R_C_S * Eigen::Vector3d(r_first * cphi, y_first, c.depth_ratio * r_first * sphi) +
+            pc.t_C_S;
+        const Eigen::Vector3d dp =
+            pc.R_C_S * Eigen::Vector3d(dr * cphi, dy, c.depth_ratio * dr * sphi);
         for (int i = 0; i < n; ++i) {
-          const double y = c.y0 + (i + 0.5) / n * (c.y1 - c.y0);
-          const double r = pc.alpha + pc.beta * y;
-          const Eigen::Vector3d p_S(r * cphi, y, c.depth_ratio * r * sphi);
-          const Eigen::Vector3d p_C = pc.R_C_S * p_S + pc.t_C_S;
-          ++total;
-          if (p_C.z() <= kNearPlaneM) continue;
-          const Eigen::Vector2f px = project(p_C);
-          bool hidden = false;
-          double t_end = -1.0;  // computed on the first candidate occluder
-          for (int o = 0; o < occluder_count && !hidden; ++o) {
-            const int j = occluders[o];
-            if (placed[j].z_min > p_C.z() || !capsules[j].contains(px)) continue;
-            if (t_end < 0.0) {
-              t_end = std::max(0.0, 1.0 - kOcclusionToleranceM / (p_C - eye_C).norm());
+          const double x = p0.x() + i * dp.x(), y = p0.y() + i * dp.y(), z = p0.z() + i * dp.z();
+          const double inv_z = 1.0 / std::max(z, kNearPlaneM);
+          ruling.z[i] = z;
+          ruling.u[i] = static_cast<float>(fx * (x - eye_C.x()) * inv_z + cx);
+          ruling.v[i] = static_cast<float>(fy * y * inv_z + cy);
+          ruling.hidden[i] = z <= kNearPlaneM;  // not emitted either way
+        }
+        total += n;
+        if (occluder_count > 0) {
+          const Eigen::Vector3d rel0 = p0 - eye_C;
+          ruling.l0 = rel0.squaredNorm();
+          ruling.l1 = 2.0 * rel0.dot(dp);
+          ruling.l2 = dp.squaredNorm();
+          const double z_far = std::max(ruling.z[0], ruling.z[n - 1]);
+          // The image of the ruling is the segment between its end samples when both are in
+          // front; otherwise keep every occluder and let the per-sample test decide.
+          const bool in_front = ruling.z[0] > kNearPlaneM && ruling.z[n - 1] > kNearPlaneM;
+          const Eigen::Vector2f px_first(ruling.u[0], ruling.v[0]);
+          const Eigen::Vector2f px_last(ruling.u[n - 1], ruling.v[n - 1]);
+          for (int o = 0; o < occluder_count; ++o) {
+            const PlacedCone& oc = placed[occluders[o]];
+            const Capsule2& capsule = capsules[occluders[o]];
+            if (oc.z_min > z_far) continue;
+            if (in_front && !segment_may_touch(capsule, px_first, px_last)) continue;
+            // Occluder by occluder over the samples keeps its constants in registers; a sample
+            // is hidden iff some occluder hides it, so the order is free. The ray polynomials
+            // are only set up once a sample passes the cheap gates.
+            const Capsule2 cap = capsule;
+            const double z_min = oc.z_min;
+            RayTest ray;
+            bool ray_ready = false;
+            for (int i = 0; i < n; ++i) {
+              if (ruling.hidden[i] || z_min > ruling.z[i] ||
+                  !cap.contains(Eigen::Vector2f(ruling.u[i], ruling.v[i]))) {
+                continue;
+              }
+              if (!ray_ready) {
+                ray.set(oc, k, p0, dp);
+                ray_ready = true;
+              }
+              ruling.hidden[i] = ray.hides(ruling, i);
             }
-            hidden = t_end > 0.0 && blocks(placed[j], k, p_C, t_end);
           }
-          if (hidden) continue;
+        }
+        for (int i = 0; i < n; ++i) {
+          if (ruling.hidden[i]) continue;
           if (count < CameraView::kMaxContourPoints) {
-            view.contour[count] = px;
+            view.contour[count] = Eigen::Vector2f(ruling.u[i], ruling.v[i]);
             view.contour_segment[count] = static_cast<uint8_t>(s);
             ++count;
           }
