@@ -2,6 +2,7 @@
 # output writers (poses.jsonl, UDP publisher, overlay).
 hmc_library(hmc_pipeline_tracker
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/tracker/tracker_config.cc
+          ${CMAKE_CURRENT_LIST_DIR}/tracker/cue_stages.cc
           ${CMAKE_CURRENT_LIST_DIR}/tracker/pose_output.cc
           ${CMAKE_CURRENT_LIST_DIR}/tracker/overlay_writer.cc
           ${CMAKE_CURRENT_LIST_DIR}/tracker/tracker.cc

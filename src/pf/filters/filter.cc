@@ -114,7 +114,7 @@ Estimate Filter::step(ParticleSet& set, const cues::Likelihood& likelihood,
         "Filter::step: a cues::Likelihood needs the 14-DOF body space; "
         "build the filter with body_space()");
   }
-  const CuesLikelihoodAdapter adapter(likelihood, config().upright_prior_sd_rad);
+  const CuesLikelihoodAdapter adapter(likelihood, config().upright_prior());
   return step(set, adapter, context);
 }
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "pf/filters/upright_prior.h"
 
 namespace hmc::pf {
 
@@ -51,6 +52,8 @@ struct FilterConfig {
   /// Standard deviation of a Gaussian prior on the body's torso pitch and roll around upright,
   /// added to the cue log-likelihood (the cues barely see a still pelvis), rad; 0 = none.
   double upright_prior_sd_rad = 0.0;
+  /// The lean prior upright_prior_sd_rad describes.
+  UprightPrior upright_prior() const { return {upright_prior_sd_rad}; }
   /// Annealing layers of the APF, count.
   int apf_layers = 4;
   /// Target survival rate of each APF layer (Deutscher & Reid's alpha), fraction of N.

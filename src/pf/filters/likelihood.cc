@@ -11,9 +11,8 @@ double CuesLikelihoodAdapter::log_likelihood(std::span<const double> x,
   }
   model::State s;
   for (int d = 0; d < model::kStateDim; ++d) s[d] = x[d];
-  const double lean =
-      s[model::kTorsoPitch] * s[model::kTorsoPitch] + s[model::kTorsoRoll] * s[model::kTorsoRoll];
-  return inner_.log_likelihood(s, mask) - lean * inv_two_var_;
+  return inner_.log_likelihood(s, mask) +
+         upright_.log_prior(s[model::kTorsoPitch], s[model::kTorsoRoll]);
 }
 
 Proposal Proposal::from_state(const model::State& mean, const model::State& spread) {

@@ -8,6 +8,7 @@
 #include "model/body_model.h"
 #include "model/state.h"
 #include "pf/core/particle_set.h"
+#include "pf/filters/upright_prior.h"
 
 namespace hmc::pf {
 
@@ -23,19 +24,21 @@ class StateLikelihood {
 };
 
 /// Adapts a cues::Likelihood (14-DOF model::State) to StateLikelihood; the state is copied into
-/// a stack State per call, nothing allocates. With `upright_sd_rad` > 0 it adds a Gaussian
-/// prior on the torso lean, -(pitch^2 + roll^2) / (2 sd^2), under every mask (so it cancels in
-/// the arms layer of the partitioned filters, whose particles share their torso's lean).
+/// a stack State per call, nothing allocates. With an UprightPrior it adds the prior on the torso
+/// lean under every mask (so it cancels in the arms layer of the partitioned filters, whose
+/// particles share their torso's lean).
 class CuesLikelihoodAdapter final : public StateLikelihood {
  public:
-  explicit CuesLikelihoodAdapter(const cues::Likelihood& inner, double upright_sd_rad = 0.0)
-      : inner_(inner),
-        inv_two_var_(upright_sd_rad > 0.0 ? 1.0 / (2.0 * upright_sd_rad * upright_sd_rad) : 0.0) {}
+  explicit CuesLikelihoodAdapter(const cues::Likelihood& inner, const UprightPrior& upright = {})
+      : inner_(inner), upright_(upright) {}
+  /// A single Gaussian lean prior of `upright_sd_rad` (0 = none).
+  CuesLikelihoodAdapter(const cues::Likelihood& inner, double upright_sd_rad)
+      : CuesLikelihoodAdapter(inner, UprightPrior{upright_sd_rad}) {}
   double log_likelihood(std::span<const double> x, model::PartMask mask) const override;
 
  private:
   const cues::Likelihood& inner_;
-  double inv_two_var_;
+  UprightPrior upright_;
 };
 
 /// One candidate state from the detectors (face, 3D skin blobs) for (re-)initialisation: the

@@ -14,13 +14,6 @@
 #include <tuple>
 
 #include "core/clock.h"
-#include "cues/blobs3d/blobs3d_cue.h"
-#include "cues/colour/colour_cue.h"
-#include "cues/combined/cue_likelihood.h"
-#include "cues/edges/edge_cue.h"
-#include "cues/preprocess/preprocessor.h"
-#include "cues/skin/skin_cue.h"
-#include "cues/skin/skin_model.h"
 #include "model/projector.h"
 #include "model/stereo_rig.h"
 #include "pf/core/estimate.h"
@@ -29,6 +22,7 @@
 #include "pipeline/runtime/frame_gate.h"
 #include "pipeline/runtime/joint_rms.h"
 #include "pipeline/runtime/profiler.h"
+#include "pipeline/tracker/cue_stages.h"
 #include "pipeline/tracker/overlay_writer.h"
 #include "pipeline/tracker/pose_output.h"
 
@@ -121,8 +115,6 @@ struct Tracker::Impl {
   TrackerOptions options;
   std::unique_ptr<drivers::StereoSource> source;
   const std::vector<drivers::TruthRow>* truth;
-  cues::CueSet cue_set;
-  bool run_blobs3d = false;
 
   // Model and geometry (immutable, shared by all stages).
   model::BodyModel body;
@@ -131,13 +123,7 @@ struct Tracker::Impl {
   Eigen::Vector3d head_to_pelvis_B = Eigen::Vector3d::Zero();
 
   // Stages (plain classes from the cues and pf modules).
-  cues::Preprocessor preprocessor;
-  std::unique_ptr<cues::SkinModel> skin_model;
-  std::unique_ptr<cues::EdgePrepare> edges;
-  std::unique_ptr<cues::SkinPrepare> skin;
-  std::unique_ptr<cues::Blobs3DPrepare> blobs3d;
-  std::unique_ptr<cues::ColourPrepare> colour;
-  std::unique_ptr<cues::CueLikelihood> likelihood;
+  CueStages stages;
   std::unique_ptr<pf::Filter> filter;
   std::unique_ptr<pf::ParticleSet> particles;
   pf::Proposal prior;
@@ -187,29 +173,12 @@ Tracker::Impl::Impl(const TrackerConfig& cfg, std::unique_ptr<drivers::StereoSou
       options(opts),
       source(std::move(src)),
       truth(truth_rows),
-      cue_set(cfg.cues.cue_set()),
       body(cfg.body),
       rig(source->calibration(), cv::Size(cfg.run.processing_width, cfg.run.processing_height)),
       projector(body, rig, cfg.projector),
-      preprocessor(rig, cfg.cues.preprocess),
+      stages(cfg, body, rig, projector, opts.config_dir),
       profiler(options.trace_file.empty() ? 0 : cfg.run.trace_max_frames) {
-  run_blobs3d = cue_set.has(cues::Cue::kBlobs3D) || cfg.init.use_detections;
-  if (cue_set.has(cues::Cue::kSkin) || run_blobs3d) {
-    skin_model = std::make_unique<cues::SkinModel>(
-        cues::SkinModel::load(cues::skin_model_path(cfg.cues, options.config_dir)));
-  }
-  if (cue_set.has(cues::Cue::kEdges)) edges = std::make_unique<cues::EdgePrepare>(cfg.cues.ed);
-  if (cue_set.has(cues::Cue::kSkin)) {
-    skin = std::make_unique<cues::SkinPrepare>(*skin_model, cfg.cues.sd);
-  }
-  if (run_blobs3d) {
-    blobs3d = std::make_unique<cues::Blobs3DPrepare>(*skin_model, rig, cfg.cues.blobs3d);
-  }
-  if (cue_set.has(cues::Cue::kColour)) {
-    colour = std::make_unique<cues::ColourPrepare>(cfg.cues.c);
-    colour_view = std::make_unique<model::ModelView>();
-  }
-  likelihood = std::make_unique<cues::CueLikelihood>(body, projector, cfg.cues);
+  if (stages.colour()) colour_view = std::make_unique<model::ModelView>();
 
   filter = pf::make_filter(cfg.filter, pf::body_space(cfg.filter, body.limits()));
   particles = std::make_unique<pf::ParticleSet>(model::kStateDim, filter->particles());
@@ -273,13 +242,14 @@ void Tracker::Impl::build_graph() {
   auto fan_out = std::make_unique<flow::broadcast_node<Slot>>(g);
   auto pre_l = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
     run_stage(*s, kStagePreprocessL, [&] {
-      preprocessor.process_metadata(s->raw, s->pre);
-      preprocessor.process_camera(0, s->raw, s->pre);
+      stages.preprocessor().process_metadata(s->raw, s->pre);
+      stages.preprocessor().process_camera(0, s->raw, s->pre);
     });
     return s;
   });
   auto pre_r = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
-    run_stage(*s, kStagePreprocessR, [&] { preprocessor.process_camera(1, s->raw, s->pre); });
+    run_stage(*s, kStagePreprocessR,
+              [&] { stages.preprocessor().process_camera(1, s->raw, s->pre); });
     return s;
   });
   auto pre_join = std::make_unique<flow::join_node<Pair, flow::tag_matching>>(g, tag_of, tag_of);
@@ -287,15 +257,21 @@ void Tracker::Impl::build_graph() {
   auto pre_done = std::make_unique<flow::function_node<Pair, Slot>>(
       g, flow::serial, [](const Pair& p) { return std::get<0>(p); });
   auto cue_ed = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
-    if (edges) run_stage(*s, kStageEdges, [&] { edges->process(s->pre, s->ed); });
+    if (cues::EdgePrepare* edges = stages.edges()) {
+      run_stage(*s, kStageEdges, [&] { edges->process(s->pre, s->ed); });
+    }
     return s;
   });
   auto cue_sd = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
-    if (skin) run_stage(*s, kStageSkin, [&] { skin->process(s->pre, s->sd); });
+    if (cues::SkinPrepare* skin = stages.skin()) {
+      run_stage(*s, kStageSkin, [&] { skin->process(s->pre, s->sd); });
+    }
     return s;
   });
   auto cue_3d = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
-    if (blobs3d) run_stage(*s, kStageBlobs3D, [&] { blobs3d->process(s->pre, s->blobs3d); });
+    if (cues::Blobs3DPrepare* blobs3d = stages.blobs3d()) {
+      run_stage(*s, kStageBlobs3D, [&] { blobs3d->process(s->pre, s->blobs3d); });
+    }
     return s;
   });
   auto cue_join =
@@ -389,20 +365,14 @@ pf::Proposal Tracker::Impl::head_proposal(const Eigen::Vector3d& head_W) const {
 }
 
 void Tracker::Impl::filter_step(FrameSlot& s) {
-  cues::FrameMeasurements m;
-  m.ed = edges ? &s.ed : nullptr;
-  m.sd = skin ? &s.sd : nullptr;
-  m.blobs3d = blobs3d ? &s.blobs3d : nullptr;
-  if (colour) {
-    colour->process(s.pre, s.colour);
-    m.c = &s.colour;
-  }
-  m.T_W_C = s.pre.T_W_C;
-  likelihood->set_frame(m);
+  cues::ColourPrepare* colour = stages.colour();
+  if (colour) colour->process(s.pre, s.colour);
+  cues::CueLikelihood& likelihood = stages.likelihood();
+  likelihood.set_frame(stages.measurements(s.pre, s.ed, s.sd, s.blobs3d, &s.colour));
 
   int proposal_count = 0;
   if (config.init.use_detections && filter->status() != pf::TrackStatus::kTracking) {
-    const cues::Detections d = likelihood->detections();
+    const cues::Detections d = likelihood.detections();
     if (d.head_W && (d.head_from_face || !config.init.proposal_needs_face)) {
       const int n = std::min(d.head_candidate_count, config.init.max_head_proposals);
       for (int i = 0; i < n; ++i)
@@ -417,7 +387,7 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   pf::StepContext context;
   context.frame = s.raw.seq;
   context.proposals = std::span<const pf::Proposal>(proposals.data(), proposal_count);
-  const pf::Estimate e = filter->step(*particles, *likelihood, context);
+  const pf::Estimate e = filter->step(*particles, likelihood, context);
   spdlog::debug(
       "frame {}: {} mean log-l {:.2f} max {:.2f}, position spread {:.3f} m, ESS {:.0f}, "
       "{} proposals, {} reinitialised, {} faces",
@@ -622,7 +592,7 @@ RunSummary Tracker::run() {
   fill_stages(m.profiler, s);
   s.filter = std::string(m.filter->name());
   s.particles = m.filter->particles();
-  s.cues = m.cue_set.to_string();
+  s.cues = m.stages.cue_set().to_string();
   s.threads = m.threads;
   s.seed = m.config.filter.seed;
   s.mode = m.options.mode_name;

@@ -1,0 +1,477 @@
+#include "pipeline/eval/oracle.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+#include "cues/preprocess/sample.h"
+#include "drivers/recording/replay_source.h"
+#include "model/projector.h"
+#include "model/stereo_rig.h"
+#include "pf/filters/upright_prior.h"
+#include "pipeline/tracker/cue_stages.h"
+
+namespace hmc::pipeline {
+
+namespace {
+
+constexpr int kResidualJoints = 3 * model::kJointCount;
+constexpr int kResiduals = kResidualJoints + model::kStateDim;
+using Residual = Eigen::Matrix<double, kResiduals, 1>;
+using Jacobian = Eigen::Matrix<double, kResiduals, model::kStateDim>;
+using Normal = Eigen::Matrix<double, model::kStateDim, model::kStateDim>;
+
+bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
+
+/// Joint residuals (zero for unknown targets) then the weak pull towards the start.
+void residual(const model::BodyModel& body, const JointSet& target, const model::State& start,
+              double pull, const model::State& x, model::Pose& scratch, Residual& r) {
+  body.pose(x, scratch);
+  for (int j = 0; j < model::kJointCount; ++j) {
+    r.segment<3>(3 * j) = finite(target[j]) ? Eigen::Vector3d(scratch.joints[j] - target[j])
+                                            : Eigen::Vector3d::Zero();
+  }
+  r.tail<model::kStateDim>() = pull * (x - start);
+}
+
+/// OracleFrame::blob_gap_m and candidate_gap_m for the parts of `pose`. `!(d >= best)` is a
+/// NaN-aware minimum: the first distance replaces the NaN of "none yet".
+void blob_gaps(const model::Pose& pose, const cues::Blobs3DMeasurement& m, OracleFrame& f) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::array<Eigen::Vector3d, 3> parts{pose.joints[model::kHeadJoint], pose.hand_centre_l,
+                                             pose.hand_centre_r};
+  for (int p = 0; p < 3; ++p) {
+    double any = nan;
+    for (int k = 0; k < m.point_count; ++k) {
+      const double d = (m.points[k].p_W - parts[p]).norm();
+      if (!(d >= any)) any = d;
+    }
+    double scored = nan;
+    if (p == 0) {
+      for (int i = 0; i < m.head_scored_candidates; ++i) {
+        const double d = (m.head_candidates_W[i] - parts[p]).norm();
+        if (!(d >= scored)) {
+          scored = d;
+          f.head_blob_offset_W = m.head_candidates_W[i] - parts[p];
+        }
+      }
+    } else {
+      for (int i = 0; i < m.hand_candidate_count; ++i) {
+        const double d = (m.points[m.hand_candidates[i]].p_W - parts[p]).norm();
+        if (!(d >= scored)) scored = d;
+      }
+    }
+    f.blob_gap_m[p] = any;
+    f.candidate_gap_m[p] = scored;
+  }
+}
+
+/// I_SD at the projected head and palm centres of `pose`, px.
+std::array<double, 3> skin_distances(const model::Pose& pose, const model::StereoRig& rig,
+                                     const cues::PreprocessedFrame& pre,
+                                     const cues::SkinMeasurement& sd) {
+  std::array<double, 3> out{};
+  if (!sd.valid) return out;
+  const Eigen::Isometry3d T_C_W = pre.T_W_C.inverse();
+  const std::array<Eigen::Vector3d, 3> parts{pose.joints[model::kHeadJoint], pose.hand_centre_l,
+                                             pose.hand_centre_r};
+  for (int p = 0; p < 3; ++p) {
+    const Eigen::Vector3d p_C = T_C_W * parts[p];
+    const Eigen::Vector2d uv = rig.project_left(p_C);
+    out[p] = p_C.z() > 0 ? cues::sample_nearest(sd.distance, static_cast<float>(uv.x()),
+                                                static_cast<float>(uv.y()), sd.truncate_px)
+                         : sd.truncate_px;
+  }
+  return out;
+}
+
+double median(std::vector<double> v) {
+  std::erase_if(v, [](double x) { return !std::isfinite(x); });
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+}  // namespace
+
+JointFit fit_state_to_joints(const model::BodyModel& body, const JointSet& target,
+                             const model::State& start_in, const JointFitOptions& options) {
+  const model::JointLimits& limits = body.limits();
+  model::State start = start_in;
+  limits.clamp(start);
+  const double pull = std::sqrt(options.start_pull);
+  model::Pose scratch;
+  Residual r;
+  Residual r_probe;
+  Jacobian jac;
+  model::State x = start;
+  residual(body, target, start, pull, x, scratch, r);
+  double cost = r.squaredNorm();
+  double lambda = 1e-3;
+  int it = 0;
+  for (; it < options.max_iterations; ++it) {
+    for (int k = 0; k < model::kStateDim; ++k) {
+      model::State probe = x;
+      // Step away from a bound that the probe would cross, so the derivative is one-sided inside.
+      const double h = probe[k] + options.jacobian_step > limits.max[static_cast<std::size_t>(k)]
+                           ? -options.jacobian_step
+                           : options.jacobian_step;
+      probe[k] += h;
+      residual(body, target, start, pull, probe, scratch, r_probe);
+      jac.col(k) = (r_probe - r) / h;
+    }
+    const Normal jtj = jac.transpose() * jac;
+    const model::State g = jac.transpose() * r;
+    bool improved = false;
+    for (int attempt = 0; attempt < 12 && !improved; ++attempt) {
+      Normal a = jtj;
+      a.diagonal() += lambda * (jtj.diagonal().array() + 1e-9).matrix();
+      const model::State dx = a.ldlt().solve(-g);
+      model::State candidate = x + dx;
+      limits.clamp(candidate);
+      Residual rc;
+      residual(body, target, start, pull, candidate, scratch, rc);
+      const double c = rc.squaredNorm();
+      if (c < cost) {
+        const double gain = (cost - c) / std::max(cost, 1e-30);
+        x = candidate;
+        r = rc;
+        cost = c;
+        lambda = std::max(lambda * 0.3, 1e-9);
+        improved = true;
+        if (gain < options.relative_tolerance) it = options.max_iterations;
+      } else {
+        lambda *= 10.0;
+      }
+    }
+    if (!improved) break;
+  }
+
+  JointFit fit;
+  fit.state = x;
+  fit.iterations = it;
+  body.pose(x, scratch);
+  double sum_sq = 0.0;
+  int n = 0;
+  for (int j = 0; j < model::kJointCount; ++j) {
+    if (!finite(target[j])) {
+      fit.residual_m[static_cast<std::size_t>(j)] = std::numeric_limits<double>::quiet_NaN();
+      continue;
+    }
+    const double d = (scratch.joints[j] - target[j]).norm();
+    fit.residual_m[static_cast<std::size_t>(j)] = d;
+    sum_sq += d * d;
+    ++n;
+  }
+  fit.rms_m = n > 0 ? std::sqrt(sum_sq / n) : 0.0;
+  return fit;
+}
+
+model::State analytic_state_from_joints(const model::BodyModel& body, const JointSet& t) {
+  using model::State;
+  State x = body.neutral_state();
+  const Eigen::Vector3d pelvis = t[model::kTorsoJoint];
+  const Eigen::Vector3d shoulder_mid = 0.5 * (t[model::kShoulderL] + t[model::kShoulderR]);
+  // B's y axis points down the spine, its x axis to the person's left (state.h).
+  const Eigen::Vector3d y = (pelvis - shoulder_mid).normalized();
+  Eigen::Vector3d left = t[model::kShoulderL] - t[model::kShoulderR];
+  const Eigen::Vector3d xb = (left - left.dot(y) * y).normalized();
+  const Eigen::Vector3d zb = xb.cross(y);
+  Eigen::Matrix3d R;
+  R.col(0) = xb;
+  R.col(1) = y;
+  R.col(2) = zb;
+  // R = Ry(yaw) Rx(pitch) Rz(roll): R(1,2) = -sin(pitch), R(0,2) / R(2,2) = tan(yaw),
+  // R(1,0) / R(1,1) = tan(roll).
+  x[model::kTorsoPitch] = std::asin(std::clamp(-R(1, 2), -1.0, 1.0));
+  x[model::kTorsoYaw] = std::atan2(R(0, 2), R(2, 2));
+  x[model::kTorsoRoll] = std::atan2(R(1, 0), R(1, 1));
+  x.head<3>() = pelvis;
+
+  // Arms: with U = Rx(-flex) Rz(-side abd) Ry(side rot) and the bone along U's y, the upper-arm
+  // direction in B is (side sin abd, cos abd cos flex, -cos abd sin flex); the forearm
+  // direction in the rotated frame is Ry(side rot) (0, cos e, -sin e).
+  const Eigen::Matrix3d R_B_W = R.transpose();
+  const auto arm = [&](double side, int shoulder_j, int elbow_j, int wrist_j, int flex_i, int abd_i,
+                       int rot_i, int elbow_i) {
+    const Eigen::Vector3d d = (R_B_W * (t[elbow_j] - t[shoulder_j])).normalized();
+    const double abd = std::asin(std::clamp(side * d.x(), -1.0, 1.0));
+    const double flex = std::atan2(-d.z(), d.y());
+    const Eigen::Matrix3d U = model::rot_x(-flex) * model::rot_z(-side * abd);
+    const Eigen::Vector3d v = (U.transpose() * R_B_W * (t[wrist_j] - t[elbow_j])).normalized();
+    const double e = std::acos(std::clamp(v.y(), -1.0, 1.0));
+    const double phi = e > 1e-3 ? std::atan2(-v.x(), -v.z()) : 0.0;
+    x[flex_i] = wrap(flex);
+    x[abd_i] = abd;
+    x[rot_i] = wrap(side * phi);
+    x[elbow_i] = e;
+  };
+  arm(+1.0, model::kShoulderL, model::kElbowLJoint, model::kWristL, model::kShoulderLFlex,
+      model::kShoulderLAbd, model::kShoulderLRot, model::kElbowL);
+  arm(-1.0, model::kShoulderR, model::kElbowRJoint, model::kWristR, model::kShoulderRFlex,
+      model::kShoulderRAbd, model::kShoulderRRot, model::kElbowR);
+  body.limits().clamp(x);
+  return x;
+}
+
+TruthFitter::TruthFitter(const model::BodyModel& body, const JointFitOptions& options)
+    : body_(body), options_(options) {}
+
+JointFit TruthFitter::fit(const JointSet& target) {
+  // The analytic start uses every joint but the head.
+  bool all_finite = true;
+  for (int j = 0; j < model::kJointCount; ++j) {
+    if (j != model::kHeadJoint) all_finite = all_finite && finite(target[j]);
+  }
+  JointFit best;
+  best.rms_m = std::numeric_limits<double>::infinity();
+  if (all_finite)
+    best = fit_state_to_joints(body_, target, analytic_state_from_joints(body_, target), options_);
+  if (has_previous_) {
+    JointFit from_previous = fit_state_to_joints(body_, target, previous_, options_);
+    if (from_previous.rms_m <= best.rms_m + 1e-6) best = from_previous;
+  } else if (!all_finite) {
+    best = fit_state_to_joints(body_, target, body_.neutral_state(), options_);
+  }
+  previous_ = best.state;
+  has_previous_ = true;
+  return best;
+}
+
+std::map<uint64_t, model::State> read_pose_states(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error(file.string() + ": cannot open");
+  std::map<uint64_t, model::State> out;
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty()) continue;
+    const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+    if (j.is_discarded() || !j.contains("seq") || !j.contains("state") || !j["state"].is_array() ||
+        j["state"].size() != model::kStateDim) {
+      throw std::runtime_error(fmt::format("{}:{}: not a pose record with a {}-element state",
+                                           file.string(), line_no, model::kStateDim));
+    }
+    model::State x;
+    for (int i = 0; i < model::kStateDim; ++i) x[i] = j["state"][static_cast<std::size_t>(i)];
+    out[j["seq"].get<uint64_t>()] = x;
+  }
+  return out;
+}
+
+OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path& config_dir,
+                        const std::filesystem::path& recording,
+                        const std::map<uint64_t, model::State>& estimates,
+                        const std::filesystem::path& dump_dir, uint64_t dump_seq) {
+  drivers::ReplayConfig replay_config = config.replay;
+  replay_config.realtime = false;
+  drivers::ReplaySource source(recording, replay_config);
+  if (!source.has_truth()) throw std::runtime_error(recording.string() + ": no truth.csv");
+  const model::BodyModel body(config.body);
+  const model::StereoRig rig(source.calibration(),
+                             cv::Size(config.run.processing_width, config.run.processing_height));
+  const model::Projector projector(body, rig, config.projector);
+  CueStages stages(config, body, rig, projector, config_dir);
+  CueFrame frame;
+  stages.allocate(frame);
+  TruthFitter fitter(body);
+  JointRmsAccumulator floor;
+  JointRmsAccumulator estimate_rms;
+  OracleReport report;
+  report.recording = recording.string();
+  std::array<double, cues::kCueCount> fit_sum{};
+  std::array<double, cues::kCueCount> est_sum{};
+  std::array<int, cues::kCueCount> cue_frames{};
+
+  // The filter's lean prior (pf/filters/likelihood.cc), which it adds to the cues' log l.
+  const pf::UprightPrior prior = config.filter.upright_prior();
+  const auto upright_prior = [&prior](const model::State& x) {
+    return prior.log_prior(x[model::kTorsoPitch], x[model::kTorsoRoll]);
+  };
+  StereoFrame raw;
+  model::Pose pose;
+  while (source.next(raw)) {
+    const std::ptrdiff_t row = drivers::find_truth(source.truth(), raw.seq);
+    if (row < 0) continue;
+    const JointSet& truth = source.truth()[static_cast<std::size_t>(row)].joints_W;
+    stages.process_serial(raw, frame);
+    OracleFrame f;
+    f.seq = raw.seq;
+    f.truth_fit = fitter.fit(truth);
+    body.pose(f.truth_fit.state, pose);
+    floor.add(pose.joints, truth);
+    const auto mean_error = [&](const JointSet& joints) {
+      double sum = 0.0;
+      int n = 0;
+      for (int j = 0; j < model::kJointCount; ++j) {
+        if (!finite(truth[j])) continue;
+        sum += (joints[j] - truth[j]).norm();
+        ++n;
+      }
+      return n > 0 ? sum / n : 0.0;
+    };
+    f.fit_error_m = mean_error(pose.joints);
+    if (stages.skin() != nullptr) {
+      f.skin_distance_fit_px = skin_distances(pose, rig, frame.pre, frame.sd);
+    }
+    if (stages.blobs3d() != nullptr) {
+      const cues::Blobs3DMeasurement& b = frame.blobs3d;
+      blob_gaps(pose, b, f);
+      if (!dump_dir.empty() && raw.seq == dump_seq) {
+        const std::string stem = (dump_dir / fmt::format("{:06d}", raw.seq)).string();
+        if (!b.mask[0].empty()) cv::imwrite(stem + "_skin_l.png", b.mask[0]);
+        if (!b.mask[1].empty()) cv::imwrite(stem + "_skin_r.png", b.mask[1]);
+        if (!b.motion.empty()) cv::imwrite(stem + "_motion.png", b.motion);
+        // The truth fit's head and palm centres (green) and joints (yellow) on the left image.
+        cv::Mat marked = frame.pre.left.clone();
+        const Eigen::Isometry3d T_C_W = frame.pre.T_W_C.inverse();
+        const auto mark = [&](const Eigen::Vector3d& p_W, const cv::Scalar& colour) {
+          const Eigen::Vector2d uv = rig.project_left(T_C_W * p_W);
+          cv::circle(marked, cv::Point(cvRound(uv.x()), cvRound(uv.y())), 3, colour, 1);
+        };
+        for (const Eigen::Vector3d& j : truth) mark(j, cv::Scalar(0, 255, 255));
+        mark(pose.joints[model::kHeadJoint], cv::Scalar(0, 255, 0));
+        mark(pose.hand_centre_l, cv::Scalar(0, 255, 0));
+        mark(pose.hand_centre_r, cv::Scalar(0, 255, 0));
+        for (int k = 0; k < b.point_count; ++k) mark(b.points[k].p_W, cv::Scalar(255, 0, 255));
+        // The tracker's estimate, if any, in red.
+        if (const auto e = estimates.find(raw.seq); e != estimates.end()) {
+          const model::Pose estimate_pose = body.pose(e->second);
+          for (const Eigen::Vector3d& j : estimate_pose.joints) mark(j, cv::Scalar(0, 0, 255));
+        }
+        cv::imwrite(stem + "_left.png", marked);
+        std::printf("frame %llu: %d left blobs, %d right, %d triangulated\n",
+                    static_cast<unsigned long long>(raw.seq), b.blobs[0].count, b.blobs[1].count,
+                    b.point_count);
+        for (int k = 0; k < b.point_count; ++k) {
+          const cues::Blob3D& p = b.points[k];
+          std::printf("  blob %d W (%.3f %.3f %.3f) area %.4f m2 moving %.2f%s\n", k, p.p_W.x(),
+                      p.p_W.y(), p.p_W.z(), p.metric_area_m2, p.moving_fraction,
+                      k == b.head ? " head" : "");
+        }
+        std::printf(
+            "  truth fit head (%.3f %.3f %.3f) hand l (%.3f %.3f %.3f) hand r (%.3f %.3f %.3f)\n",
+            pose.joints[model::kHeadJoint].x(), pose.joints[model::kHeadJoint].y(),
+            pose.joints[model::kHeadJoint].z(), pose.hand_centre_l.x(), pose.hand_centre_l.y(),
+            pose.hand_centre_l.z(), pose.hand_centre_r.x(), pose.hand_centre_r.y(),
+            pose.hand_centre_r.z());
+      }
+    }
+    stages.likelihood().evaluate(f.truth_fit.state, model::PartMask::kFullBody, &f.fit_terms);
+    f.fit_prior = upright_prior(f.truth_fit.state);
+    ++report.frames;
+    const auto e = estimates.find(raw.seq);
+    if (e != estimates.end()) {
+      f.has_estimate = true;
+      f.estimate = e->second;
+      body.pose(f.estimate, pose);
+      estimate_rms.add(pose.joints, truth);
+      f.estimate_error_m = mean_error(pose.joints);
+      if (stages.skin() != nullptr) {
+        f.skin_distance_estimate_px = skin_distances(pose, rig, frame.pre, frame.sd);
+        for (int p = 0; p < 3; ++p) {
+          report.mean_skin_distance_fit_px[p] += f.skin_distance_fit_px[p];
+          report.mean_skin_distance_estimate_px[p] += f.skin_distance_estimate_px[p];
+        }
+      }
+      stages.likelihood().evaluate(f.estimate, model::PartMask::kFullBody, &f.estimate_terms);
+      f.estimate_prior = upright_prior(f.estimate);
+      ++report.frames_with_estimate;
+      const bool higher = f.fit_terms.log_likelihood + f.fit_prior >
+                          f.estimate_terms.log_likelihood + f.estimate_prior;
+      (higher ? report.truth_fit_higher : report.truth_fit_lower) += 1;
+      if (f.estimate_error_m > f.fit_error_m + report.bad_margin_m) {
+        ++report.bad_frames;
+        if (higher) ++report.bad_truth_fit_higher;
+        for (int c = 0; c < cues::kCueCount; ++c) {
+          if (!f.fit_terms.present[c] || !f.estimate_terms.present[c]) continue;
+          fit_sum[c] += f.fit_terms.distance[c];
+          est_sum[c] += f.estimate_terms.distance[c];
+          ++cue_frames[c];
+        }
+      }
+    }
+    report.per_frame.push_back(f);
+  }
+  for (int c = 0; c < cues::kCueCount; ++c) {
+    if (cue_frames[c] == 0) continue;
+    report.fit_distance_bad[c] = fit_sum[c] / cue_frames[c];
+    report.estimate_distance_bad[c] = est_sum[c] / cue_frames[c];
+  }
+  for (int p = 0; p < 3; ++p) {
+    std::vector<double> any, scored;
+    for (const OracleFrame& f : report.per_frame) {
+      any.push_back(f.blob_gap_m[p]);
+      scored.push_back(f.candidate_gap_m[p]);
+    }
+    report.median_blob_gap_m[p] = median(any);
+    report.median_candidate_gap_m[p] = median(scored);
+  }
+  for (int p = 0; p < 3 && report.frames_with_estimate > 0; ++p) {
+    report.mean_skin_distance_fit_px[p] /= report.frames_with_estimate;
+    report.mean_skin_distance_estimate_px[p] /= report.frames_with_estimate;
+  }
+  report.floor = floor.report();
+  report.estimate = estimate_rms.report();
+  return report;
+}
+
+std::string format_oracle_report(const OracleReport& r) {
+  std::string s = fmt::format("oracle: {} ({} frames, {} with an estimate)\n", r.recording,
+                              r.frames, r.frames_with_estimate);
+  s += fmt::format("  {:<12} {:>10} {:>12}\n", "joint", "floor cm", "estimate cm");
+  for (int j = 0; j < model::kJointCount; ++j) {
+    s += fmt::format("  {:<12} {:>10.1f} {:>12.1f}\n", model::kJointNames[j],
+                     100.0 * r.floor.joints[j].rms_m, 100.0 * r.estimate.joints[j].rms_m);
+  }
+  s += fmt::format("  {:<12} {:>10.1f} {:>12.1f}\n", "mean", 100.0 * r.floor.mean_rms_m,
+                   100.0 * r.estimate.mean_rms_m);
+  s += fmt::format(
+      "  truth fit to the nearest 3D skin blob, median cm (any blob / scored candidates): head "
+      "{:.1f} / {:.1f}, hand l {:.1f} / {:.1f}, hand r {:.1f} / {:.1f}\n",
+      100.0 * r.median_blob_gap_m[0], 100.0 * r.median_candidate_gap_m[0],
+      100.0 * r.median_blob_gap_m[1], 100.0 * r.median_candidate_gap_m[1],
+      100.0 * r.median_blob_gap_m[2], 100.0 * r.median_candidate_gap_m[2]);
+  if (r.frames_with_estimate > 0) {
+    const double n = r.frames_with_estimate;
+    s += fmt::format(
+        "  log l(truth fit) > log l(estimate) in {:.0f} % of frames (search), <= in {:.0f} % "
+        "(likelihood)\n",
+        100.0 * r.truth_fit_higher / n, 100.0 * r.truth_fit_lower / n);
+    s += fmt::format(
+        "  skin distance I_SD, mean px (truth fit / estimate): head {:.1f} / {:.1f}, hand l "
+        "{:.1f} / {:.1f}, hand r {:.1f} / {:.1f}\n",
+        r.mean_skin_distance_fit_px[0], r.mean_skin_distance_estimate_px[0],
+        r.mean_skin_distance_fit_px[1], r.mean_skin_distance_estimate_px[1],
+        r.mean_skin_distance_fit_px[2], r.mean_skin_distance_estimate_px[2]);
+    s += fmt::format(
+        "  frames with the estimate > {:.0f} cm worse than the fit: {}; truth fit higher in {} "
+        "of them\n",
+        100.0 * r.bad_margin_m, r.bad_frames, r.bad_truth_fit_higher);
+    if (r.bad_frames > 0) {
+      s += "  mean cue distance on those frames (truth fit / estimate):";
+      for (int c = 0; c < cues::kCueCount; ++c) {
+        if (r.fit_distance_bad[c] == 0.0 && r.estimate_distance_bad[c] == 0.0) continue;
+        s += fmt::format(" {} {:.3f} / {:.3f}", cues::kCueNames[c], r.fit_distance_bad[c],
+                         r.estimate_distance_bad[c]);
+      }
+      s += "\n";
+    }
+  }
+  return s;
+}
+
+}  // namespace hmc::pipeline

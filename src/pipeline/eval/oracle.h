@@ -1,0 +1,159 @@
+// The oracle of issue 6: tells whether the tracker's error on a recording with truth comes from
+// the body model, the likelihood or the search.
+//
+//   model floor  fit the 14-DOF state to each truth frame's joints (least squares through the
+//                body model's forward kinematics, within the joint limits); the fit's residual is
+//                the least error any tracker with this body model can reach.
+//   likelihood   score the fitted truth state and the tracker's estimate with the tracker's own
+//                likelihood on that frame (the same cue stages, pipeline/tracker/cue_stages.h,
+//                plus the filter's upright prior).
+//                Truth-fit scores higher: the likelihood knew better and the filter did not find
+//                it (a search problem). Truth-fit scores lower: the likelihood prefers the wrong
+//                pose (a likelihood or model problem).
+//
+// Offline diagnostics only: it reads truth, so nothing of it runs inside the tracker. Units:
+// metres, radians, log-likelihood in the likelihood's units. Thread-safety: thread-compatible.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "cues/combined/cue_likelihood.h"
+#include "model/body_model.h"
+#include "pipeline/runtime/joint_rms.h"
+#include "pipeline/tracker/tracker_config.h"
+
+namespace hmc::pipeline {
+
+using JointSet = std::array<Eigen::Vector3d, model::kJointCount>;
+
+struct JointFitOptions {
+  int max_iterations = 60;
+  /// Stop when a step lowers the cost by less than this fraction.
+  double relative_tolerance = 1e-10;
+  /// Forward-difference step of the numeric Jacobian, m or rad.
+  double jacobian_step = 1e-6;
+  /// Weak pull towards the start state per unit of residual weight, unitless. Keeps the
+  /// components the joints do not determine (shoulder rotation of a straight arm) where the
+  /// previous frame left them instead of drifting.
+  double start_pull = 1e-4;
+};
+
+struct JointFit {
+  model::State state = model::State::Zero();
+  /// Per joint distance between the fitted model's joint and the target (NaN: no target), m.
+  std::array<double, model::kJointCount> residual_m{};
+  /// RMS over the targets of the residual, m.
+  double rms_m = 0.0;
+  int iterations = 0;
+};
+
+/// Least-squares fit of the state to `target` joints (non-finite targets ignored), by projected
+/// Levenberg-Marquardt with a numeric Jacobian from `start` clamped to the limits.
+JointFit fit_state_to_joints(const model::BodyModel& body, const JointSet& target,
+                             const model::State& start, const JointFitOptions& options = {});
+
+/// A closed-form state whose torso frame and arm directions match `target` (pelvis at the torso
+/// joint, torso axes from the shoulders, arm angles from the elbow and wrist directions),
+/// clamped to the limits: the start of the first frame's fit. Needs every target joint but the
+/// head finite.
+model::State analytic_state_from_joints(const model::BodyModel& body, const JointSet& target);
+
+/// Fits every frame, starting from the previous frame's fit, and also from the analytic state,
+/// keeping the better of the two.
+class TruthFitter {
+ public:
+  explicit TruthFitter(const model::BodyModel& body, const JointFitOptions& options = {});
+  JointFit fit(const JointSet& target);
+  void reset() { has_previous_ = false; }
+
+ private:
+  const model::BodyModel& body_;
+  JointFitOptions options_;
+  model::State previous_ = model::State::Zero();
+  bool has_previous_ = false;
+};
+
+/// One frame of the oracle.
+struct OracleFrame {
+  uint64_t seq = 0;
+  JointFit truth_fit;
+  bool has_estimate = false;
+  model::State estimate = model::State::Zero();
+  /// Mean over joints of the distance to truth, m: of the fit and of pose(estimate).
+  double fit_error_m = 0.0;
+  double estimate_error_m = 0.0;
+  cues::CueTerms fit_terms;
+  cues::CueTerms estimate_terms;
+  /// The filter's upright prior (FilterConfig::upright_prior_sd_rad) in log units, <= 0; the
+  /// filter weights by fit_terms.log_likelihood + fit_prior, and so do the shares below.
+  double fit_prior = 0.0;
+  double estimate_prior = 0.0;
+  /// For the truth fit's head, left and right palm centres: the distance to the nearest
+  /// triangulated skin blob of any size or motion, and to the nearest blob the 3d cue scores
+  /// that part against (head candidates; hand candidates, the head's own blob not left out)
+  /// (NaN: none), m. Large first: the blob is missing or misplaced; large
+  /// second only: the labelling or the gates dropped it.
+  std::array<double, 3> blob_gap_m{};
+  std::array<double, 3> candidate_gap_m{};
+  /// The scored head candidate nearest the truth fit's head centre, minus that centre, W, m
+  /// (NaN: none): the bias of the head measurement against the model's head joint.
+  Eigen::Vector3d head_blob_offset_W = Eigen::Vector3d::Constant(std::nan(""));
+  /// The skin distance image I_SD (cue sd) at the projected head, left and right palm centre
+  /// of the truth fit and of the estimate, px.
+  std::array<double, 3> skin_distance_fit_px{};
+  std::array<double, 3> skin_distance_estimate_px{};
+};
+
+struct OracleReport {
+  std::string recording;
+  /// The fit's residual (the model floor) and the estimate's error, per joint.
+  RmsReport floor;
+  RmsReport estimate;
+  int frames = 0;
+  int frames_with_estimate = 0;
+  /// Frames where log l(truth fit) > log l(estimate) (cues and the upright prior, as the filter
+  /// weights): the search missed a better pose.
+  int truth_fit_higher = 0;
+  /// Frames where log l(truth fit) <= log l(estimate): the likelihood prefers the estimate.
+  int truth_fit_lower = 0;
+  /// The same restricted to frames whose estimate is more than `bad_margin_m` worse than the fit.
+  double bad_margin_m = 0.10;
+  int bad_frames = 0;
+  int bad_truth_fit_higher = 0;
+  /// Mean over frames with an estimate of the per-cue distance D, fit and estimate (bad frames).
+  std::array<double, cues::kCueCount> fit_distance_bad{};
+  std::array<double, cues::kCueCount> estimate_distance_bad{};
+  /// Medians over frames of OracleFrame::blob_gap_m and candidate_gap_m (head, hand l, hand r).
+  std::array<double, 3> median_blob_gap_m{};
+  std::array<double, 3> median_candidate_gap_m{};
+  /// Means over frames of OracleFrame::skin_distance_fit_px and skin_distance_estimate_px.
+  std::array<double, 3> mean_skin_distance_fit_px{};
+  std::array<double, 3> mean_skin_distance_estimate_px{};
+  std::vector<OracleFrame> per_frame;
+};
+
+/// Poses of a tracker run (poses.jsonl): the state per seq. Throws std::runtime_error naming the
+/// file for one that cannot be read or parsed.
+std::map<uint64_t, model::State> read_pose_states(const std::filesystem::path& poses_jsonl);
+
+/// Runs the oracle over a recording with truth.csv: the tracker's cue stages on every frame
+/// (serially, in order, as the tracker sees them), the truth fit, and, for frames in
+/// `estimates` (may be empty: floor only), both scores. Throws std::runtime_error for a
+/// recording without truth, config::ConfigError for a bad config.
+/// With `dump_dir` set, frame `dump_seq`'s 3d-cue masks (skin blobs left / right, motion) are
+/// written there as PNGs and its triangulated blobs listed on stdout.
+OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path& config_dir,
+                        const std::filesystem::path& recording,
+                        const std::map<uint64_t, model::State>& estimates,
+                        const std::filesystem::path& dump_dir = {}, uint64_t dump_seq = 0);
+
+/// The report as text (per joint floor and estimate RMS, the shares, the per-cue distances).
+std::string format_oracle_report(const OracleReport& report);
+
+}  // namespace hmc::pipeline

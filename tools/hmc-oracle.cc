@@ -1,0 +1,126 @@
+// hmc-oracle: tells whether the tracker's error on a recording with truth.csv comes from the body
+// model (the floor of a least-squares fit of the model to the truth joints), the likelihood (it
+// scores the fitted truth below the tracker's estimate) or the search (it scores the truth fit
+// higher, but the filter did not find it). See src/pipeline/eval/oracle.h.
+//
+//   hmc-oracle --config config/default.yaml --replay REC [--poses OUT/poses.jsonl]
+//              [--json FILE] [--frames-csv FILE]
+#include <fmt/core.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "pipeline/eval/oracle.h"
+#include "pipeline/tracker/tracker_config.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using hmc::pipeline::OracleReport;
+
+nlohmann::json rms_json(const hmc::pipeline::RmsReport& r) {
+  nlohmann::json j;
+  for (int k = 0; k < hmc::model::kJointCount; ++k) {
+    j[std::string(hmc::model::kJointNames[k])] = r.joints[k].rms_m;
+  }
+  j["mean"] = r.mean_rms_m;
+  return j;
+}
+
+void write_json(const OracleReport& r, const fs::path& file) {
+  nlohmann::json j;
+  j["recording"] = r.recording;
+  j["frames"] = r.frames;
+  j["frames_with_estimate"] = r.frames_with_estimate;
+  j["floor_rms_m"] = rms_json(r.floor);
+  j["estimate_rms_m"] = rms_json(r.estimate);
+  j["truth_fit_higher"] = r.truth_fit_higher;
+  j["truth_fit_lower"] = r.truth_fit_lower;
+  j["bad_margin_m"] = r.bad_margin_m;
+  j["bad_frames"] = r.bad_frames;
+  j["bad_truth_fit_higher"] = r.bad_truth_fit_higher;
+  std::ofstream out(file);
+  out << j.dump(2) << "\n";
+  if (!out) throw std::runtime_error(file.string() + ": cannot write");
+}
+
+void write_frames_csv(const OracleReport& r, const fs::path& file) {
+  std::ofstream out(file);
+  out << "seq,fit_rms_m,fit_error_m,estimate_error_m,fit_log_l,estimate_log_l";
+  for (const std::string_view c : hmc::cues::kCueNames) {
+    out << ",fit_d_" << c << ",estimate_d_" << c;
+  }
+  out << ",gap_head,gap_hand_l,gap_hand_r,cand_gap_head,cand_gap_hand_l,cand_gap_hand_r,"
+         "head_blob_dx,head_blob_dy,head_blob_dz,fit_prior,estimate_prior";
+  for (const std::string_view n : hmc::model::kStateNames) out << ",fit_" << n;
+  out << "\n";
+  for (const hmc::pipeline::OracleFrame& f : r.per_frame) {
+    out << fmt::format("{},{:.5f},{:.5f},{:.5f},{:.4f},{:.4f}", f.seq, f.truth_fit.rms_m,
+                       f.fit_error_m, f.has_estimate ? f.estimate_error_m : 0.0,
+                       f.fit_terms.log_likelihood,
+                       f.has_estimate ? f.estimate_terms.log_likelihood : 0.0);
+    for (int c = 0; c < hmc::cues::kCueCount; ++c) {
+      out << fmt::format(",{:.5f},{:.5f}", f.fit_terms.distance[c],
+                         f.has_estimate ? f.estimate_terms.distance[c] : 0.0f);
+    }
+    for (const double g : f.blob_gap_m) out << fmt::format(",{:.4f}", g);
+    for (const double g : f.candidate_gap_m) out << fmt::format(",{:.4f}", g);
+    for (int a = 0; a < 3; ++a) out << fmt::format(",{:.4f}", f.head_blob_offset_W[a]);
+    out << fmt::format(",{:.4f},{:.4f}", f.fit_prior, f.estimate_prior);
+    for (int i = 0; i < hmc::model::kStateDim; ++i) {
+      out << fmt::format(",{:.5f}", f.truth_fit.state[i]);
+    }
+    out << "\n";
+  }
+  if (!out) throw std::runtime_error(file.string() + ": cannot write");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hmc-oracle: model floor, likelihood or search? (issue 6)"};
+  std::string config_file;
+  std::string replay;
+  std::string poses;
+  std::string json_file;
+  std::string frames_csv;
+  std::vector<std::string> sets;
+  std::string dump_dir;
+  uint64_t dump_seq = 0;
+  app.add_option("--config", config_file, "tracker config YAML (config/default.yaml)")->required();
+  app.add_option("--replay", replay, "recording directory with truth.csv")->required();
+  app.add_option("--poses", poses, "poses.jsonl of an hmc-track run on the recording");
+  app.add_option("--json", json_file, "write the figures as JSON");
+  app.add_option("--frames-csv", frames_csv, "write the per-frame figures as CSV");
+  app.add_option("--set", sets, "config override key.path=value (repeatable)");
+  app.add_option("--dump-dir", dump_dir, "write the 3d cue's masks of frame --dump-seq here");
+  app.add_option("--dump-seq", dump_seq, "the frame --dump-dir dumps");
+  CLI11_PARSE(app, argc, argv);
+  spdlog::set_level(spdlog::level::warn);
+  try {
+    const hmc::pipeline::TrackerConfig config =
+        hmc::pipeline::load_tracker_config(config_file, sets);
+    fs::path config_dir = fs::path(config_file).parent_path();
+    if (config_dir.empty()) config_dir = ".";
+    std::map<uint64_t, hmc::model::State> estimates;
+    if (!poses.empty()) estimates = hmc::pipeline::read_pose_states(poses);
+    const OracleReport report =
+        hmc::pipeline::run_oracle(config, config_dir, replay, estimates, dump_dir, dump_seq);
+    std::fputs(hmc::pipeline::format_oracle_report(report).c_str(), stdout);
+    if (!json_file.empty()) write_json(report, json_file);
+    if (!frames_csv.empty()) write_frames_csv(report, frames_csv);
+  } catch (const hmc::config::ConfigError& e) {
+    std::fprintf(stderr, "hmc-oracle: bad config: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hmc-oracle: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
