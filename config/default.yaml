@@ -36,6 +36,12 @@ cues:
     # far over the 33 ms budget, and fires on hands and textured shirts, which mislabels the
     # head. Turn it on for close-range use where faces are large and speed matters less.
     use_face_detector: false
+  skin_adapt:
+    # Learn the person's skin chroma from the tracked face and narrow the generic skin locus to
+    # it while tracking (cues/skin/skin_adaptation.h): in the cluttered room the locus also
+    # takes wood, beige walls and shirt stripes, and the hands and head parked on them.
+    # Standard set, 6 seeds: joint RMS 29.4 -> 21.4 cm (object manipulation 47.4 -> 30.5).
+    enabled: true
 
 projector:
   # No cue reads the right camera's contour (3D blobs score in W), so skip it: about 40% of the

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "cues/combined/cue_likelihood.h"
+#include "cues/skin/skin_adaptation.h"
 #include "test_scene.h"
 
 namespace {
@@ -104,6 +105,24 @@ TEST(PrepareAllocations, SteadyStateStagesReuseTheirBuffers) {
   EXPECT_EQ(ed.distance.data, ed_data);
   EXPECT_EQ(c.bins.data, c_data);
   EXPECT_EQ(b3.motion.data, motion_data);
+}
+
+TEST(PrepareAllocations, SkinAdaptationLearnsAndRetablesWithoutAllocating) {
+  // The tracker learns and hands a new chroma to both skin stages every tracked frame.
+  const SkinModel skin = SkinModel::soriano_locus();
+  SkinChromaLearner learner(skin);
+  AdaptiveSkinModel adaptive(skin);
+  cv::Mat face(40, 40, CV_8UC3, cv::Scalar(96, 134, 198));
+  cv::Mat out;
+  adaptive.back_project(face, out);
+  const long before = g_allocations.load();
+  for (int i = 0; i < 10; ++i) {
+    learner.learn(face, {20.0f, 20.0f}, 10.0f);
+    adaptive.set_chroma(learner.chroma());
+    adaptive.back_project(face, out);
+  }
+  EXPECT_TRUE(adaptive.adapted());
+  EXPECT_EQ(g_allocations.load() - before, 0);
 }
 
 }  // namespace

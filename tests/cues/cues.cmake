@@ -7,6 +7,11 @@ hmc_test(cues_test
   DEPS hmc_cues hmc_cues_test_scene opencv_imgproc opencv_imgcodecs opencv_calib3d TBB::tbb
   TIMEOUT 120)
 
+hmc_test(cues_skin_adaptation_test
+  SOURCES skin_adaptation_test.cc
+  DEPS hmc_cues opencv_imgproc
+  TIMEOUT 60)
+
 hmc_test(cues_alloc_test
   SOURCES alloc_test.cc
   DEPS hmc_cues hmc_cues_test_scene

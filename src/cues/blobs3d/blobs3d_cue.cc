@@ -79,8 +79,8 @@ double refine_disparity(const cv::Mat& grey_l, const cv::Mat& grey_r, const cv::
 }  // namespace
 
 Blobs3DPrepare::Blobs3DPrepare(const SkinModel& model, const model::StereoRig& rig,
-                               const Blobs3DConfig& config)
-    : model_(model),
+                               const Blobs3DConfig& config, const SkinAdaptationConfig& adapt)
+    : skin_(model, adapt),
       rig_(rig),
       config_(config),
       detectors_{SkinBlobDetector(config.blobs), SkinBlobDetector(config.blobs)},
@@ -96,7 +96,7 @@ void Blobs3DPrepare::process(const PreprocessedFrame& in, Blobs3DMeasurement& ou
   out.truncate_m = static_cast<float>(config_.truncate_m);
   const cv::Mat* colour[2] = {&in.left, &in.right};
   for (int k = 0; k < 2; ++k) {
-    model_.back_project(*colour[k], out.probability[k]);
+    skin_.back_project(*colour[k], out.probability[k]);
     detectors_[k].process(out.probability[k], *colour[k], out.mask[k], out.blobs[k]);
   }
   match_and_triangulate(in, out);

@@ -1,6 +1,7 @@
-// Cue `3d`, 3D skin blobs (paper IV-A.4). Per frame: skin probability and skin blobs in both
-// rectified images (small nearby blobs merged, see SkinBlobDetector), left/right blobs matched
-// (same rows up to a tolerance, disparity within the working depth range, similar area and
+// Cue `3d`, 3D skin blobs (paper IV-A.4). Per frame: skin probability (the skin model,
+// narrowed to the person's skin chroma while tracking, see skin_adaptation.h) and skin blobs
+// in both rectified images (small nearby blobs merged, see SkinBlobDetector), left/right blobs
+// matched (same rows up to a tolerance, disparity within the working depth range, similar area and
 // chromaticity; greedy by cost, one-to-one), the centroid disparity refined by matching the
 // left blob's grey pixels along the row (zero-mean SAD, sub-pixel), then triangulated into C
 // then W.
@@ -39,6 +40,7 @@
 #include "cues/blobs3d/face_detector.h"
 #include "cues/preprocess/motion_mask.h"
 #include "cues/preprocess/preprocessed_frame.h"
+#include "cues/skin/skin_adaptation.h"
 #include "cues/skin/skin_blobs.h"
 #include "cues/skin/skin_model.h"
 #include "model/projector.h"
@@ -206,7 +208,11 @@ class Blobs3DPrepare {
   /// `model` and `rig` must outlive the stage. Throws (see FaceDetector) when the face
   /// detector is enabled and its cascade cannot be loaded.
   Blobs3DPrepare(const SkinModel& model, const model::StereoRig& rig,
-                 const Blobs3DConfig& config = {});
+                 const Blobs3DConfig& config = {}, const SkinAdaptationConfig& adapt = {});
+  /// The person's skin chroma for the next frames (invalid: the generic model), see
+  /// skin_adaptation.h. Call on the stage's thread before process().
+  void set_skin_chroma(const SkinChroma& chroma) { skin_.set_chroma(chroma); }
+  bool adapted() const { return skin_.adapted(); }
   /// Throws std::invalid_argument for bad input (see check_preprocessed) or a frame whose size
   /// is not the rig's processing size.
   void process(const PreprocessedFrame& in, Blobs3DMeasurement& out);
@@ -223,7 +229,7 @@ class Blobs3DPrepare {
   }
   void measure_motion(Blobs3DMeasurement& out) const;
 
-  const SkinModel& model_;
+  AdaptiveSkinModel skin_;
   const model::StereoRig& rig_;
   Blobs3DConfig config_;
   std::array<SkinBlobDetector, 2> detectors_;

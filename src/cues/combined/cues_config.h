@@ -45,6 +45,8 @@ struct CuesConfig {
   SkinConfig sd;
   Blobs3DConfig blobs3d;
   ColourConfig c;
+  /// Per-person adaptation of the skin model shared by sd and 3d (skin_adaptation.h).
+  SkinAdaptationConfig skin_adapt;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -54,6 +56,7 @@ struct CuesConfig {
     a("sd", sd);
     a("3d", blobs3d);
     a("c", c);
+    a("skin_adapt", skin_adapt);
   }
   /// Throws config::ConfigError for an unknown or repeated cue name.
   void validate() const;

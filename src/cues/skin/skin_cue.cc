@@ -7,13 +7,14 @@
 
 namespace hmc::cues {
 
-SkinPrepare::SkinPrepare(const SkinModel& model, const SkinConfig& config)
-    : model_(model), config_(config), motion_(config.motion), detector_(config.blobs) {}
+SkinPrepare::SkinPrepare(const SkinModel& model, const SkinConfig& config,
+                         const SkinAdaptationConfig& adapt)
+    : config_(config), skin_(model, adapt), motion_(config.motion), detector_(config.blobs) {}
 
 void SkinPrepare::process(const PreprocessedFrame& in, SkinMeasurement& out) {
   check_preprocessed(in, "sd (2D skin colour)");
   out.valid = false;
-  model_.back_project(in.left, out.probability);
+  skin_.back_project(in.left, out.probability);
   if (config_.use_motion_mask) {
     motion_.process(in.grey_left, in.t_left_ns, out.motion);
     cv::bitwise_and(out.probability, out.motion, out.probability);

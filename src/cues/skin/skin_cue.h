@@ -1,5 +1,6 @@
 // Cue `sd`, 2D skin colour (paper IV-A.3). Per frame: skin probability of the processed left
-// image by back-projecting the offline skin model, optionally masked by motion, skin blobs,
+// image by back-projecting the offline skin model (narrowed to the person's skin chroma while
+// tracking, see skin_adaptation.h), optionally masked by motion, skin blobs,
 // then the skin distance image
 //   I_SD(p) = min(truncate_px, d_blob(p) + centroid_weight * d_centroid(p))   (px)
 // where d_blob is the distance to the nearest skin-blob pixel and d_centroid the distance to
@@ -17,6 +18,7 @@
 #include "core/config.h"
 #include "cues/preprocess/motion_mask.h"
 #include "cues/preprocess/preprocessed_frame.h"
+#include "cues/skin/skin_adaptation.h"
 #include "cues/skin/skin_blobs.h"
 #include "cues/skin/skin_model.h"
 #include "model/projector.h"
@@ -62,15 +64,21 @@ struct SkinMeasurement {
 
 class SkinPrepare {
  public:
-  /// `model` must outlive the stage.
-  SkinPrepare(const SkinModel& model, const SkinConfig& config = {});
+  /// `model` must outlive the stage. `adapt` configures the per-person reweighting of the
+  /// model (skin_adaptation.h), off until set_skin_chroma() hands it a learnt chroma.
+  SkinPrepare(const SkinModel& model, const SkinConfig& config = {},
+              const SkinAdaptationConfig& adapt = {});
+  /// The person's skin chroma for the next frames (invalid: the generic model). Call on the
+  /// stage's thread before process().
+  void set_skin_chroma(const SkinChroma& chroma) { skin_.set_chroma(chroma); }
+  bool adapted() const { return skin_.adapted(); }
   /// Throws std::invalid_argument for bad input (see check_preprocessed).
   void process(const PreprocessedFrame& in, SkinMeasurement& out);
   const SkinConfig& config() const { return config_; }
 
  private:
-  const SkinModel& model_;
   SkinConfig config_;
+  AdaptiveSkinModel skin_;
   MotionMask motion_;
   SkinBlobDetector detector_;
   cv::Mat inverted_;

@@ -17,10 +17,12 @@ CueStages::CueStages(const TrackerConfig& config, const model::BodyModel& body,
     edges_ = std::make_unique<cues::EdgePrepare>(config.cues.ed);
   }
   if (cue_set_.has(cues::Cue::kSkin)) {
-    skin_ = std::make_unique<cues::SkinPrepare>(*skin_model_, config.cues.sd);
+    skin_ =
+        std::make_unique<cues::SkinPrepare>(*skin_model_, config.cues.sd, config.cues.skin_adapt);
   }
   if (run_blobs3d) {
-    blobs3d_ = std::make_unique<cues::Blobs3DPrepare>(*skin_model_, rig, config.cues.blobs3d);
+    blobs3d_ = std::make_unique<cues::Blobs3DPrepare>(*skin_model_, rig, config.cues.blobs3d,
+                                                      config.cues.skin_adapt);
   }
   if (cue_set_.has(cues::Cue::kColour)) {
     colour_ = std::make_unique<cues::ColourPrepare>(config.cues.c);

@@ -49,6 +49,8 @@ class CueStages {
   cues::SkinPrepare* skin() { return skin_.get(); }
   cues::Blobs3DPrepare* blobs3d() { return blobs3d_.get(); }
   cues::ColourPrepare* colour() { return colour_.get(); }
+  /// The generic skin model, null when neither skin cue runs.
+  const cues::SkinModel* skin_model() const { return skin_model_.get(); }
   cues::CueLikelihood& likelihood() { return *likelihood_; }
   const cues::CueLikelihood& likelihood() const { return *likelihood_; }
 

@@ -9,9 +9,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <tuple>
+#include <vector>
 
 #include "core/clock.h"
 #include "model/projector.h"
@@ -75,6 +77,40 @@ class SpanScope {
   StageSpan& span_;
 };
 
+/// The learnt skin chroma published by each frame's filter step, for the prepare stages of a
+/// later frame. Frame o is admitted only once fewer than max_in_flight frames are inside and
+/// frames leave in order, so the filter step of frame o - max_in_flight has always finished
+/// when o's prepare stages run: using exactly that frame's chroma makes the result independent
+/// of thread timing. A frame whose filter step was skipped (failed) leaves a stale entry,
+/// which is detected by its ordinal and reads as "not adapted".
+class SkinChromaRing {
+ public:
+  explicit SkinChromaRing(int lag) : lag_(lag), entries_(static_cast<std::size_t>(lag) + 1) {}
+  void publish(uint64_t ordinal, const cues::SkinChroma& chroma) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Entry& e = entries_[ordinal % entries_.size()];
+    e.ordinal = ordinal;
+    e.chroma = chroma;
+  }
+  /// The chroma frame `ordinal` uses (invalid for the first `lag` frames).
+  cues::SkinChroma for_frame(uint64_t ordinal) const {
+    if (ordinal < static_cast<uint64_t>(lag_)) return {};
+    const uint64_t source = ordinal - static_cast<uint64_t>(lag_);
+    std::lock_guard<std::mutex> lock(mutex_);
+    const Entry& e = entries_[source % entries_.size()];
+    return e.ordinal == source ? e.chroma : cues::SkinChroma{};
+  }
+
+ private:
+  struct Entry {
+    uint64_t ordinal = ~uint64_t{0};
+    cues::SkinChroma chroma;
+  };
+  const int lag_;
+  mutable std::mutex mutex_;
+  std::vector<Entry> entries_;
+};
+
 std::string_view status_name(pf::TrackStatus s) {
   return config::enum_name(s, pf::kTrackStatusNames);
 }
@@ -130,6 +166,10 @@ struct Tracker::Impl {
   std::array<pf::Proposal, cues::Blobs3DMeasurement::kMaxPoints> proposals{};
   bool filter_initialised = false;
   std::unique_ptr<model::ModelView> colour_view;
+  // Per-person skin adaptation (cues/skin/skin_adaptation.h): learnt in the filter step.
+  std::unique_ptr<cues::SkinChromaLearner> skin_learner;
+  std::unique_ptr<model::ModelView> skin_view;
+  std::unique_ptr<SkinChromaRing> skin_chroma;
 
   // Outputs.
   std::unique_ptr<PoseFileWriter> pose_file;
@@ -179,6 +219,12 @@ Tracker::Impl::Impl(const TrackerConfig& cfg, std::unique_ptr<drivers::StereoSou
       stages(cfg, body, rig, projector, opts.config_dir),
       profiler(options.trace_file.empty() ? 0 : cfg.run.trace_max_frames) {
   if (stages.colour()) colour_view = std::make_unique<model::ModelView>();
+  if (cfg.cues.skin_adapt.enabled && stages.skin_model() != nullptr) {
+    skin_learner =
+        std::make_unique<cues::SkinChromaLearner>(*stages.skin_model(), cfg.cues.skin_adapt);
+    skin_view = std::make_unique<model::ModelView>();
+    skin_chroma = std::make_unique<SkinChromaRing>(cfg.run.max_in_flight);
+  }
 
   filter = pf::make_filter(cfg.filter, pf::body_space(cfg.filter, body.limits()));
   particles = std::make_unique<pf::ParticleSet>(model::kStateDim, filter->particles());
@@ -264,13 +310,19 @@ void Tracker::Impl::build_graph() {
   });
   auto cue_sd = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
     if (cues::SkinPrepare* skin = stages.skin()) {
-      run_stage(*s, kStageSkin, [&] { skin->process(s->pre, s->sd); });
+      run_stage(*s, kStageSkin, [&] {
+        if (skin_chroma) skin->set_skin_chroma(skin_chroma->for_frame(s->ordinal));
+        skin->process(s->pre, s->sd);
+      });
     }
     return s;
   });
   auto cue_3d = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
     if (cues::Blobs3DPrepare* blobs3d = stages.blobs3d()) {
-      run_stage(*s, kStageBlobs3D, [&] { blobs3d->process(s->pre, s->blobs3d); });
+      run_stage(*s, kStageBlobs3D, [&] {
+        if (skin_chroma) blobs3d->set_skin_chroma(skin_chroma->for_frame(s->ordinal));
+        blobs3d->process(s->pre, s->blobs3d);
+      });
     }
     return s;
   });
@@ -414,6 +466,25 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
     } else if (e.status == pf::TrackStatus::kLost && colour->has_reference()) {
       colour->clear_reference();
     }
+  }
+  if (skin_learner) {
+    // Learn the person's skin from the tracked face; forget it once the track is lost, and
+    // use the generic model whenever the track is not locked.
+    if (e.status == pf::TrackStatus::kTracking) {
+      body.pose(r.state, s.body_pose);
+      projector.project(s.body_pose, s.pre.T_W_C, model::PartMask::kTorsoHead, *skin_view);
+      const Eigen::Vector3d head_C = s.pre.T_W_C.inverse() * skin_view->head_W;
+      if (head_C.z() > 0.1) {
+        const float radius_px =
+            static_cast<float>(rig.fx() * config.cues.skin_adapt.face_radius_m / head_C.z());
+        skin_learner->learn(s.pre.left, skin_view->cameras[0].head, radius_px);
+      }
+    } else if (e.status == pf::TrackStatus::kLost) {
+      skin_learner->reset();
+    }
+    cues::SkinChroma chroma = skin_learner->chroma();
+    if (e.status != pf::TrackStatus::kTracking) chroma.valid = false;
+    skin_chroma->publish(s.ordinal, chroma);
   }
   if (options.filter_hook) options.filter_hook(r.seq);
   r.t_estimate_ns = monotonic_now_ns();
