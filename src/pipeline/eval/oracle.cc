@@ -292,6 +292,8 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
   JointRmsAccumulator estimate_rms;
   OracleReport report;
   report.recording = recording.string();
+  report.skin_adaptation_not_replayed =
+      config.cues.skin_adapt.enabled && stages.skin_model() != nullptr;
   std::array<double, cues::kCueCount> fit_sum{};
   std::array<double, cues::kCueCount> est_sum{};
   std::array<int, cues::kCueCount> cue_frames{};
@@ -432,6 +434,11 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
 std::string format_oracle_report(const OracleReport& r) {
   std::string s = fmt::format("oracle: {} ({} frames, {} with an estimate)\n", r.recording,
                               r.frames, r.frames_with_estimate);
+  if (r.skin_adaptation_not_replayed) {
+    s += "  note: skin and 3D-blob terms use the generic skin model; the tracker's per-person "
+         "adaptation (cues.skin_adapt) is not replayed (--set cues.skin_adapt.enabled=false to "
+         "compare like with like)\n";
+  }
   s += fmt::format("  {:<12} {:>10} {:>12}\n", "joint", "floor cm", "estimate cm");
   for (int j = 0; j < model::kJointCount; ++j) {
     s += fmt::format("  {:<12} {:>10.1f} {:>12.1f}\n", model::kJointNames[j],

@@ -112,6 +112,10 @@ struct OracleFrame {
 
 struct OracleReport {
   std::string recording;
+  /// The tracker adapts its skin model to the person while tracking (cues.skin_adapt); the
+  /// oracle scores both states with the generic model, so its skin terms are not the ones the
+  /// tracker weighed.
+  bool skin_adaptation_not_replayed = false;
   /// The fit's residual (the model floor) and the estimate's error, per joint.
   RmsReport floor;
   RmsReport estimate;
