@@ -327,6 +327,14 @@ void load_node(const YAML::Node& node, const std::string& source, T& out,
   }
 }
 
+/// `value` once its validate() passed, for member initialisers that need a valid config
+/// before the constructor body runs; throws what validate() throws.
+template <typename T>
+T validated(T value) {
+  value.validate();
+  return value;
+}
+
 /// Loads `T` from its defaults, then `file` (if not empty), then `--set` overrides.
 template <typename T>
 T load(const std::filesystem::path& file, const std::vector<std::string>& sets = {}) {

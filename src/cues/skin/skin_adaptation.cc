@@ -92,22 +92,13 @@ SkinChroma SkinChromaLearner::chroma() const {
 }
 
 AdaptiveSkinModel::AdaptiveSkinModel(const SkinModel& generic, const SkinAdaptationConfig& config)
-    : generic_(generic), config_(config) {
-  config_.validate();
-  const int bins = config_.bins;
-  if (bins % generic_.file().bins != 0) {
-    throw config::ConfigError("skin_adapt.bins (" + std::to_string(bins) +
+    : generic_(generic),
+      config_(config::validated(config)),
+      table_(config_.bins, generic_.file().min_sum) {
+  if (config_.bins % generic_.file().bins != 0) {
+    throw config::ConfigError("skin_adapt.bins (" + std::to_string(config_.bins) +
                               ") must be a multiple of the skin model's bins (" +
                               std::to_string(generic_.file().bins) + ")");
-  }
-  lut_.assign(static_cast<std::size_t>(bins) * bins, 0);
-  recip_.assign(766, 0);
-  for (int s = 1; s < 766; ++s) {
-    // As SkinModel: c <= s, so c * recip / 2^16 <= bins; the -1 keeps c == s in the last bin.
-    recip_[s] = static_cast<uint32_t>((static_cast<uint64_t>(bins) << 16) / s);
-    if ((static_cast<uint64_t>(s) * recip_[s]) >> 16 >= static_cast<uint64_t>(bins)) {
-      recip_[s] = static_cast<uint32_t>(((static_cast<uint64_t>(bins) << 16) - 1) / s);
-    }
   }
 }
 
@@ -128,7 +119,7 @@ void AdaptiveSkinModel::set_chroma(const SkinChroma& chroma) {
   for (int rb = 0; rb < bins; ++rb) {
     for (int gb = 0; gb < bins; ++gb) {
       const double p = hist[static_cast<std::size_t>(rb / factor) * coarse + gb / factor];
-      uint8_t& v = lut_[static_cast<std::size_t>(rb) * bins + gb];
+      uint8_t& v = table_.at(rb, gb);
       if (p <= 0.0) {
         v = 0;
         continue;
@@ -143,9 +134,7 @@ void AdaptiveSkinModel::set_chroma(const SkinChroma& chroma) {
 
 float AdaptiveSkinModel::probability(int b, int g, int r) const {
   if (!adapted_) return generic_.probability(b, g, r);
-  const int sum = b + g + r;
-  if (sum < generic_.file().min_sum || sum <= 0) return 0.0f;
-  return lut_[static_cast<std::size_t>(bin_of(r, sum)) * config_.bins + bin_of(g, sum)] / 255.0f;
+  return table_.lookup(b, g, r) / 255.0f;
 }
 
 void AdaptiveSkinModel::back_project(const cv::Mat& bgr, cv::Mat& out) const {
@@ -153,21 +142,7 @@ void AdaptiveSkinModel::back_project(const cv::Mat& bgr, cv::Mat& out) const {
     generic_.back_project(bgr, out);
     return;
   }
-  if (bgr.empty() || bgr.type() != CV_8UC3) {
-    throw std::invalid_argument("AdaptiveSkinModel::back_project: expected a non-empty BGR8 image");
-  }
-  out.create(bgr.size(), CV_8UC1);
-  const int bins = config_.bins;
-  const int min_sum = std::max(1, generic_.file().min_sum);
-  for (int y = 0; y < bgr.rows; ++y) {
-    const cv::Vec3b* in = bgr.ptr<cv::Vec3b>(y);
-    uint8_t* o = out.ptr<uint8_t>(y);
-    for (int x = 0; x < bgr.cols; ++x) {
-      const int b = in[x][0], g = in[x][1], r = in[x][2];
-      const int sum = b + g + r;
-      o[x] = sum < min_sum ? 0 : lut_[bin_of(r, sum) * bins + bin_of(g, sum)];
-    }
-  }
+  table_.back_project(bgr, out, "AdaptiveSkinModel::back_project");
 }
 
 }  // namespace hmc::cues

@@ -124,14 +124,11 @@ class AdaptiveSkinModel {
   float probability(int b, int g, int r) const;
 
  private:
-  int bin_of(int c, int sum) const { return static_cast<int>((c * recip_[sum]) >> 16); }
-
   const SkinModel& generic_;
   SkinAdaptationConfig config_;
   bool adapted_ = false;
   uint64_t version_ = 0;
-  std::vector<uint8_t> lut_;     ///< bins*bins, 0..255, row r, column g
-  std::vector<uint32_t> recip_;  ///< (bins << 16) / sum, clamped so a bin index < bins
+  ChromaTable table_;  ///< the reweighted model, config.bins per axis
 };
 
 }  // namespace hmc::cues

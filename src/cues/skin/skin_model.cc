@@ -26,19 +26,43 @@ SkinModel SkinModel::load(const std::filesystem::path& file) {
   return SkinModel(config::load<SkinModelFile>(file));
 }
 
-SkinModel::SkinModel(const SkinModelFile& file) : file_(file) {
-  file_.validate();
-  const int bins = file_.bins;
-  lut_.resize(static_cast<std::size_t>(bins) * bins);
-  for (std::size_t i = 0; i < lut_.size(); ++i) {
-    lut_[i] = static_cast<uint8_t>(std::lround(std::clamp(file_.histogram[i], 0.0, 1.0) * 255.0));
-  }
-  recip_.assign(766, 0);
+ChromaTable::ChromaTable(int bins, int min_sum)
+    : bins_(bins),
+      min_sum_(std::max(1, min_sum)),
+      lut_(static_cast<std::size_t>(bins) * bins, 0),
+      recip_(766, 0) {
   for (int s = 1; s < 766; ++s) {
     // c <= s, so c * recip / 2^16 <= bins; the -1 keeps c == s in the last bin.
     recip_[s] = static_cast<uint32_t>((static_cast<uint64_t>(bins) << 16) / s);
     if ((static_cast<uint64_t>(s) * recip_[s]) >> 16 >= static_cast<uint64_t>(bins)) {
       recip_[s] = static_cast<uint32_t>(((static_cast<uint64_t>(bins) << 16) - 1) / s);
+    }
+  }
+}
+
+void ChromaTable::back_project(const cv::Mat& bgr, cv::Mat& out, const char* who) const {
+  if (bgr.empty() || bgr.type() != CV_8UC3) {
+    throw std::invalid_argument(std::string(who) + ": expected a non-empty BGR8 image");
+  }
+  out.create(bgr.size(), CV_8UC1);
+  for (int y = 0; y < bgr.rows; ++y) {
+    const cv::Vec3b* in = bgr.ptr<cv::Vec3b>(y);
+    uint8_t* o = out.ptr<uint8_t>(y);
+    for (int x = 0; x < bgr.cols; ++x) {
+      const int b = in[x][0], g = in[x][1], r = in[x][2];
+      const int sum = b + g + r;
+      o[x] = sum < min_sum_ ? 0 : lut_[bin_of(r, sum) * bins_ + bin_of(g, sum)];
+    }
+  }
+}
+
+SkinModel::SkinModel(const SkinModelFile& file)
+    : file_(config::validated(file)), table_(file_.bins, file_.min_sum) {
+  for (int r = 0; r < file_.bins; ++r) {
+    for (int g = 0; g < file_.bins; ++g) {
+      table_.at(r, g) = static_cast<uint8_t>(std::lround(
+          std::clamp(file_.histogram[static_cast<std::size_t>(r) * file_.bins + g], 0.0, 1.0) *
+          255.0));
     }
   }
 }
@@ -86,28 +110,10 @@ void SkinModel::save(const std::filesystem::path& file) const {
   if (!out) throw std::runtime_error("writing skin model '" + file.string() + "' failed");
 }
 
-float SkinModel::probability(int b, int g, int r) const {
-  const int sum = b + g + r;
-  if (sum < file_.min_sum || sum <= 0) return 0.0f;
-  return lut_[static_cast<std::size_t>(bin_of(r, sum)) * file_.bins + bin_of(g, sum)] / 255.0f;
-}
+float SkinModel::probability(int b, int g, int r) const { return table_.lookup(b, g, r) / 255.0f; }
 
 void SkinModel::back_project(const cv::Mat& bgr, cv::Mat& out) const {
-  if (bgr.empty() || bgr.type() != CV_8UC3) {
-    throw std::invalid_argument("SkinModel::back_project: expected a non-empty BGR8 image");
-  }
-  out.create(bgr.size(), CV_8UC1);
-  const int bins = file_.bins;
-  const int min_sum = std::max(1, file_.min_sum);
-  for (int y = 0; y < bgr.rows; ++y) {
-    const cv::Vec3b* in = bgr.ptr<cv::Vec3b>(y);
-    uint8_t* o = out.ptr<uint8_t>(y);
-    for (int x = 0; x < bgr.cols; ++x) {
-      const int b = in[x][0], g = in[x][1], r = in[x][2];
-      const int sum = b + g + r;
-      o[x] = sum < min_sum ? 0 : lut_[bin_of(r, sum) * bins + bin_of(g, sum)];
-    }
-  }
+  table_.back_project(bgr, out, "SkinModel::back_project");
 }
 
 SkinLearner::SkinLearner(int bins, int min_sum)

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <string>
@@ -40,6 +41,36 @@ struct SkinModelFile {
   void validate() const;
 };
 
+/// A bins x bins table of 8-bit values over normalised chroma (r, g) = (R, G) / (R + G + B),
+/// looked up with integer arithmetic only: the tabulated form of SkinModel and of
+/// AdaptiveSkinModel (skin_adaptation.h). Value type; lookups are const and thread-safe.
+class ChromaTable {
+ public:
+  /// A zeroed table; `min_sum` is the darkest R + G + B looked up (darker pixels read 0).
+  ChromaTable(int bins, int min_sum);
+  int bins() const { return bins_; }
+  /// The bin of channel value `c` in a pixel of channel sum `sum` (1..765).
+  int bin_of(int c, int sum) const { return static_cast<int>((c * recip_[sum]) >> 16); }
+  uint8_t& at(int r_bin, int g_bin) {
+    return lut_[static_cast<std::size_t>(r_bin) * bins_ + g_bin];
+  }
+  /// The value of one BGR colour, 0..255 (0 below min_sum).
+  uint8_t lookup(int b, int g, int r) const {
+    const int sum = b + g + r;
+    if (sum < min_sum_) return 0;
+    return lut_[static_cast<std::size_t>(bin_of(r, sum)) * bins_ + bin_of(g, sum)];
+  }
+  /// Every pixel of a BGR8 image looked up into CV_8UC1 `out` (allocated once). Throws
+  /// std::invalid_argument naming `who` for an empty or non-BGR8 image.
+  void back_project(const cv::Mat& bgr, cv::Mat& out, const char* who) const;
+
+ private:
+  int bins_;
+  int min_sum_;
+  std::vector<uint8_t> lut_;     ///< bins*bins, 0..255, row r, column g
+  std::vector<uint32_t> recip_;  ///< (bins << 16) / sum, clamped so a bin index < bins
+};
+
 class SkinModel {
  public:
   /// Reads a model file. Throws config::ConfigError naming the file for a missing file, a bad
@@ -66,11 +97,8 @@ class SkinModel {
   float probability(int b, int g, int r) const;
 
  private:
-  int bin_of(int c, int sum) const { return static_cast<int>((c * recip_[sum]) >> 16); }
-
   SkinModelFile file_;
-  std::vector<uint8_t> lut_;     ///< bins*bins, 0..255
-  std::vector<uint32_t> recip_;  ///< (bins << 16) / sum, clamped so a bin index < bins
+  ChromaTable table_;
 };
 
 /// Accumulates skin and non-skin chromaticity counts from images with masks, then forms
