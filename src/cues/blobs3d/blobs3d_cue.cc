@@ -35,34 +35,32 @@ double refine_disparity(const cv::Mat& grey_l, const cv::Mat& grey_r, const cv::
   std::array<double, kMaxRefineShifts> cost;
   int best = -1;
   for (int d = lo; d <= hi; ++d) {
+    // Calls f(left, right) for each sampled mask pixel with a partner at this shift.
+    const auto for_each_sample = [&](auto&& f) {
+      for (int y = b.y; y < b.y + b.height; y += step) {
+        const uint8_t* m = mask.ptr<uint8_t>(y);
+        const uint8_t* l = grey_l.ptr<uint8_t>(y);
+        const uint8_t* r = grey_r.ptr<uint8_t>(y);
+        for (int x = b.x; x < b.x + b.width; x += step) {
+          if (m[x] == 0 || x - d < 0 || x - d >= grey_r.cols) continue;
+          f(l[x], r[x - d]);
+        }
+      }
+    };
     // Two passes over the samples: the means, then the zero-mean absolute differences.
     double sum_l = 0.0, sum_r = 0.0;
     int n = 0;
-    for (int y = b.y; y < b.y + b.height; y += step) {
-      const uint8_t* m = mask.ptr<uint8_t>(y);
-      const uint8_t* l = grey_l.ptr<uint8_t>(y);
-      const uint8_t* r = grey_r.ptr<uint8_t>(y);
-      for (int x = b.x; x < b.x + b.width; x += step) {
-        if (m[x] == 0 || x - d < 0 || x - d >= grey_r.cols) continue;
-        sum_l += l[x];
-        sum_r += r[x - d];
-        ++n;
-      }
-    }
+    for_each_sample([&](int l, int r) {
+      sum_l += l;
+      sum_r += r;
+      ++n;
+    });
     double& c = cost[d - lo];
     c = std::numeric_limits<double>::infinity();
     if (n < 8) continue;
     const double offset = (sum_l - sum_r) / n;
     double sad = 0.0;
-    for (int y = b.y; y < b.y + b.height; y += step) {
-      const uint8_t* m = mask.ptr<uint8_t>(y);
-      const uint8_t* l = grey_l.ptr<uint8_t>(y);
-      const uint8_t* r = grey_r.ptr<uint8_t>(y);
-      for (int x = b.x; x < b.x + b.width; x += step) {
-        if (m[x] == 0 || x - d < 0 || x - d >= grey_r.cols) continue;
-        sad += std::abs(l[x] - r[x - d] - offset);
-      }
-    }
+    for_each_sample([&](int l, int r) { sad += std::abs(l - r - offset); });
     c = sad / n;
     if (best < 0 || c < cost[best - lo]) best = d;
   }

@@ -168,7 +168,6 @@ struct Tracker::Impl {
   std::unique_ptr<model::ModelView> colour_view;
   // Per-person skin adaptation (cues/skin/skin_adaptation.h): learnt in the filter step.
   std::unique_ptr<cues::SkinChromaLearner> skin_learner;
-  std::unique_ptr<model::ModelView> skin_view;
   std::unique_ptr<SkinChromaRing> skin_chroma;
 
   // Outputs.
@@ -222,7 +221,6 @@ Tracker::Impl::Impl(const TrackerConfig& cfg, std::unique_ptr<drivers::StereoSou
   if (cfg.cues.skin_adapt.enabled && stages.skin_model() != nullptr) {
     skin_learner =
         std::make_unique<cues::SkinChromaLearner>(*stages.skin_model(), cfg.cues.skin_adapt);
-    skin_view = std::make_unique<model::ModelView>();
     skin_chroma = std::make_unique<SkinChromaRing>(cfg.run.max_in_flight);
   }
 
@@ -471,13 +469,13 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
     // Learn the person's skin from the tracked face; forget it once the track is lost, and
     // use the generic model whenever the track is not locked.
     if (e.status == pf::TrackStatus::kTracking) {
+      // Only the head centre is needed: forward kinematics and one pinhole projection.
       body.pose(r.state, s.body_pose);
-      projector.project(s.body_pose, s.pre.T_W_C, model::PartMask::kTorsoHead, *skin_view);
-      const Eigen::Vector3d head_C = s.pre.T_W_C.inverse() * skin_view->head_W;
+      const Eigen::Vector3d head_C = s.pre.T_W_C.inverse() * s.body_pose.joints[model::kHeadJoint];
       if (head_C.z() > 0.1) {
         const float radius_px =
             static_cast<float>(rig.fx() * config.cues.skin_adapt.face_radius_m / head_C.z());
-        skin_learner->learn(s.pre.left, skin_view->cameras[0].head, radius_px);
+        skin_learner->learn(s.pre.left, rig.project_left(head_C).cast<float>(), radius_px);
       }
     } else if (e.status == pf::TrackStatus::kLost) {
       skin_learner->reset();
