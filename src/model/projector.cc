@@ -1,10 +1,14 @@
 #include "model/projector.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace hmc::model {
 namespace {
@@ -13,6 +17,7 @@ constexpr double kNearPlaneM = 0.05;
 // The constructor caps the samples over both sides of all segments at kMaxContourPoints, so no
 // side has more than half of them.
 constexpr int kMaxSide = CameraView::kMaxContourPoints / 2;
+static_assert(kMaxSide % 4 == 0, "sample loops run on to a multiple of 4");
 // Slack on Capsule2 bounding-box tests, far above float rounding, so a box test never rejects
 // a point Capsule2::contains accepts.
 constexpr float kBoxMarginPx = 0.01f;
@@ -50,10 +55,15 @@ struct Capsule2 {
   float radius2 = 0.0f;
   Eigen::Vector2f lo = Eigen::Vector2f::Zero();  ///< bounding box of the capsule, px
   Eigen::Vector2f hi = Eigen::Vector2f::Zero();
+  Eigen::Vector2f lo_margin = Eigen::Vector2f::Zero();  ///< lo - kBoxMarginPx
+  Eigen::Vector2f hi_margin = Eigen::Vector2f::Zero();  ///< hi + kBoxMarginPx
   bool all = false;  ///< unbounded (the segment reaches the near plane)
+  // Bitwise on 0/1 ints rather than && and ||: the outcome is hard to predict, and evaluating
+  // every cheap comparison beats a mispredicted branch.
   bool overlaps(const Capsule2& o) const {
-    return all || o.all ||
-           (lo.x() <= o.hi.x() && o.lo.x() <= hi.x() && lo.y() <= o.hi.y() && o.lo.y() <= hi.y());
+    return (int{all} | int{o.all} |
+            (int{lo.x() <= o.hi.x()} & int{o.lo.x() <= hi.x()} & int{lo.y() <= o.hi.y()} &
+             int{o.lo.y() <= hi.y()})) != 0;
   }
   bool contains(const Eigen::Vector2f& p) const {
     if (all) return true;
@@ -63,25 +73,95 @@ struct Capsule2 {
   }
 };
 
-/// Can any point of the image segment [pf, qf] lie inside the capsule? Compares bounding boxes
-/// with a margin far above float rounding, so it never rejects what contains() accepts.
-bool segment_may_touch(const Capsule2& c, const Eigen::Vector2f& pf, const Eigen::Vector2f& qf) {
-  if (c.all) return true;
-  return !(std::max(pf.x(), qf.x()) < c.lo.x() - kBoxMarginPx ||
-           std::min(pf.x(), qf.x()) > c.hi.x() + kBoxMarginPx ||
-           std::max(pf.y(), qf.y()) < c.lo.y() - kBoxMarginPx ||
-           std::min(pf.y(), qf.y()) > c.hi.y() + kBoxMarginPx);
+/// Can any point of the image segment with bounding box [lo, hi] lie inside the capsule?
+/// Compares bounding boxes with a margin far above float rounding, so it never rejects what
+/// contains() accepts. Branch-free like Capsule2::overlaps.
+bool segment_may_touch(const Capsule2& c, const Eigen::Vector2f& lo, const Eigen::Vector2f& hi) {
+  const int apart = int{hi.x() < c.lo_margin.x()} | int{lo.x() > c.hi_margin.x()} |
+                    int{hi.y() < c.lo_margin.y()} | int{lo.y() > c.hi_margin.y()};
+  return (int{c.all} | (apart ^ 1)) != 0;
 }
 
 /// The samples of one contour ruling: sample i is p0 + i dp in C, so everything about it is a
-/// low-degree polynomial in i.
+/// low-degree polynomial in i. Arrays are filled up to n rounded up to a multiple of 4, the
+/// lanes of the occlusion gates; the padding samples count as hidden.
 struct Ruling {
   /// |p - eye|^2 = l0 + l1 i + l2 i^2, for the occlusion tolerance.
   double l0 = 0.0, l1 = 0.0, l2 = 0.0;
-  std::array<double, kMaxSide> z;  ///< depth in C, m
-  std::array<float, kMaxSide> u;   ///< image x, px
-  std::array<float, kMaxSide> v;   ///< image y, px
-  std::array<bool, kMaxSide> hidden;
+  alignas(16) std::array<double, kMaxSide> z;  ///< depth in C, m
+  std::array<double, kMaxSide> z_clamped;      ///< depth clamped to the near plane, m
+  alignas(16) std::array<float, kMaxSide> u;   ///< image x, px
+  alignas(16) std::array<float, kMaxSide> v;   ///< image y, px
+  /// 0 or 1; 32 bits wide to match the float lanes of the gates.
+  alignas(16) std::array<int32_t, kMaxSide> hidden;
+  /// Bit l of entry b / 4: sample b + l is to be tested exactly against the current occluder.
+  std::array<unsigned, kMaxSide / 4> gated;
+};
+
+/// Picks the samples of one ruling that need the exact test against one occluder: not hidden
+/// yet, not nearer than the occluder's z_min, and inside its capsule (Capsule2::contains to the
+/// bit). Constants are set up once per ruling and occluder, samples are taken four at a time,
+/// with SSE2 where available (baseline on x86-64) and the plain tests otherwise.
+class Gate {
+ public:
+#if defined(__SSE2__)
+  Gate(const Capsule2& cap, double z_min)
+      : all_(cap.all),
+        z_min2_(_mm_set1_pd(z_min)),
+        ax_(_mm_set1_ps(cap.a.x())),
+        ay_(_mm_set1_ps(cap.a.y())),
+        bx_(_mm_set1_ps(cap.ab.x())),
+        by_(_mm_set1_ps(cap.ab.y())),
+        inv_ab2_(_mm_set1_ps(cap.inv_ab2)),
+        radius2_(_mm_set1_ps(cap.radius2)) {}
+#else
+  Gate(const Capsule2& cap, double z_min) : cap_(cap), z_min_(z_min) {}
+#endif
+
+  /// Bit l set iff sample b + l passes.
+  unsigned block(const Ruling& ruling, int b) const {
+#if defined(__SSE2__)
+    const __m128d z_lo = _mm_cmpge_pd(_mm_load_pd(&ruling.z[b]), z_min2_);
+    const __m128d z_hi = _mm_cmpge_pd(_mm_load_pd(&ruling.z[b + 2]), z_min2_);
+    __m128 ok = _mm_shuffle_ps(_mm_castpd_ps(z_lo), _mm_castpd_ps(z_hi), _MM_SHUFFLE(2, 0, 2, 0));
+    const __m128i visible = _mm_cmpeq_epi32(
+        _mm_load_si128(reinterpret_cast<const __m128i*>(&ruling.hidden[b])), _mm_setzero_si128());
+    ok = _mm_and_ps(ok, _mm_castsi128_ps(visible));
+    if (!all_) {
+      const __m128 px = _mm_sub_ps(_mm_load_ps(&ruling.u[b]), ax_);
+      const __m128 py = _mm_sub_ps(_mm_load_ps(&ruling.v[b]), ay_);
+      __m128 t = _mm_mul_ps(_mm_add_ps(_mm_mul_ps(px, bx_), _mm_mul_ps(py, by_)), inv_ab2_);
+      // Unlike std::clamp this gives +0 for -0, which leaves p - t ab, and so the distance, as
+      // it is.
+      t = _mm_min_ps(_mm_max_ps(t, _mm_setzero_ps()), _mm_set1_ps(1.0f));
+      const __m128 mx = _mm_sub_ps(px, _mm_mul_ps(t, bx_));
+      const __m128 my = _mm_sub_ps(py, _mm_mul_ps(t, by_));
+      const __m128 d2 = _mm_add_ps(_mm_mul_ps(mx, mx), _mm_mul_ps(my, my));
+      ok = _mm_and_ps(ok, _mm_cmple_ps(d2, radius2_));
+    }
+    return static_cast<unsigned>(_mm_movemask_ps(ok));
+#else
+    unsigned bits = 0;
+    for (int l = 0; l < 4; ++l) {
+      const int i = b + l;
+      if (ruling.hidden[i] == 0 && !(z_min_ > ruling.z[i]) &&
+          cap_.contains(Eigen::Vector2f(ruling.u[i], ruling.v[i]))) {
+        bits |= 1u << l;
+      }
+    }
+    return bits;
+#endif
+  }
+
+ private:
+#if defined(__SSE2__)
+  bool all_;
+  __m128d z_min2_;
+  __m128 ax_, ay_, bx_, by_, inv_ab2_, radius2_;
+#else
+  const Capsule2& cap_;
+  double z_min_;
+#endif
 };
 
 /// The occlusion test of one ruling's samples against one occluder. The ray from camera k's eye
@@ -157,6 +237,118 @@ struct RayTest {
     const double two_a = 2.0 * A;
     return A > 0.0 && -B > two_a * t0 && -B < two_a * t1 && 2.0 * two_a * cq <= B * B;
   }
+
+  /// Marks hidden the samples flagged in ruling.gated that this occluder hides; true if any.
+  bool hide(Ruling& ruling, int padded) const {
+#if defined(__SSE2__)
+    const Lanes lanes(*this, ruling);
+    unsigned any = 0;
+    for (int b = 0; b < padded; b += 4) {
+      const unsigned gated = ruling.gated[b >> 2];
+      if (gated == 0) continue;
+      unsigned hits = 0;
+      if (gated & 3u) hits = lanes.hides2(b, b + 1);
+      if (gated & 12u) hits |= lanes.hides2(b + 2, b + 3) << 2;
+      hits &= gated;
+      for (int l = 0; l < 4; ++l) ruling.hidden[b + l] |= static_cast<int32_t>((hits >> l) & 1u);
+      any |= hits;
+    }
+    return any != 0;
+#else
+    bool any = false;
+    for (int b = 0; b < padded; b += 4) {
+      for (unsigned gated = ruling.gated[b >> 2]; gated != 0; gated &= gated - 1) {
+        const int i = b + std::countr_zero(gated);
+        if (hides(ruling, i)) {
+          ruling.hidden[i] = 1;
+          any = true;
+        }
+      }
+    }
+    return any;
+#endif
+  }
+
+#if defined(__SSE2__)
+  /// The constants of hides() in both lanes, set up once per ruling and occluder.
+  struct Lanes {
+    __m128d a0, a1, a2, b0, b1, cq, dy0, dy1, slab_lo, slab_hi, l0, l1, l2;
+    __m128d one, sign, tolerance, flat_dy, t0_eye, two, four;
+    bool cq_positive, eye_in_slab;
+
+    Lanes(const RayTest& r, const Ruling& ruling)
+        : a0(_mm_set1_pd(r.a0)),
+          a1(_mm_set1_pd(r.a1)),
+          a2(_mm_set1_pd(r.a2)),
+          b0(_mm_set1_pd(r.b0)),
+          b1(_mm_set1_pd(r.b1)),
+          cq(_mm_set1_pd(r.cq)),
+          dy0(_mm_set1_pd(r.dy0)),
+          dy1(_mm_set1_pd(r.dy1)),
+          slab_lo(_mm_set1_pd(r.slab_lo)),
+          slab_hi(_mm_set1_pd(r.slab_hi)),
+          l0(_mm_set1_pd(ruling.l0)),
+          l1(_mm_set1_pd(ruling.l1)),
+          l2(_mm_set1_pd(ruling.l2)),
+          one(_mm_set1_pd(1.0)),
+          sign(_mm_set1_pd(-0.0)),
+          tolerance(_mm_set1_pd(kOcclusionToleranceM)),
+          flat_dy(_mm_set1_pd(1e-12)),
+          t0_eye(_mm_set1_pd(1e-9)),
+          two(_mm_set1_pd(2.0)),
+          four(_mm_set1_pd(4.0)),
+          cq_positive(r.cq > 0.0),
+          eye_in_slab(r.eye_in_slab) {}
+
+    /// hides() for samples i0 and i1 at once, as bits 0 and 1: the same operations lane by
+    /// lane, with its early returns turned into masks. std::min(x, y) is _mm_min_pd(y, x) and
+    /// std::max(x, y) is _mm_max_pd(y, x), even for equal or NaN arguments.
+    unsigned hides2(double i0, double i1) const {
+      const __m128d i = _mm_set_pd(i1, i0);
+      const __m128d zero = _mm_setzero_pd();
+      const __m128d A = _mm_add_pd(_mm_mul_pd(_mm_add_pd(_mm_mul_pd(a2, i), a1), i), a0);
+      const __m128d B = _mm_add_pd(_mm_mul_pd(b1, i), b0);
+      const __m128d neg_b = _mm_xor_pd(B, sign);
+      const __m128d bb = _mm_mul_pd(B, B);
+      const __m128d two_a = _mm_mul_pd(two, A);
+      const __m128d a_pos = _mm_cmpgt_pd(A, zero);
+      const __m128d misses = _mm_cmplt_pd(bb, _mm_mul_pd(_mm_mul_pd(four, A), cq));
+      const __m128d grows = cq_positive ? _mm_cmpge_pd(B, zero) : zero;
+      const __m128d falls_outside = _mm_and_pd(
+          _mm_cmpge_pd(neg_b, two_a), _mm_cmpgt_pd(_mm_add_pd(_mm_add_pd(A, B), cq), zero));
+      const __m128d cheap_no =
+          _mm_and_pd(a_pos, _mm_or_pd(misses, _mm_or_pd(grows, falls_outside)));
+      // The square root and divisions below are the slow part, often not needed at all.
+      if (_mm_movemask_pd(cheap_no) == 3) return 0;
+      const __m128d dist =
+          _mm_sqrt_pd(_mm_add_pd(_mm_mul_pd(_mm_add_pd(_mm_mul_pd(l2, i), l1), i), l0));
+      const __m128d t_end = _mm_max_pd(_mm_sub_pd(one, _mm_div_pd(tolerance, dist)), zero);
+      const __m128d dy = _mm_add_pd(dy0, _mm_mul_pd(dy1, i));
+      const __m128d flat = _mm_cmplt_pd(_mm_andnot_pd(sign, dy), flat_dy);
+      const __m128d inv_dy = _mm_div_pd(one, dy);
+      const __m128d ta = _mm_mul_pd(slab_lo, inv_dy);
+      const __m128d tb = _mm_mul_pd(slab_hi, inv_dy);
+      const __m128d t0_slab = _mm_max_pd(_mm_min_pd(tb, ta), t0_eye);
+      const __m128d t1_slab = _mm_min_pd(_mm_max_pd(tb, ta), t_end);
+      // A flat ray stays in the slab iff the eye is in it; otherwise the clipped interval must
+      // not be empty.
+      const __m128d in_slab = _mm_or_pd(_mm_and_pd(flat, eye_in_slab ? flat : zero),
+                                        _mm_andnot_pd(flat, _mm_cmpge_pd(t1_slab, t0_slab)));
+      const __m128d t0 = _mm_or_pd(_mm_and_pd(flat, t0_eye), _mm_andnot_pd(flat, t0_slab));
+      const __m128d t1 = _mm_or_pd(_mm_and_pd(flat, t_end), _mm_andnot_pd(flat, t1_slab));
+      const __m128d h0 = _mm_add_pd(_mm_mul_pd(_mm_add_pd(_mm_mul_pd(A, t0), B), t0), cq);
+      const __m128d h1 = _mm_add_pd(_mm_mul_pd(_mm_add_pd(_mm_mul_pd(A, t1), B), t1), cq);
+      const __m128d vertex =
+          _mm_and_pd(_mm_and_pd(a_pos, _mm_cmpgt_pd(neg_b, _mm_mul_pd(two_a, t0))),
+                     _mm_and_pd(_mm_cmplt_pd(neg_b, _mm_mul_pd(two_a, t1)),
+                                _mm_cmple_pd(_mm_mul_pd(_mm_mul_pd(two, two_a), cq), bb)));
+      const __m128d hit =
+          _mm_or_pd(_mm_or_pd(_mm_cmple_pd(h0, zero), _mm_cmple_pd(h1, zero)), vertex);
+      const __m128d ok = _mm_andnot_pd(cheap_no, _mm_and_pd(_mm_cmpgt_pd(t_end, zero), in_slab));
+      return static_cast<unsigned>(_mm_movemask_pd(_mm_and_pd(ok, hit)));
+    }
+  };
+#endif
 };
 
 }  // namespace
@@ -224,6 +416,19 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
     pc.z_max = std::max(za, zb) + pc.r_max;
   }
 
+  // Other active segments nearer than each segment somewhere in depth (the same in both
+  // cameras), as bit masks: the candidates for hiding it.
+  std::array<uint32_t, kSegmentCount> nearer{};
+  if (config_.hidden_part_removal) {
+    for (int s = 0; s < kSegmentCount; ++s) {
+      if (!placed[s].active) continue;
+      for (int j = 0; j < kSegmentCount; ++j) {
+        const bool cand = j != s && placed[j].active && !(placed[j].z_min > placed[s].z_max);
+        nearer[s] |= (cand ? 1u : 0u) << j;
+      }
+    }
+  }
+
   out.mask = mask;
   out.has_right = config_.project_right;
   out.head_W = pose.joints[kHeadJoint];
@@ -278,7 +483,20 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
         capsule.radius2 = radius * radius;
         capsule.lo = sv.a.cwiseMin(sv.b).array() - radius;
         capsule.hi = sv.a.cwiseMax(sv.b).array() + radius;
+        capsule.lo_margin = capsule.lo.array() - kBoxMarginPx;
+        capsule.hi_margin = capsule.hi.array() + kBoxMarginPx;
         capsule.all = false;
+      }
+    }
+    // Segments whose capsules overlap in this camera, as bit masks; the relation is symmetric.
+    std::array<uint32_t, kSegmentCount> overlapping{};
+    if (config_.hidden_part_removal) {
+      for (int s = 0; s < kSegmentCount; ++s) {
+        for (int j = s + 1; j < kSegmentCount; ++j) {
+          const uint32_t o = capsules[j].overlaps(capsules[s]) ? 1u : 0u;
+          overlapping[s] |= o << j;
+          overlapping[j] |= o << s;
+        }
       }
     }
 
@@ -305,13 +523,11 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
       // Occluders worth testing point by point: nearer somewhere, and overlapping in the image.
       std::array<int, kSegmentCount> occluders;
       int occluder_count = 0;
-      if (config_.hidden_part_removal) {
-        for (int j = 0; j < kSegmentCount; ++j) {
-          if (j == s || !placed[j].active || placed[j].z_min > pc.z_max) continue;
-          if (capsules[j].overlaps(capsules[s])) occluders[occluder_count++] = j;
-        }
+      for (uint32_t bits = nearer[s] & overlapping[s]; bits != 0; bits &= bits - 1) {
+        occluders[occluder_count++] = std::countr_zero(bits);
       }
       const int n = samples_[s];
+      const int padded = (n + 3) & ~3;
       const double dy = (c.y1 - c.y0) / n;
       const double y_first = c.y0 + 0.5 * dy;
       const double r_first = pc.alpha + pc.beta * y_first;
@@ -327,13 +543,31 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
             pc.t_C_S;
         const Eigen::Vector3d dp =
             pc.R_C_S * Eigen::Vector3d(dr * cphi, dy, c.depth_ratio * dr * sphi);
-        for (int i = 0; i < n; ++i) {
-          const double x = p0.x() + i * dp.x(), y = p0.y() + i * dp.y(), z = p0.z() + i * dp.z();
-          const double inv_z = 1.0 / std::max(z, kNearPlaneM);
+        // Plain loops over scalars, so that the compiler vectorises them (a clamp feeding a
+        // division in one loop defeats its if-conversion). They run on to a multiple of 4 so
+        // that no scalar remainder is left; samples past n are never read.
+        const double p0x = p0.x(), p0y = p0.y(), p0z = p0.z();
+        const double dpx = dp.x(), dpy = dp.y(), dpz = dp.z(), eye_x = eye_C.x();
+        for (int i = 0; i < padded; ++i) {
+          const double z = p0z + static_cast<double>(i) * dpz;
           ruling.z[i] = z;
-          ruling.u[i] = static_cast<float>(fx * (x - eye_C.x()) * inv_z + cx);
+          ruling.z_clamped[i] = z < kNearPlaneM ? kNearPlaneM : z;
+        }
+        for (int i = 0; i < padded; ++i) {
+          const double di = i;
+          const double x = p0x + di * dpx, y = p0y + di * dpy;
+          const double inv_z = 1.0 / ruling.z_clamped[i];
+          ruling.u[i] = static_cast<float>(fx * (x - eye_x) * inv_z + cx);
           ruling.v[i] = static_cast<float>(fy * y * inv_z + cy);
-          ruling.hidden[i] = z <= kNearPlaneM;  // not emitted either way
+          // Padding lanes count as hidden, so the occlusion gates never pick them.
+          ruling.hidden[i] = i >= n ? 1 : 0;
+        }
+        // Depth is affine in i, so only a ruling whose end reaches the near plane has samples
+        // behind it; they are not emitted either way.
+        bool any_hidden = false;
+        if (std::min(ruling.z[0], ruling.z[n - 1]) <= kNearPlaneM) {
+          for (int i = 0; i < n; ++i) ruling.hidden[i] = ruling.z[i] <= kNearPlaneM;
+          any_hidden = true;
         }
         total += n;
         if (occluder_count > 0) {
@@ -347,37 +581,44 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
           const bool in_front = ruling.z[0] > kNearPlaneM && ruling.z[n - 1] > kNearPlaneM;
           const Eigen::Vector2f px_first(ruling.u[0], ruling.v[0]);
           const Eigen::Vector2f px_last(ruling.u[n - 1], ruling.v[n - 1]);
+          const Eigen::Vector2f box_lo = px_first.cwiseMin(px_last);
+          const Eigen::Vector2f box_hi = px_first.cwiseMax(px_last);
           for (int o = 0; o < occluder_count; ++o) {
             const PlacedCone& oc = placed[occluders[o]];
             const Capsule2& capsule = capsules[occluders[o]];
-            if (oc.z_min > z_far) continue;
-            if (in_front && !segment_may_touch(capsule, px_first, px_last)) continue;
+            const bool touches = segment_may_touch(capsule, box_lo, box_hi);
+            if ((int{oc.z_min > z_far} | (int{in_front} & int{!touches})) != 0) continue;
             // Occluder by occluder over the samples keeps its constants in registers; a sample
             // is hidden iff some occluder hides it, so the order is free. The ray polynomials
             // are only set up once a sample passes the cheap gates.
-            const Capsule2 cap = capsule;
-            const double z_min = oc.z_min;
-            RayTest ray;
-            bool ray_ready = false;
-            for (int i = 0; i < n; ++i) {
-              if (ruling.hidden[i] || z_min > ruling.z[i] ||
-                  !cap.contains(Eigen::Vector2f(ruling.u[i], ruling.v[i]))) {
-                continue;
-              }
-              if (!ray_ready) {
-                ray.set(oc, k, p0, dp);
-                ray_ready = true;
-              }
-              ruling.hidden[i] = ray.hides(ruling, i);
+            const Gate gate(capsule, oc.z_min);
+            unsigned any_gated = 0;
+            for (int b = 0; b < padded; b += 4) {
+              const unsigned gated = gate.block(ruling, b);
+              ruling.gated[b >> 2] = gated;
+              any_gated |= gated;
             }
+            if (any_gated == 0) continue;
+            RayTest ray;
+            ray.set(oc, k, p0, dp);
+            any_hidden |= ray.hide(ruling, padded);
           }
         }
-        for (int i = 0; i < n; ++i) {
-          if (ruling.hidden[i]) continue;
-          if (count < CameraView::kMaxContourPoints) {
-            view.contour[count] = Eigen::Vector2f(ruling.u[i], ruling.v[i]);
-            view.contour_segment[count] = static_cast<uint8_t>(s);
-            ++count;
+        if (!any_hidden && count + n <= CameraView::kMaxContourPoints) {
+          // All visible: a plain copy, without a branch per sample.
+          for (int i = 0; i < n; ++i) {
+            view.contour[count + i] = Eigen::Vector2f(ruling.u[i], ruling.v[i]);
+            view.contour_segment[count + i] = static_cast<uint8_t>(s);
+          }
+          count += n;
+        } else {
+          for (int i = 0; i < n; ++i) {
+            if (ruling.hidden[i]) continue;
+            if (count < CameraView::kMaxContourPoints) {
+              view.contour[count] = Eigen::Vector2f(ruling.u[i], ruling.v[i]);
+              view.contour_segment[count] = static_cast<uint8_t>(s);
+              ++count;
+            }
           }
         }
       }
