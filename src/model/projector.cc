@@ -6,8 +6,14 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
-#if defined(__SSE2__)
+
+// Every x86-64 CPU has SSE2; HMC_PROJECTOR_SCALAR selects the portable path that other targets
+// compile, so that a test can check it against the same reference.
+#if defined(__SSE2__) && !defined(HMC_PROJECTOR_SCALAR)
+#define HMC_PROJECTOR_SSE2 1
 #include <emmintrin.h>
+#else
+#define HMC_PROJECTOR_SSE2 0
 #endif
 
 namespace hmc::model {
@@ -104,7 +110,7 @@ struct Ruling {
 /// with SSE2 where available (baseline on x86-64) and the plain tests otherwise.
 class Gate {
  public:
-#if defined(__SSE2__)
+#if HMC_PROJECTOR_SSE2
   Gate(const Capsule2& cap, double z_min)
       : all_(cap.all),
         z_min2_(_mm_set1_pd(z_min)),
@@ -120,7 +126,7 @@ class Gate {
 
   /// Bit l set iff sample b + l passes.
   unsigned block(const Ruling& ruling, int b) const {
-#if defined(__SSE2__)
+#if HMC_PROJECTOR_SSE2
     const __m128d z_lo = _mm_cmpge_pd(_mm_load_pd(&ruling.z[b]), z_min2_);
     const __m128d z_hi = _mm_cmpge_pd(_mm_load_pd(&ruling.z[b + 2]), z_min2_);
     __m128 ok = _mm_shuffle_ps(_mm_castpd_ps(z_lo), _mm_castpd_ps(z_hi), _MM_SHUFFLE(2, 0, 2, 0));
@@ -154,7 +160,7 @@ class Gate {
   }
 
  private:
-#if defined(__SSE2__)
+#if HMC_PROJECTOR_SSE2
   bool all_;
   __m128d z_min2_;
   __m128 ax_, ay_, bx_, by_, inv_ab2_, radius2_;
@@ -240,7 +246,7 @@ struct RayTest {
 
   /// Marks hidden the samples flagged in ruling.gated that this occluder hides; true if any.
   bool hide(Ruling& ruling, int padded) const {
-#if defined(__SSE2__)
+#if HMC_PROJECTOR_SSE2
     const Lanes lanes(*this, ruling);
     unsigned any = 0;
     for (int b = 0; b < padded; b += 4) {
@@ -269,7 +275,7 @@ struct RayTest {
 #endif
   }
 
-#if defined(__SSE2__)
+#if HMC_PROJECTOR_SSE2
   /// The constants of hides() in both lanes, set up once per ruling and occluder.
   struct Lanes {
     __m128d a0, a1, a2, b0, b1, cq, dy0, dy1, slab_lo, slab_hi, l0, l1, l2;
