@@ -1,3 +1,3 @@
 hmc_library(hmc_model
-  SOURCES state.cc body_model.cc calibration.cc stereo_rig.cc projector.cc
+  SOURCES state.cc body_model.cc calibration.cc stereo_rig.cc projector.cc arm_reach.cc
   DEPS hmc_core Eigen3::Eigen opencv_core opencv_calib3d)
