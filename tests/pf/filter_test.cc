@@ -249,6 +249,56 @@ TYPED_TEST(EveryFilter, ReinitialisesFromProposalsAndLocks) {
   }
 }
 
+// While tracking, a partial proposal moves only its masked components: the last component jumps
+// by 20 (200 random-walk steps), which only the proposal can follow, and the proposal's other
+// components (100, far off) must not leak into the particles.
+TYPED_TEST(EveryFilter, TrackingProposalsMoveOnlyTheirMaskedComponents) {
+  constexpr int kDim = 4;
+  const StateSpace space = StateSpace::toy(kDim, 0.1, 2);
+  GaussianLikelihood likelihood(kDim, 2, 0.1);
+  Proposal jump = proposal_at({100.0, 100.0, 100.0, 20.0}, 0.1);
+  jump.dims_mask = 1u << 3;
+  const Proposal candidates[] = {jump};
+  for (bool with_proposals : {true, false}) {
+    std::vector<double> target(kDim, 0.0);
+    likelihood.set_target(target);
+    FilterConfig config = toy_config(this->kKind, 1000, 5);
+    config.tracking_proposal_share = 0.2;
+    const auto filter = make_filter(config, space);
+    ParticleSet set(kDim, filter->particles());
+    filter->initialize(set, proposal_at(target, 0.1));
+    Estimate e;
+    for (int t = 1; t <= 5; ++t) {
+      StepContext context = at_frame(t);
+      context.tracking_proposals = candidates;
+      e = filter->step(set, likelihood, context);
+      if (t == 1) {
+        EXPECT_EQ(e.proposed, 0) << "no tracking proposals while searching";
+      }
+    }
+    ASSERT_EQ(e.status, TrackStatus::kTracking);
+    target[3] = 20.0;
+    likelihood.set_target(target);
+    for (int t = 6; t <= 12; ++t) {
+      StepContext context = at_frame(t);
+      if (with_proposals) context.tracking_proposals = candidates;
+      e = filter->step(set, likelihood, context);
+      if (with_proposals && e.status == TrackStatus::kTracking) {
+        EXPECT_EQ(e.proposed, static_cast<int>(std::lround(0.2 * filter->particles())));
+      }
+    }
+    if (with_proposals) {
+      EXPECT_LT(rms_error(e, target), 0.1);
+      for (int d = 0; d < 3; ++d) {
+        EXPECT_LT(std::abs(e.mean[d]), 0.2) << "component " << d;
+      }
+    } else {
+      EXPECT_EQ(e.proposed, 0);
+      EXPECT_GT(std::abs(e.mean[3] - 20.0), 10.0) << "the random walk alone cannot follow a jump";
+    }
+  }
+}
+
 // A likelihood shifted by a constant, as a body shape that fits a person less well shifts the
 // cue sum: log p = the Gaussian's - 20, far below lock_log_likelihood (-10 here).
 class ShiftedLikelihood final : public StateLikelihood {

@@ -48,6 +48,8 @@ struct Estimate {
   TrackStatus status = TrackStatus::kSearching;
   /// Particles drawn from the detection proposals in this step, count.
   int reinitialised = 0;
+  /// Particles given partial components from the tracking proposals in this step, count.
+  int proposed = 0;
 
   /// The mean as a body state; throws std::logic_error unless dim == 14.
   model::State state() const;

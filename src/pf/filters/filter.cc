@@ -95,6 +95,7 @@ Estimate FilterBase::do_step(ParticleSet& set, const StateLikelihood& likelihood
   }
   const std::int64_t before = total_evaluations_;
   const int injected = reinitialise(set, context);
+  const int proposed = propose_while_tracking(set, context);
   run(set, likelihood, context);
   Estimate e;
   compute_estimate(set, space_, e);
@@ -102,6 +103,7 @@ Estimate FilterBase::do_step(ParticleSet& set, const StateLikelihood& likelihood
   e.particles = n_;
   e.layers = layers_;
   e.reinitialised = injected;
+  e.proposed = proposed;
   update_status(e);
   e.status = status_;
   return e;
@@ -146,6 +148,31 @@ int FilterBase::reinitialise(ParticleSet& set, const StepContext& context) {
   double sum = 0.0;
   for (double v : w) sum += v;
   for (double& v : w) v /= sum;
+  return k;
+}
+
+int FilterBase::propose_while_tracking(ParticleSet& set, const StepContext& context) {
+  if (status_ != TrackStatus::kTracking || context.tracking_proposals.empty() ||
+      config_.tracking_proposal_share <= 0.0) {
+    return 0;
+  }
+  const int k = std::min(n_, static_cast<int>(std::lround(config_.tracking_proposal_share * n_)));
+  if (k == 0) return 0;
+  const int dim = space_.dim;
+  const int candidates = static_cast<int>(context.tracking_proposals.size());
+  // Evenly spaced slots, offset from the re-initialisation ones; which particles are changed
+  // does not depend on the weights, and each keeps its weight (only some components move).
+  for_each_particle(k, [&](int j) {
+    const int i = static_cast<int>((static_cast<std::int64_t>(j) * n_ + n_ / 4) / k);
+    const Proposal& p = context.tracking_proposals[j % candidates];
+    RandomStream rng(config_.seed, context.frame, static_cast<std::uint32_t>(i),
+                     stream_stage(StreamKind::kTrackingProposal, 0));
+    for (int d = 0; d < dim; ++d) {
+      if ((p.dims_mask >> d) & 1u) {
+        set.x(d, i) = space_.constrain(d, p.mean[d] + p.spread[d] * rng.normal());
+      }
+    }
+  });
   return k;
 }
 

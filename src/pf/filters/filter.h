@@ -57,6 +57,11 @@ struct StepContext {
   /// Candidate states from the detectors; while the filter is searching or lost, a share
   /// (FilterConfig::reinit_share) of the particles is drawn from them, round-robin. May be empty.
   std::span<const Proposal> proposals;
+  /// Partial candidates (Proposal::dims_mask, e.g. one arm reaching a detected hand) used while
+  /// tracking: a share (FilterConfig::tracking_proposal_share) of the particles gets the masked
+  /// components redrawn from them, round-robin, keeping its other components and its weight.
+  /// May be empty.
+  std::span<const Proposal> tracking_proposals;
 };
 
 /// One particle filter. Typical use:

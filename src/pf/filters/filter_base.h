@@ -20,7 +20,8 @@ enum class StreamKind : std::uint32_t {
   kResample = 2,
   kNoise = 3,
   kQmc = 4,
-  kReinit = 5
+  kReinit = 5,
+  kTrackingProposal = 6
 };
 constexpr std::uint32_t stream_stage(StreamKind kind, int layer) {
   return static_cast<std::uint32_t>(kind) | (static_cast<std::uint32_t>(layer) << 8);
@@ -92,6 +93,7 @@ class FilterBase : public Filter {
   Estimate do_step(ParticleSet& set, const StateLikelihood& likelihood,
                    const StepContext& context) override;
   int reinitialise(ParticleSet& set, const StepContext& context);
+  int propose_while_tracking(ParticleSet& set, const StepContext& context);
   void update_status(const Estimate& e);
 };
 

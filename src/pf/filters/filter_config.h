@@ -64,6 +64,9 @@ struct FilterConfig {
   std::uint64_t seed = 1;
   /// Share of the particles drawn from the detection proposals when searching or lost, fraction.
   double reinit_share = 0.2;
+  /// Share of the particles whose masked components are redrawn from the tracking proposals
+  /// while tracking (StepContext::tracking_proposals), fraction; 0 = none.
+  double tracking_proposal_share = 0.0;
   // Status. A frame may lock at once when its weighted mean log-likelihood reaches
   // lock_log_likelihood with a position spread within lock_spread_m; otherwise lock_frames
   // consecutive frames with that spread, a log-likelihood at or above lost_log_likelihood and
@@ -110,6 +113,7 @@ struct FilterConfig {
     a("apf_max_beta", apf_max_beta, config::Range{0.001, 1000.0});
     a("seed", seed);
     a("reinit_share", reinit_share, config::Range{0.0, 1.0});
+    a("tracking_proposal_share", tracking_proposal_share, config::Range{0.0, 1.0});
     a("lock_log_likelihood", lock_log_likelihood, config::Range{-1e9, 1e9});
     a("lock_spread_m", lock_spread_m, config::Range{0.0, 100.0});
     a("lost_log_likelihood", lost_log_likelihood, config::Range{-1e9, 1e9});

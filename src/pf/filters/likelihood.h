@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <span>
 
 #include "cues/likelihood.h"
@@ -47,6 +48,9 @@ class CuesLikelihoodAdapter final : public StateLikelihood {
 struct Proposal {
   std::array<double, kMaxDim> mean{};
   std::array<double, kMaxDim> spread{};
+  /// Components the proposal sets, bit d for component d; the others keep the particle's value
+  /// (all set for re-initialisation, which ignores the mask).
+  std::uint32_t dims_mask = ~std::uint32_t{0};
 
   /// A body proposal from a State and its per-component spread.
   static Proposal from_state(const model::State& mean, const model::State& spread);
