@@ -230,6 +230,37 @@ TEST(Blobs3D, AbsentWithoutBlobsAndRejectsWrongSize) {
   EXPECT_THROW(prepare.process(empty, m), std::invalid_argument);
 }
 
+// Both model hands on the left hand's blob score as well as one on each hand, until the blob
+// that no model hand reaches (a raised right hand) is scored too.
+TEST(Blobs3D, ExplainBlobsPenalisesABlobNoModelHandReaches) {
+  Blobs3DMeasurement m;
+  const std::array<Eigen::Vector3d, 3> blobs{Eigen::Vector3d(0.0, -0.45, 2.0),
+                                             Eigen::Vector3d(0.3, 0.0, 2.0),
+                                             Eigen::Vector3d(-0.3, -0.6, 2.0)};
+  for (int i = 0; i < 3; ++i) m.points[i].p_W = blobs[i];
+  m.point_count = 3;
+  m.head = 0;
+  m.head_W = blobs[0];
+  m.head_candidates_W[0] = blobs[0];
+  m.head_candidate_points[0] = 0;
+  m.head_candidate_count = m.head_scored_candidates = 1;
+  m.hands = {1, 2};
+  m.hand_candidates[0] = 1;
+  m.hand_candidates[1] = 2;
+  m.hand_candidate_count = 2;
+  m.valid = true;
+  model::ModelView both_on_one;
+  both_on_one.mask = model::PartMask::kFullBody;
+  both_on_one.head_W = blobs[0];
+  both_on_one.hand_l_W = both_on_one.hand_r_W = blobs[1];
+  model::ModelView one_each = both_on_one;
+  one_each.hand_r_W = blobs[2];
+  EXPECT_FLOAT_EQ(*blobs3d_score(both_on_one, m), *blobs3d_score(one_each, m));
+  EXPECT_FLOAT_EQ(*blobs3d_score(one_each, m, true), 0.0f);
+  // The raised hand is 0.85 m from the other blob: the truncation, 0.5 m, over 5 terms.
+  EXPECT_NEAR(*blobs3d_score(both_on_one, m, true), 0.5f / 5.0f, 1e-6);
+}
+
 // Messi's face in messi5.jpg (548x342), read off the picture by eye: eyes-to-mouth box centred
 // near (244, 112), about 37 px wide. The cascade also fires on the crowd behind him.
 const cv::Point2d kMessiFaceCentre(244.0, 112.0);

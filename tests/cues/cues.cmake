@@ -4,6 +4,7 @@ target_link_libraries(hmc_cues_test_scene PUBLIC hmc_cues hmc_model opencv_imgpr
 
 hmc_test(cues_test
   SOURCES preprocess_test.cc edge_skin_test.cc blobs3d_colour_test.cc likelihood_test.cc
+          body_depth_test.cc
   DEPS hmc_cues hmc_cues_test_scene opencv_imgproc opencv_imgcodecs opencv_calib3d TBB::tbb
   TIMEOUT 120)
 

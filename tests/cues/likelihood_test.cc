@@ -136,6 +136,7 @@ TEST(CueLikelihood, AbsentCueContributesNothing) {
   measured.blobs3d.head = -1;
   measured.blobs3d.hands = {-1, -1};
   measured.blobs3d.hand_candidate_count = 0;
+  measured.blobs3d.disparity.release();  // no body-depth term either
   CueLikelihood with_3d(*scene.body, *scene.projector, config_with("ed,sd,3d"));
   CueLikelihood without_3d(*scene.body, *scene.projector, config_with("ed,sd"));
   with_3d.set_frame(measured.pointers(scene));
@@ -146,6 +147,7 @@ TEST(CueLikelihood, AbsentCueContributesNothing) {
   EXPECT_DOUBLE_EQ(with_3d.evaluate(x, model::PartMask::kFullBody, &terms),
                    without_3d.log_likelihood(x, model::PartMask::kFullBody));
   EXPECT_FALSE(terms.present[static_cast<int>(Cue::kBlobs3D)]);
+  EXPECT_FALSE(terms.body_depth_present);
   EXPECT_FALSE(with_3d.detections().head_W.has_value());
 }
 

@@ -86,6 +86,13 @@ Blobs3DPrepare::Blobs3DPrepare(const SkinModel& model, const model::StereoRig& r
   config_.validate();
   config_.match.validate();
   if (config_.use_face_detector) face_ = std::make_unique<FaceDetector>(config_.face);
+  if (config_.body_depth) {
+    const int disparities = (config_.body_depth_disparities + 15) / 16 * 16;
+    block_matcher_ = cv::StereoBM::create(disparities, config_.body_depth_block_px | 1);
+    // Textureless skin and walls give no reliable match; drop them rather than guess.
+    block_matcher_->setTextureThreshold(10);
+    block_matcher_->setUniquenessRatio(10);
+  }
 }
 
 void Blobs3DPrepare::process(const PreprocessedFrame& in, Blobs3DMeasurement& out) {
@@ -104,7 +111,66 @@ void Blobs3DPrepare::process(const PreprocessedFrame& in, Blobs3DMeasurement& ou
   }
   find_faces(in.grey_left, out);
   label(in.T_W_C, out);
+  if (block_matcher_) {
+    block_matcher_->compute(in.grey_left, in.grey_right, out.disparity);
+    out.fx_baseline = rig_.fx() * rig_.baseline_m();
+  } else {
+    out.disparity.release();
+  }
   out.valid = true;
+}
+
+void segment_axes(const model::BodyModel& body, const model::Pose& pose,
+                  const Eigen::Isometry3d& T_W_C, model::PartMask mask, SegmentAxes& out) {
+  const Eigen::Isometry3d T_C_W = T_W_C.inverse();
+  for (int s = 0; s < model::kSegmentCount; ++s) {
+    SegmentAxis& axis = out[s];
+    axis.active = model::segment_in_mask(s, mask);
+    if (!axis.active) continue;
+    const model::Cone& c = body.cones()[s];
+    const Eigen::Isometry3d T_C_S = T_C_W * pose.T_W_S[s];
+    axis.a_C = T_C_S * Eigen::Vector3d(0.0, c.y0, 0.0);
+    axis.b_C = T_C_S * Eigen::Vector3d(0.0, c.y1, 0.0);
+    // The cross-section is an ellipse of semi-axes r (segment x) and depth_ratio r (segment z):
+    // its extent towards the camera depends on the view direction within that plane.
+    const Eigen::Vector3d view_S = T_C_S.linear().transpose() * (0.5 * (axis.a_C + axis.b_C));
+    const double planar = std::hypot(view_S.x(), view_S.z());
+    double factor = 1.0;
+    if (planar > 1e-9) {
+      factor = std::hypot(view_S.x() / planar, c.depth_ratio * view_S.z() / planar);
+    }
+    axis.r_a = factor * c.r0;
+    axis.r_b = factor * c.r1;
+  }
+}
+
+std::optional<float> body_depth_score(const SegmentAxes& axes, const model::StereoRig& rig,
+                                      const Blobs3DMeasurement& m, double truncate_m) {
+  if (m.disparity.empty()) return std::nullopt;
+  constexpr int kSamples = 5;
+  const double fx = rig.fx(), fy = rig.fy(), cx = rig.cx(), cy = rig.cy();
+  const int w = m.disparity.cols, h = m.disparity.rows;
+  double sum = 0.0;
+  int n = 0;
+  for (const SegmentAxis& s : axes) {
+    if (!s.active) continue;
+    for (int k = 0; k < kSamples; ++k) {
+      const double t = (k + 0.5) / kSamples;
+      const Eigen::Vector3d p = s.a_C + t * (s.b_C - s.a_C);
+      if (p.z() < 0.1) continue;
+      const int u = static_cast<int>(std::lround(fx * p.x() / p.z() + cx));
+      const int v = static_cast<int>(std::lround(fy * p.y() / p.z() + cy));
+      if (u < 0 || v < 0 || u >= w || v >= h) continue;
+      const int16_t d16 = m.disparity.at<int16_t>(v, u);
+      if (d16 <= 0) continue;
+      const double measured = m.fx_baseline * 16.0 / d16;
+      const double model = p.z() - (s.r_a + t * (s.r_b - s.r_a));
+      sum += std::min(std::abs(model - measured), truncate_m);
+      ++n;
+    }
+  }
+  if (n < 4) return std::nullopt;
+  return static_cast<float>(sum / n);
 }
 
 void Blobs3DPrepare::match_and_triangulate(const PreprocessedFrame& in,
@@ -307,7 +373,8 @@ void Blobs3DPrepare::label(const Eigen::Isometry3d& T_W_C, Blobs3DMeasurement& o
   if (config_.head_nearest_candidate) out.head_scored_candidates = out.head_candidate_count;
 }
 
-std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMeasurement& m) {
+std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMeasurement& m,
+                                   bool explain_blobs) {
   if (!m.available(view.mask)) return std::nullopt;
   const float t = m.truncate_m;
   const auto dist = [t](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -344,6 +411,16 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
     if (any) {
       sum += hand_l + hand_r;
       terms += 2;
+    }
+    if (explain_blobs) {
+      // And each moving hand-sized blob needs a model hand near it: a raised hand that no
+      // model hand reaches must cost something even when both model hands rest on other skin.
+      for (int i = 0; i < m.hand_candidate_count; ++i) {
+        const int k = m.hand_candidates[i];
+        if (k == head_point) continue;
+        sum += std::min(dist(view.hand_l_W, m.points[k].p_W), dist(view.hand_r_W, m.points[k].p_W));
+        ++terms;
+      }
     }
   } else if (view.mask == model::PartMask::kFullBody) {
     const int hands = m.hand_count();

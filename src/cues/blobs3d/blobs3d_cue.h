@@ -24,8 +24,19 @@
 //    takes it. With hand_nearest_candidate (default) each model hand instead takes the nearest
 //    plausible blob other than the one its model head took.
 // Per particle: D = mean over the available terms (head, and hands for the full-body mask) of
-// min(truncate_m, |H_model - H_blob|), m. With no usable term the cue is absent: it returns
-// no value and the likelihood leaves it out (no penalty).
+// min(truncate_m, |H_model - H_blob|), m. With explain_blobs, and while the track is locked,
+// the mean also takes one term per hand candidate other than the model head's blob: its
+// distance to the nearer model hand, so a raised hand that neither model hand reaches costs
+// even when both rest on other skin. With no usable term the cue is absent: it returns no
+// value and the likelihood leaves it out (no penalty).
+//
+// Body depth (body_depth, an addition to the paper): the skin blobs place only the head and
+// hands, so a torso turned 60 degrees or an arm folded across the chest instead of reaching
+// forward costs them nothing. The stage also computes a block-matching disparity map of the
+// pair, and the likelihood adds a second term: the mean over samples along every segment's
+// axis of min(body_depth_truncate_m, |model surface depth - measured depth|), m, where the
+// model surface is the axis brought one cone radius (towards the camera) nearer; samples
+// without a disparity are skipped, and with fewer than 4 the term is absent.
 // Thread-safety: Blobs3DPrepare is stateful (scratch, face detector) and runs on one thread at
 // a time; blobs3d_score is pure, thread-safe and allocation-free.
 #pragma once
@@ -33,6 +44,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <memory>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <optional>
 
@@ -107,6 +119,10 @@ struct Blobs3DConfig {
   /// head took, instead of against the two largest remaining blobs (which are furniture in a
   /// cluttered room as often as hands), true/false.
   bool hand_nearest_candidate = true;
+  /// With hand_nearest_candidate, also score each hand candidate (other than the model head's
+  /// blob) by its distance to the nearer model hand, so a blob no model hand explains costs,
+  /// true/false.
+  bool explain_blobs = true;
   /// Search faces only around the largest triangulated skin blobs (upscaled when small)
   /// rather than in the whole image: ~10x cheaper, and finds smaller faces.
   bool face_on_skin_blobs_only = true;
@@ -124,9 +140,26 @@ struct Blobs3DConfig {
   SkinBlobConfig blobs;
   StereoMatchConfig match;
   FaceDetectorConfig face;
+  /// Also score the depth of the whole body's front surface against a block-matching
+  /// disparity map of the pair (skin blobs alone leave the torso's turn and the arms' reach
+  /// unseen), true/false.
+  bool body_depth = true;
+  /// Standard deviation of the body-depth distance, m.
+  double body_depth_sigma_m = 0.1;
+  /// Each body-depth sample's error is truncated here (a sample on the background), m.
+  double body_depth_truncate_m = 0.3;
+  /// Disparity search range of the block matcher, px (rounded up to a multiple of 16).
+  int body_depth_disparities = 48;
+  /// Block size of the block matcher, px (odd).
+  int body_depth_block_px = 11;
 
   template <typename Archive>
   void serialize(Archive& a) {
+    a("body_depth", body_depth);
+    a("body_depth_sigma_m", body_depth_sigma_m, config::Range{0.001, 10.0});
+    a("body_depth_truncate_m", body_depth_truncate_m, config::Range{0.01, 10.0});
+    a("body_depth_disparities", body_depth_disparities, config::Range{16, 256});
+    a("body_depth_block_px", body_depth_block_px, config::Range{5, 51});
     a("sigma", sigma, config::Range{0.001, 10.0});
     a("truncate_m", truncate_m, config::Range{0.01, 10.0});
     a("min_metric_area_m2", min_metric_area_m2, config::Range{0.0, 10.0});
@@ -136,6 +169,7 @@ struct Blobs3DConfig {
     a("head_nearest_candidate", head_nearest_candidate);
     a("head_area_m2", head_area_m2, config::Range{0.0, 10.0});
     a("hand_nearest_candidate", hand_nearest_candidate);
+    a("explain_blobs", explain_blobs);
     a("face_on_skin_blobs_only", face_on_skin_blobs_only);
     a("face_candidates", face_candidates, config::Range{1, 16});
     a("min_moving_fraction", min_moving_fraction, config::Range{0.0, 1.0});
@@ -193,6 +227,10 @@ struct Blobs3DMeasurement {
   std::array<int, kMaxPoints> hand_candidates{};
   int hand_candidate_count = 0;
   float truncate_m = 0.5f;
+  /// Block-matching disparity of the left image, CV_16S in 1/16 px (negative: no match); empty
+  /// without body_depth.
+  cv::Mat disparity;
+  double fx_baseline = 0.0;  ///< fx * baseline, px m (depth = fx_baseline / disparity)
   bool valid = false;
 
   int hand_count() const { return (hands[0] >= 0 ? 1 : 0) + (hands[1] >= 0 ? 1 : 0); }
@@ -235,9 +273,33 @@ class Blobs3DPrepare {
   std::array<SkinBlobDetector, 2> detectors_;
   MotionMask motion_;
   std::unique_ptr<FaceDetector> face_;
+  cv::Ptr<cv::StereoBM> block_matcher_;
 };
 
+/// One segment's axis in the rectified left camera frame C, for body_depth_score.
+struct SegmentAxis {
+  Eigen::Vector3d a_C = Eigen::Vector3d::Zero();  ///< proximal axis end, m
+  Eigen::Vector3d b_C = Eigen::Vector3d::Zero();  ///< distal axis end, m
+  double r_a = 0.0;                               ///< cone radius towards the camera at a, m
+  double r_b = 0.0;                               ///< cone radius towards the camera at b, m
+  bool active = false;                            ///< in the part mask
+};
+using SegmentAxes = std::array<SegmentAxis, model::kSegmentCount>;
+
+/// Fills `out` with the axes of `pose`'s segments in `mask` seen from the left camera at
+/// T_W_C; the radius towards the camera accounts for an elliptical cross-section.
+void segment_axes(const model::BodyModel& body, const model::Pose& pose,
+                  const Eigen::Isometry3d& T_W_C, model::PartMask mask, SegmentAxes& out);
+
+/// Body-depth distance of cue 3d (see the file comment), m, or nothing when `m` has no
+/// disparity map or fewer than 4 samples have a disparity. Pure, allocation-free.
+std::optional<float> body_depth_score(const SegmentAxes& axes, const model::StereoRig& rig,
+                                      const Blobs3DMeasurement& m, double truncate_m);
+
 /// D for cue `3d`, m, or nothing when the cue is absent for `view.mask`.
-std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMeasurement& m);
+/// `explain_blobs`: also add the unexplained-blob terms (Blobs3DConfig::explain_blobs and the
+/// track locked, see FrameMeasurements::locked).
+std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMeasurement& m,
+                                   bool explain_blobs = false);
 
 }  // namespace hmc::cues

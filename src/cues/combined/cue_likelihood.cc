@@ -13,6 +13,10 @@ CueLikelihood::CueLikelihood(const model::BodyModel& model, const model::Project
   const std::array<double, kCueCount> sigma{config.ed.sigma, config.sd.sigma, config.blobs3d.sigma,
                                             config.c.sigma};
   for (int i = 0; i < kCueCount; ++i) inv_two_sigma2_[i] = 1.0 / (2.0 * sigma[i] * sigma[i]);
+  const double depth_sigma = config.blobs3d.body_depth_sigma_m;
+  depth_inv_two_sigma2_ = 1.0 / (2.0 * depth_sigma * depth_sigma);
+  depth_truncate_m_ = config.blobs3d.body_depth_truncate_m;
+  explain_blobs_ = config.blobs3d.explain_blobs && config.blobs3d.hand_nearest_candidate;
 }
 
 void CueLikelihood::set_frame(const FrameMeasurements& frame) {
@@ -40,14 +44,30 @@ double CueLikelihood::evaluate(const model::State& x, model::PartMask mask, CueT
   model_.pose(x, pose);
   model::ModelView view;
   projector_.project(pose, frame_.T_W_C, mask, view);
-  return evaluate_view(view, terms);
+  double log_p = evaluate_view(view, terms);
+  if (frame_.locked && cues_.has(Cue::kBlobs3D) && frame_.blobs3d &&
+      !frame_.blobs3d->disparity.empty()) {
+    SegmentAxes axes;
+    segment_axes(model_, pose, frame_.T_W_C, mask, axes);
+    const std::optional<float> d =
+        body_depth_score(axes, projector_.rig(), *frame_.blobs3d, depth_truncate_m_);
+    if (d) log_p -= static_cast<double>(*d) * *d * depth_inv_two_sigma2_;
+    if (terms) {
+      terms->body_depth_present = d.has_value();
+      terms->body_depth_m = d.value_or(0.0f);
+      terms->log_likelihood = log_p;
+    }
+  }
+  return log_p;
 }
 
 double CueLikelihood::evaluate_view(const model::ModelView& view, CueTerms* terms) const {
   std::array<std::optional<float>, kCueCount> d{};
   if (cues_.has(Cue::kEdges) && frame_.ed && frame_.ed->valid) d[0] = edge_score(view, *frame_.ed);
   if (cues_.has(Cue::kSkin) && frame_.sd && frame_.sd->valid) d[1] = skin_score(view, *frame_.sd);
-  if (cues_.has(Cue::kBlobs3D) && frame_.blobs3d) d[2] = blobs3d_score(view, *frame_.blobs3d);
+  if (cues_.has(Cue::kBlobs3D) && frame_.blobs3d) {
+    d[2] = blobs3d_score(view, *frame_.blobs3d, explain_blobs_ && frame_.locked);
+  }
   if (cues_.has(Cue::kColour) && frame_.c) d[3] = colour_score(view, *frame_.c);
   double log_p = 0.0;
   for (int i = 0; i < kCueCount; ++i) {
@@ -76,6 +96,15 @@ Detections CueLikelihood::detections() const {
   }
   for (const int h : m->hands) {
     if (h >= 0) out.hands_W[out.hand_count++] = m->points[h].p_W;
+  }
+  for (int i = 0; i < m->hand_candidate_count; ++i) {
+    const int k = m->hand_candidates[i];
+    if (k != m->head) out.hand_candidates_W[out.hand_candidate_count++] = m->points[k].p_W;
+  }
+  if (m->hand_candidate_count == 0) {
+    // Without hand_nearest_candidate the labelled hands are the candidates.
+    for (int i = 0; i < out.hand_count; ++i)
+      out.hand_candidates_W[out.hand_candidate_count++] = out.hands_W[i];
   }
   return out;
 }

@@ -1,7 +1,9 @@
 // The combined likelihood of the enabled cues (paper IV-A, eq. for p(z|x)): cues are
 // independent given the state, so log p(z | x) = - sum over present cues of D_cue^2 /
-// (2 sigma_cue^2). A cue with nothing to say this frame (no 3D blob, no colour reference)
-// contributes nothing.
+// (2 sigma_cue^2), plus cue 3d's body-depth term D_depth^2 / (2 body_depth_sigma_m^2) (see
+// blobs3d_cue.h) when FrameMeasurements::locked is set. A cue with nothing to say this
+// frame (no 3D blob, no colour reference) contributes nothing. evaluate_view() has no pose, so
+// it leaves the body-depth term out.
 //
 // Use: the per-frame stages (EdgePrepare, SkinPrepare, Blobs3DPrepare, ColourPrepare) fill
 // their measurements; then set_frame() points the likelihood at them, then the filter calls
@@ -36,12 +38,19 @@ struct FrameMeasurements {
   const ColourMeasurement* c = nullptr;
   /// Rectified left camera -> W at the frame's pan/tilt (PreprocessedFrame::T_W_C).
   Eigen::Isometry3d T_W_C = Eigen::Isometry3d::Identity();
+  /// The track is locked: cue 3d also scores the body depth and the blobs no model hand
+  /// explains (Blobs3DConfig::body_depth, explain_blobs). The tracker sets it only while
+  /// tracking: while searching the body depth would reward a body laid over any textured wall,
+  /// and the far-off particles of a search are not what those terms are for.
+  bool locked = true;
 };
 
 /// Per-cue distances of one evaluation, for diagnostics and tests.
 struct CueTerms {
   std::array<float, kCueCount> distance{};  ///< D per cue, in the cue's unit
   std::array<bool, kCueCount> present{};    ///< whether the cue contributed
+  float body_depth_m = 0.0f;                ///< cue 3d's body-depth distance, m
+  bool body_depth_present = false;          ///< whether the body-depth term contributed
   double log_likelihood = 0.0;
 };
 
@@ -54,7 +63,10 @@ struct Detections {
   int head_candidate_count = 0;  ///< valid entries of head_candidates_W
   std::array<Eigen::Vector3d, 2> hands_W{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   int hand_count = 0;  ///< valid entries of hands_W (unlabelled left/right)
-  Faces faces;         ///< face boxes in the processed left image, px
+  /// Every blob of plausible hand size other than the head blob (unlabelled), W, m.
+  std::array<Eigen::Vector3d, Blobs3DMeasurement::kMaxPoints> hand_candidates_W{};
+  int hand_candidate_count = 0;  ///< valid entries of hand_candidates_W
+  Faces faces;                   ///< face boxes in the processed left image, px
 };
 
 class CueLikelihood final : public Likelihood {
@@ -86,6 +98,9 @@ class CueLikelihood final : public Likelihood {
   const model::Projector& projector_;
   CueSet cues_;
   std::array<double, kCueCount> inv_two_sigma2_{};
+  double depth_inv_two_sigma2_ = 0.0;
+  double depth_truncate_m_ = 0.3;
+  bool explain_blobs_ = false;
   FrameMeasurements frame_;
 };
 

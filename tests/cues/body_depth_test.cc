@@ -1,0 +1,179 @@
+// Cue 3d's body-depth term: the block-matching disparity map of the stage, the truncated depth
+// error of the model's segment axes, and its place in the combined likelihood.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <vector>
+
+#include "cues/blobs3d/blobs3d_cue.h"
+#include "cues/combined/cue_likelihood.h"
+#include "cues/skin/skin_model.h"
+#include "test_scene.h"
+
+namespace hmc::cues {
+namespace {
+
+SkinModel shipped_skin() {
+  return SkinModel::load(std::filesystem::path(HMC_SOURCE_DIR) / "config/skin/default.yaml");
+}
+
+// A fronto-parallel textured plane seen by the rectified pair: the right image is the left one
+// moved `disparity_px` to the left.
+void textured_plane(cv::Size size, int disparity_px, PreprocessedFrame& f) {
+  f.allocate(size);
+  cv::Mat wide(size.height, size.width + disparity_px, CV_8UC3);
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> grey(30, 220);
+  for (int y = 0; y < wide.rows; y += 2) {
+    for (int x = 0; x < wide.cols; x += 2) {
+      const int g = grey(rng);
+      cv::rectangle(wide, cv::Rect(x, y, 2, 2), cv::Scalar(g, g, g), cv::FILLED);
+    }
+  }
+  wide(cv::Rect(0, 0, size.width, size.height)).copyTo(f.left);
+  wide(cv::Rect(disparity_px, 0, size.width, size.height)).copyTo(f.right);
+  cv::cvtColor(f.left, f.grey_left, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(f.right, f.grey_right, cv::COLOR_BGR2GRAY);
+}
+
+TEST(BodyDepth, StageMeasuresTheDisparityOfATexturedPlane) {
+  const testing::Scene scene;
+  const SkinModel skin = shipped_skin();
+  Blobs3DPrepare prepare(skin, *scene.rig);
+  PreprocessedFrame f;
+  textured_plane(scene.rig->processing_size(), 10, f);
+  f.T_W_C = scene.T_W_C;
+  Blobs3DMeasurement m;
+  prepare.process(f, m);
+  ASSERT_TRUE(m.valid);
+  ASSERT_EQ(m.disparity.type(), CV_16S);
+  ASSERT_EQ(m.disparity.size(), f.left.size());
+  EXPECT_DOUBLE_EQ(m.fx_baseline, scene.rig->fx() * scene.rig->baseline_m());
+  // Away from the left border the matcher cannot search (num disparities + half a block).
+  int valid = 0, right = 0, total = 0;
+  for (int y = 10; y < m.disparity.rows - 10; ++y) {
+    for (int x = 70; x < m.disparity.cols - 10; ++x) {
+      const int16_t d = m.disparity.at<int16_t>(y, x);
+      ++total;
+      if (d <= 0) continue;
+      ++valid;
+      if (std::abs(d - 160) <= 4) ++right;  // 10 px within a quarter pixel
+    }
+  }
+  EXPECT_GT(valid, total * 9 / 10);
+  EXPECT_GT(right, valid * 95 / 100);
+
+  Blobs3DConfig off;
+  off.body_depth = false;
+  Blobs3DPrepare without(skin, *scene.rig, off);
+  without.process(f, m);
+  EXPECT_TRUE(m.disparity.empty());
+}
+
+// A measurement whose every pixel has the disparity of depth `depth_m`.
+Blobs3DMeasurement flat_disparity(const model::StereoRig& rig, double depth_m) {
+  Blobs3DMeasurement m;
+  m.fx_baseline = rig.fx() * rig.baseline_m();
+  const double d = m.fx_baseline / depth_m;
+  m.disparity.create(rig.processing_size(), CV_16S);
+  m.disparity.setTo(cv::Scalar(std::lround(16.0 * d)));
+  m.valid = true;
+  return m;
+}
+
+TEST(BodyDepth, ScoreIsTheTruncatedDepthErrorOfTheFrontSurface) {
+  const testing::Scene scene;
+  const model::StereoRig& rig = *scene.rig;
+  Blobs3DMeasurement m = flat_disparity(rig, 2.0);
+  const double measured = m.fx_baseline / (std::lround(16.0 * m.fx_baseline / 2.0) / 16.0);
+  const auto one_axis = [&](double axis_depth) {
+    SegmentAxes axes;
+    axes[0].a_C = Eigen::Vector3d(-0.1, -0.2, axis_depth);
+    axes[0].b_C = Eigen::Vector3d(0.1, 0.2, axis_depth);
+    axes[0].r_a = axes[0].r_b = 0.05;
+    axes[0].active = true;
+    return axes;
+  };
+  // The surface facing the camera is one radius nearer than the axis.
+  EXPECT_NEAR(*body_depth_score(one_axis(measured + 0.05), rig, m, 0.3), 0.0, 1e-5);
+  EXPECT_NEAR(*body_depth_score(one_axis(measured + 0.15), rig, m, 0.3), 0.1, 1e-5);
+  EXPECT_NEAR(*body_depth_score(one_axis(measured - 0.05), rig, m, 0.3), 0.1, 1e-5);
+  EXPECT_NEAR(*body_depth_score(one_axis(measured + 2.0), rig, m, 0.3), 0.3, 1e-6);
+
+  // Pixels without a match are skipped; with none the term is absent, as without a map or
+  // with the segment outside the image.
+  m.disparity.setTo(cv::Scalar(-16));
+  EXPECT_FALSE(body_depth_score(one_axis(2.0), rig, m, 0.3).has_value());
+  m.disparity.release();
+  EXPECT_FALSE(body_depth_score(one_axis(2.0), rig, m, 0.3).has_value());
+  m = flat_disparity(rig, 2.0);
+  SegmentAxes outside = one_axis(2.0);
+  outside[0].a_C.x() = outside[0].b_C.x() = 5.0;
+  EXPECT_FALSE(body_depth_score(outside, rig, m, 0.3).has_value());
+}
+
+// A disparity map of the model itself at `truth`: every segment painted far to near as a thick
+// line along its projected axis, at the depth of its surface facing the camera.
+Blobs3DMeasurement model_disparity(const testing::Scene& scene, const model::State& truth) {
+  Blobs3DMeasurement m = flat_disparity(*scene.rig, 6.0);
+  SegmentAxes axes;
+  segment_axes(*scene.body, scene.body->pose(truth), scene.T_W_C, model::PartMask::kFullBody, axes);
+  std::vector<int> order(model::kSegmentCount);
+  for (int s = 0; s < model::kSegmentCount; ++s) order[s] = s;
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return axes[a].a_C.z() + axes[a].b_C.z() > axes[b].a_C.z() + axes[b].b_C.z();
+  });
+  for (const int s : order) {
+    const SegmentAxis& axis = axes[s];
+    constexpr int kSteps = 20;
+    for (int k = 0; k < kSteps; ++k) {
+      const double t = (k + 0.5) / kSteps;
+      const Eigen::Vector3d p = axis.a_C + t * (axis.b_C - axis.a_C);
+      const double r = axis.r_a + t * (axis.r_b - axis.r_a);
+      const Eigen::Vector2d px = scene.rig->project_left(p);
+      const double d = m.fx_baseline / (p.z() - r);
+      cv::circle(m.disparity, cv::Point(cvRound(px.x()), cvRound(px.y())),
+                 std::max(1, cvRound(0.7 * scene.rig->fx() * r / p.z())),
+                 cv::Scalar(std::lround(16.0 * d)), cv::FILLED);
+    }
+  }
+  return m;
+}
+
+TEST(BodyDepth, LikelihoodSeesATurnedTorsoThatTheSkinBlobsCannot) {
+  const testing::Scene scene;
+  const model::State truth = scene.test_state();
+  const Blobs3DMeasurement m = model_disparity(scene, truth);
+  CuesConfig config;
+  config.cues = {"3d"};
+  const CueLikelihood likelihood(*scene.body, *scene.projector, config);
+  FrameMeasurements frame;
+  frame.blobs3d = &m;  // no skin blobs: only the body-depth term can speak
+  frame.T_W_C = scene.T_W_C;
+  CueLikelihood with = likelihood;
+  with.set_frame(frame);
+  CueTerms at_truth, turned_terms;
+  const double ll_truth = with.evaluate(truth, model::PartMask::kFullBody, &at_truth);
+  model::State turned = truth;
+  turned[model::kTorsoYaw] += 0.8;
+  const double ll_turned = with.evaluate(turned, model::PartMask::kFullBody, &turned_terms);
+  ASSERT_TRUE(at_truth.body_depth_present);
+  // Not 0: where segments meet, the nearer one's paint covers the other's axis.
+  EXPECT_LT(at_truth.body_depth_m, 0.02);
+  EXPECT_GT(turned_terms.body_depth_m, 0.04);
+  EXPECT_GT(ll_truth, ll_turned + 0.05);
+  EXPECT_FALSE(at_truth.present[static_cast<int>(Cue::kBlobs3D)]) << "no skin blob was given";
+
+  // Off for the frame (the tracker does this while searching): the term is gone.
+  frame.locked = false;
+  with.set_frame(frame);
+  CueTerms off;
+  EXPECT_EQ(with.evaluate(turned, model::PartMask::kFullBody, &off), 0.0);
+  EXPECT_FALSE(off.body_depth_present);
+}
+
+}  // namespace
+}  // namespace hmc::cues
