@@ -27,6 +27,9 @@ filter:
   # lean drifted (pitch mean 0.24 rad on the table scene) and swung the pelvis 10-20 cm in
   # depth; 0.15 and 0.25 score alike, so the value is not critical.
   upright_prior_sd_rad: 0.2
+  # While tracking, this share of the particles tries an arm reaching a detected skin blob
+  # (init.hand_proposals).
+  tracking_proposal_share: 0.2
 
 cues:
   cues: [ed, sd, 3d]         # moving edges, 2D skin, 3D skin blobs (add c for colour)

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/clock.h"
+#include "model/arm_reach.h"
 #include "model/projector.h"
 #include "model/stereo_rig.h"
 #include "pf/core/estimate.h"
@@ -146,6 +147,7 @@ struct Tracker::Impl {
   void steer_gaze(FrameSlot& slot);
   void finish(FrameSlot& slot);
   pf::Proposal head_proposal(const Eigen::Vector3d& head_W) const;
+  int hand_proposals(const cues::Detections& d);
 
   TrackerConfig config;
   TrackerOptions options;
@@ -164,6 +166,9 @@ struct Tracker::Impl {
   std::unique_ptr<pf::ParticleSet> particles;
   pf::Proposal prior;
   std::array<pf::Proposal, cues::Blobs3DMeasurement::kMaxPoints> proposals{};
+  // While tracking: each arm reaching each hand candidate, from the last estimate.
+  std::array<pf::Proposal, 2 * cues::Blobs3DMeasurement::kMaxPoints> arm_proposals{};
+  model::State last_state = model::State::Zero();
   bool filter_initialised = false;
   std::unique_ptr<model::ModelView> colour_view;
   // Per-person skin adaptation (cues/skin/skin_adaptation.h): learnt in the filter step.
@@ -414,11 +419,36 @@ pf::Proposal Tracker::Impl::head_proposal(const Eigen::Vector3d& head_W) const {
   return pf::Proposal::from_state(mean, spread);
 }
 
+int Tracker::Impl::hand_proposals(const cues::Detections& d) {
+  const InitConfig& c = config.init;
+  int count = 0;
+  for (const model::Arm arm : {model::Arm::kLeft, model::Arm::kRight}) {
+    const std::array<int, 4> dims = model::arm_indices(arm);
+    for (int i = 0; i < d.hand_candidate_count; ++i) {
+      model::State x = last_state;
+      if (model::reach(body, arm, d.hand_candidates_W[i], x) > c.hand_proposal_max_miss_m) {
+        continue;
+      }
+      pf::Proposal& p = arm_proposals[count++];
+      p = pf::Proposal::from_state(x, model::State::Zero());
+      p.dims_mask = 0;
+      for (const int k : dims) {
+        p.spread[k] = c.hand_proposal_spread_rad;
+        p.dims_mask |= std::uint32_t{1} << k;
+      }
+    }
+  }
+  return count;
+}
+
 void Tracker::Impl::filter_step(FrameSlot& s) {
   cues::ColourPrepare* colour = stages.colour();
   if (colour) colour->process(s.pre, s.colour);
   cues::CueLikelihood& likelihood = stages.likelihood();
-  likelihood.set_frame(stages.measurements(s.pre, s.ed, s.sd, s.blobs3d, &s.colour));
+  cues::FrameMeasurements measurements =
+      stages.measurements(s.pre, s.ed, s.sd, s.blobs3d, &s.colour);
+  measurements.locked = filter->status() == pf::TrackStatus::kTracking;
+  likelihood.set_frame(measurements);
 
   int proposal_count = 0;
   if (config.init.use_detections && filter->status() != pf::TrackStatus::kTracking) {
@@ -437,12 +467,20 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   pf::StepContext context;
   context.frame = s.raw.seq;
   context.proposals = std::span<const pf::Proposal>(proposals.data(), proposal_count);
+  int arm_proposal_count = 0;
+  if (config.init.hand_proposals && filter->status() == pf::TrackStatus::kTracking) {
+    arm_proposal_count = hand_proposals(likelihood.detections());
+  }
+  context.tracking_proposals =
+      std::span<const pf::Proposal>(arm_proposals.data(), arm_proposal_count);
   const pf::Estimate e = filter->step(*particles, likelihood, context);
+  last_state = e.state();
   spdlog::debug(
       "frame {}: {} mean log-l {:.2f} max {:.2f}, position spread {:.3f} m, ESS {:.0f}, "
-      "{} proposals, {} reinitialised, {} faces",
+      "{} proposals, {} reinitialised, {} arm proposals, {} faces",
       s.raw.seq, status_name(e.status), e.mean_log_likelihood, e.max_log_likelihood,
-      e.position_spread, e.ess, proposal_count, e.reinitialised, s.blobs3d.faces.count);
+      e.position_spread, e.ess, proposal_count, e.reinitialised, arm_proposal_count,
+      s.blobs3d.faces.count);
 
   PoseRecord& r = s.pose;
   r.seq = s.raw.seq;

@@ -83,6 +83,14 @@ struct InitConfig {
   double proposal_lean_spread_rad = 0.1;
   /// Standard deviation of a proposal's arm angles, rad.
   double proposal_arm_spread_rad = 0.8;
+  /// While tracking, propose each arm reaching each plausible 3D skin blob (inverse kinematics
+  /// from the last estimate's torso), so an arm parked on the wrong side of the body can jump
+  /// back onto its hand; filter.tracking_proposal_share sets how many particles try them.
+  bool hand_proposals = true;
+  /// Standard deviation of a hand proposal's arm angles around the reaching arm, rad.
+  double hand_proposal_spread_rad = 0.1;
+  /// A blob is proposed for an arm only if its inverse kinematics gets the hand this close, m.
+  double hand_proposal_max_miss_m = 0.08;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -96,6 +104,9 @@ struct InitConfig {
     a("proposal_yaw_spread_rad", proposal_yaw_spread_rad, config::Range{0.0, 3.2});
     a("proposal_lean_spread_rad", proposal_lean_spread_rad, config::Range{0.0, 3.2});
     a("proposal_arm_spread_rad", proposal_arm_spread_rad, config::Range{0.0, 3.2});
+    a("hand_proposals", hand_proposals);
+    a("hand_proposal_spread_rad", hand_proposal_spread_rad, config::Range{0.0, 3.2});
+    a("hand_proposal_max_miss_m", hand_proposal_max_miss_m, config::Range{0.0, 2.0});
   }
 };
 
