@@ -98,6 +98,8 @@ TEST(PrepareAllocations, SteadyStateStagesReuseTheirBuffers) {
   const uchar* c_data = c.bins.data;
   const uchar* motion_data = b3.motion.data;
   ASSERT_NE(motion_data, nullptr) << "the 3d cue's motion gate is on by default";
+  const uchar* disparity_data = b3.disparity.data;
+  ASSERT_NE(disparity_data, nullptr) << "the 3d cue's body depth is on by default";
   frame.t_left_ns += 100'000'000;
   edges.process(frame, ed);
   colour.process(frame, c);
@@ -105,6 +107,7 @@ TEST(PrepareAllocations, SteadyStateStagesReuseTheirBuffers) {
   EXPECT_EQ(ed.distance.data, ed_data);
   EXPECT_EQ(c.bins.data, c_data);
   EXPECT_EQ(b3.motion.data, motion_data);
+  EXPECT_EQ(b3.disparity.data, disparity_data);
 }
 
 TEST(PrepareAllocations, SkinAdaptationLearnsAndRetablesWithoutAllocating) {
