@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "cues/blobs3d/blobs3d_cue.h"
@@ -94,6 +95,10 @@ TEST(BodyDepth, ScoreIsTheTruncatedDepthErrorOfTheFrontSurface) {
     axes[0].a_C = Eigen::Vector3d(-0.1, -0.2, axis_depth);
     axes[0].b_C = Eigen::Vector3d(0.1, 0.2, axis_depth);
     axes[0].r_a = axes[0].r_b = 0.05;
+    // Off-axis samples a semi-axis nearer than the axis too, 2.5 cm to either side.
+    axes[0].x_a = axes[0].x_b = 0.05;
+    axes[0].side_C = Eigen::Vector3d(0.5, 0.0, 0.0);
+    axes[0].front_C = Eigen::Vector3d(0.0, 0.0, -1.0);
     axes[0].active = true;
     return axes;
   };
@@ -115,8 +120,8 @@ TEST(BodyDepth, ScoreIsTheTruncatedDepthErrorOfTheFrontSurface) {
   EXPECT_FALSE(body_depth_score(outside, rig, m, 0.3).has_value());
 }
 
-// A disparity map of the model itself at `truth`: every segment painted far to near as a thick
-// line along its projected axis, at the depth of its surface facing the camera.
+// A disparity map of the model itself at `truth`: every segment painted far to near as discs at
+// the surface points the score samples, at their depths.
 Blobs3DMeasurement model_disparity(const testing::Scene& scene, const model::State& truth) {
   Blobs3DMeasurement m = flat_disparity(*scene.rig, 6.0);
   SegmentAxes axes;
@@ -133,11 +138,19 @@ Blobs3DMeasurement model_disparity(const testing::Scene& scene, const model::Sta
       const double t = (k + 0.5) / kSteps;
       const Eigen::Vector3d p = axis.a_C + t * (axis.b_C - axis.a_C);
       const double r = axis.r_a + t * (axis.r_b - axis.r_a);
-      const Eigen::Vector2d px = scene.rig->project_left(p);
-      const double d = m.fx_baseline / (p.z() - r);
-      cv::circle(m.disparity, cv::Point(cvRound(px.x()), cvRound(px.y())),
-                 std::max(1, cvRound(0.7 * scene.rig->fx() * r / p.z())),
-                 cv::Scalar(std::lround(16.0 * d)), cv::FILLED);
+      const double x_semi = axis.x_a + t * (axis.x_b - axis.x_a);
+      // The surface the score samples: a radius in front of the axis, and the off-axis points.
+      const std::array<std::pair<Eigen::Vector3d, double>, 3> surface{
+          {{p, p.z() - r},
+           {p + x_semi * (axis.front_C + axis.side_C), 0.0},
+           {p + x_semi * (axis.front_C - axis.side_C), 0.0}}};
+      for (const auto& [q, given_depth] : surface) {
+        const double depth = given_depth > 0.0 ? given_depth : q.z();
+        const Eigen::Vector2d px = scene.rig->project_left(q);
+        cv::circle(m.disparity, cv::Point(cvRound(px.x()), cvRound(px.y())),
+                   std::max(1, cvRound(0.3 * scene.rig->fx() * x_semi / q.z())),
+                   cv::Scalar(std::lround(16.0 * m.fx_baseline / depth)), cv::FILLED);
+      }
     }
   }
   return m;

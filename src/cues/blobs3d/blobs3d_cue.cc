@@ -141,6 +141,13 @@ void segment_axes(const model::BodyModel& body, const model::Pose& pose,
     }
     axis.r_a = factor * c.r0;
     axis.r_b = factor * c.r1;
+    // Two more sample columns on the surface half a semi-axis either side of the axis, on the
+    // side that faces the camera: the axis alone does not see the torso turn.
+    const double facing = view_S.z() > 0.0 ? -1.0 : 1.0;
+    axis.side_C = 0.5 * T_C_S.linear().col(0);
+    axis.front_C = facing * std::sqrt(0.75) * c.depth_ratio * T_C_S.linear().col(2);
+    axis.x_a = c.r0;
+    axis.x_b = c.r1;
   }
 }
 
@@ -157,16 +164,23 @@ std::optional<float> body_depth_score(const SegmentAxes& axes, const model::Ster
     for (int k = 0; k < kSamples; ++k) {
       const double t = (k + 0.5) / kSamples;
       const Eigen::Vector3d p = s.a_C + t * (s.b_C - s.a_C);
-      if (p.z() < 0.1) continue;
-      const int u = static_cast<int>(std::lround(fx * p.x() / p.z() + cx));
-      const int v = static_cast<int>(std::lround(fy * p.y() / p.z() + cy));
-      if (u < 0 || v < 0 || u >= w || v >= h) continue;
-      const int16_t d16 = m.disparity.at<int16_t>(v, u);
-      if (d16 <= 0) continue;
-      const double measured = m.fx_baseline * 16.0 / d16;
-      const double model = p.z() - (s.r_a + t * (s.r_b - s.r_a));
-      sum += std::min(std::abs(model - measured), truncate_m);
-      ++n;
+      const double x_semi = s.x_a + t * (s.x_b - s.x_a);
+      // The axis sample (its surface a radius nearer) and the two off-axis surface points.
+      const std::array<Eigen::Vector3d, 3> points{p, p + x_semi * (s.front_C + s.side_C),
+                                                  p + x_semi * (s.front_C - s.side_C)};
+      const std::array<double, 3> nearer{s.r_a + t * (s.r_b - s.r_a), 0.0, 0.0};
+      for (int j = 0; j < 3; ++j) {
+        const Eigen::Vector3d& q = points[j];
+        if (q.z() < 0.1) continue;
+        const int u = static_cast<int>(std::lround(fx * q.x() / q.z() + cx));
+        const int v = static_cast<int>(std::lround(fy * q.y() / q.z() + cy));
+        if (u < 0 || v < 0 || u >= w || v >= h) continue;
+        const int16_t d16 = m.disparity.at<int16_t>(v, u);
+        if (d16 <= 0) continue;
+        const double measured = m.fx_baseline * 16.0 / d16;
+        sum += std::min(std::abs(q.z() - nearer[j] - measured), truncate_m);
+        ++n;
+      }
     }
   }
   if (n < 4) return std::nullopt;

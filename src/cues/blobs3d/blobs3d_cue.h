@@ -282,7 +282,13 @@ struct SegmentAxis {
   Eigen::Vector3d b_C = Eigen::Vector3d::Zero();  ///< distal axis end, m
   double r_a = 0.0;                               ///< cone radius towards the camera at a, m
   double r_b = 0.0;                               ///< cone radius towards the camera at b, m
-  bool active = false;                            ///< in the part mask
+  double x_a = 0.0;                               ///< cone semi-axis along segment x at a, m
+  double x_b = 0.0;                               ///< cone semi-axis along segment x at b, m
+  /// Off-axis surface samples sit at p(t) + x(t) (front_C +- side_C): half a semi-axis along
+  /// segment x, on the side of the cross-section that faces the camera.
+  Eigen::Vector3d side_C = Eigen::Vector3d::Zero();
+  Eigen::Vector3d front_C = Eigen::Vector3d::Zero();
+  bool active = false;  ///< in the part mask
 };
 using SegmentAxes = std::array<SegmentAxis, model::kSegmentCount>;
 
