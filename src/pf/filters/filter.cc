@@ -120,31 +120,43 @@ Estimate Filter::step(ParticleSet& set, const cues::Likelihood& likelihood,
   return step(set, adapter, context);
 }
 
-int FilterBase::reinitialise(ParticleSet& set, const StepContext& context) {
-  if (status_ == TrackStatus::kTracking || context.proposals.empty() ||
-      config_.reinit_share <= 0.0) {
-    return 0;
-  }
-  const int k = std::min(n_, static_cast<int>(std::lround(config_.reinit_share * n_)));
-  if (k == 0) return 0;
-  const int dim = space_.dim;
-  const int candidates = static_cast<int>(context.proposals.size());
-  // Evenly spaced slots, so which particles are replaced does not depend on the weights.
-  auto slot = [&](int j) {
-    return static_cast<int>((static_cast<std::int64_t>(j) * n_ + n_ / 2) / k);
-  };
+namespace {
+
+// Slot of the j-th of k injected particles among n: evenly spaced from offset / k on, so which
+// particles are replaced does not depend on the weights.
+int injected_slot(int j, int n, int k, int offset) {
+  return static_cast<int>((static_cast<std::int64_t>(j) * n + offset) / k);
+}
+
+}  // namespace
+
+int FilterBase::share_of_particles(double share) const {
+  return share <= 0.0 ? 0 : std::min(n_, static_cast<int>(std::lround(share * n_)));
+}
+
+void FilterBase::draw_from(ParticleSet& set, std::span<const Proposal> candidates, int k,
+                           int offset, StreamKind kind, bool masked, std::uint64_t frame) const {
+  const int candidate_count = static_cast<int>(candidates.size());
   for_each_particle(k, [&](int j) {
-    const int i = slot(j);
-    const Proposal& p = context.proposals[j % candidates];
-    RandomStream rng(config_.seed, context.frame, static_cast<std::uint32_t>(i),
-                     stream_stage(StreamKind::kReinit, 0));
-    for (int d = 0; d < dim; ++d) {
-      set.x(d, i) = space_.constrain(d, p.mean[d] + p.spread[d] * rng.normal());
+    const int i = injected_slot(j, n_, k, offset);
+    const Proposal& p = candidates[j % candidate_count];
+    RandomStream rng(config_.seed, frame, static_cast<std::uint32_t>(i), stream_stage(kind, 0));
+    for (int d = 0; d < space_.dim; ++d) {
+      if (!masked || ((p.dims_mask >> d) & 1u)) {
+        set.x(d, i) = space_.constrain(d, p.mean[d] + p.spread[d] * rng.normal());
+      }
     }
   });
+}
+
+int FilterBase::reinitialise(ParticleSet& set, const StepContext& context) {
+  if (status_ == TrackStatus::kTracking || context.proposals.empty()) return 0;
+  const int k = share_of_particles(config_.reinit_share);
+  if (k == 0) return 0;
+  draw_from(set, context.proposals, k, n_ / 2, StreamKind::kReinit, false, context.frame);
   // A proposed particle gets the average weight, so resampling keeps about one copy of each.
   auto w = set.weights();
-  for (int j = 0; j < k; ++j) w[slot(j)] = 1.0 / n_;
+  for (int j = 0; j < k; ++j) w[injected_slot(j, n_, k, n_ / 2)] = 1.0 / n_;
   double sum = 0.0;
   for (double v : w) sum += v;
   for (double& v : w) v /= sum;
@@ -152,27 +164,13 @@ int FilterBase::reinitialise(ParticleSet& set, const StepContext& context) {
 }
 
 int FilterBase::propose_while_tracking(ParticleSet& set, const StepContext& context) {
-  if (status_ != TrackStatus::kTracking || context.tracking_proposals.empty() ||
-      config_.tracking_proposal_share <= 0.0) {
-    return 0;
-  }
-  const int k = std::min(n_, static_cast<int>(std::lround(config_.tracking_proposal_share * n_)));
+  if (status_ != TrackStatus::kTracking || context.tracking_proposals.empty()) return 0;
+  const int k = share_of_particles(config_.tracking_proposal_share);
   if (k == 0) return 0;
-  const int dim = space_.dim;
-  const int candidates = static_cast<int>(context.tracking_proposals.size());
-  // Evenly spaced slots, offset from the re-initialisation ones; which particles are changed
-  // does not depend on the weights, and each keeps its weight (only some components move).
-  for_each_particle(k, [&](int j) {
-    const int i = static_cast<int>((static_cast<std::int64_t>(j) * n_ + n_ / 4) / k);
-    const Proposal& p = context.tracking_proposals[j % candidates];
-    RandomStream rng(config_.seed, context.frame, static_cast<std::uint32_t>(i),
-                     stream_stage(StreamKind::kTrackingProposal, 0));
-    for (int d = 0; d < dim; ++d) {
-      if ((p.dims_mask >> d) & 1u) {
-        set.x(d, i) = space_.constrain(d, p.mean[d] + p.spread[d] * rng.normal());
-      }
-    }
-  });
+  // Slots offset from the re-initialisation ones; each particle keeps its weight, since only
+  // some of its components move.
+  draw_from(set, context.tracking_proposals, k, n_ / 4, StreamKind::kTrackingProposal, true,
+            context.frame);
   return k;
 }
 

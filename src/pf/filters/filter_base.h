@@ -94,6 +94,12 @@ class FilterBase : public Filter {
                    const StepContext& context) override;
   int reinitialise(ParticleSet& set, const StepContext& context);
   int propose_while_tracking(ParticleSet& set, const StepContext& context);
+  /// Particles a share of the population makes (0 for a share <= 0), count.
+  int share_of_particles(double share) const;
+  /// Redraws k evenly spaced particles from `candidates`, round-robin, on streams keyed by
+  /// (frame, particle, kind); with `masked` only each candidate's dims_mask components.
+  void draw_from(ParticleSet& set, std::span<const Proposal> candidates, int k, int offset,
+                 StreamKind kind, bool masked, std::uint64_t frame) const;
   void update_status(const Estimate& e);
 };
 
