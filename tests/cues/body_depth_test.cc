@@ -125,7 +125,8 @@ TEST(BodyDepth, ScoreIsTheTruncatedDepthErrorOfTheFrontSurface) {
 Blobs3DMeasurement model_disparity(const testing::Scene& scene, const model::State& truth) {
   Blobs3DMeasurement m = flat_disparity(*scene.rig, 6.0);
   SegmentAxes axes;
-  segment_axes(*scene.body, scene.body->pose(truth), scene.T_W_C, model::PartMask::kFullBody, axes);
+  segment_axes(*scene.body, scene.body->pose(truth), scene.T_W_C.inverse(),
+               model::PartMask::kFullBody, axes);
   std::vector<int> order(model::kSegmentCount);
   for (int s = 0; s < model::kSegmentCount; ++s) order[s] = s;
   std::sort(order.begin(), order.end(), [&](int a, int b) {

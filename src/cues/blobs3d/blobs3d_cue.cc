@@ -121,8 +121,7 @@ void Blobs3DPrepare::process(const PreprocessedFrame& in, Blobs3DMeasurement& ou
 }
 
 void segment_axes(const model::BodyModel& body, const model::Pose& pose,
-                  const Eigen::Isometry3d& T_W_C, model::PartMask mask, SegmentAxes& out) {
-  const Eigen::Isometry3d T_C_W = T_W_C.inverse();
+                  const Eigen::Isometry3d& T_C_W, model::PartMask mask, SegmentAxes& out) {
   for (int s = 0; s < model::kSegmentCount; ++s) {
     SegmentAxis& axis = out[s];
     axis.active = model::segment_in_mask(s, mask);

@@ -292,10 +292,10 @@ struct SegmentAxis {
 };
 using SegmentAxes = std::array<SegmentAxis, model::kSegmentCount>;
 
-/// Fills `out` with the axes of `pose`'s segments in `mask` seen from the left camera at
-/// T_W_C; the radius towards the camera accounts for an elliptical cross-section.
+/// Fills `out` with the axes of `pose`'s segments in `mask` in the left camera frame, T_C_W
+/// mapping W into it; the radius towards the camera accounts for an elliptical cross-section.
 void segment_axes(const model::BodyModel& body, const model::Pose& pose,
-                  const Eigen::Isometry3d& T_W_C, model::PartMask mask, SegmentAxes& out);
+                  const Eigen::Isometry3d& T_C_W, model::PartMask mask, SegmentAxes& out);
 
 /// Body-depth distance of cue 3d (see the file comment), m, or nothing when `m` has no
 /// disparity map or fewer than 4 samples have a disparity. Pure, allocation-free.

@@ -33,6 +33,7 @@ void CueLikelihood::set_frame(const FrameMeasurements& frame) {
   need(Cue::kBlobs3D, frame.blobs3d);
   need(Cue::kColour, frame.c);
   frame_ = frame;
+  T_C_W_ = frame.T_W_C.inverse();
 }
 
 double CueLikelihood::log_likelihood(const model::State& x, model::PartMask mask) const {
@@ -48,7 +49,7 @@ double CueLikelihood::evaluate(const model::State& x, model::PartMask mask, CueT
   if (frame_.locked && cues_.has(Cue::kBlobs3D) && frame_.blobs3d &&
       !frame_.blobs3d->disparity.empty()) {
     SegmentAxes axes;
-    segment_axes(model_, pose, frame_.T_W_C, mask, axes);
+    segment_axes(model_, pose, T_C_W_, mask, axes);
     const std::optional<float> d =
         body_depth_score(axes, projector_.rig(), *frame_.blobs3d, depth_truncate_m_);
     if (d) log_p -= static_cast<double>(*d) * *d * depth_inv_two_sigma2_;
