@@ -23,10 +23,11 @@ filter:
   # still torso makes no moving edges, so a 0.2 rad/frame walk on its lean let the pelvis
   # swing 30 cm sideways under a well-placed head (plain wave: torso RMS 34 cm -> 11 cm).
   sigma: [0.05, 0.05, 0.05, 0.1, 0.05, 0.05, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2]
-  # A weak prior towards an upright torso (0.2 rad ~ 11 deg): even with the slower walk the
-  # lean drifted (pitch mean 0.24 rad on the table scene) and swung the pelvis 10-20 cm in
-  # depth; 0.15 and 0.25 score alike, so the value is not critical.
-  upright_prior_sd_rad: 0.2
+  # A weak prior towards an upright torso (0.5 rad ~ 29 deg): without one the lean drifted
+  # (pitch mean 0.24 rad on the table scene) and swung the pelvis 10-20 cm in depth. It was
+  # 0.2 rad while the pitch stopped at 0.6 rad; people bending over to 1.4 rad need a weaker
+  # one, and 0.8 rad let the torso fall over on people raising their arms.
+  upright_prior_sd_rad: 0.5
   # While tracking, this share of the particles tries an arm reaching a detected skin blob
   # (init.hand_proposals).
   tracking_proposal_share: 0.2

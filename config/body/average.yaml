@@ -33,6 +33,7 @@ limits:
   # torso x, y, z (m); yaw, pitch, roll; shoulder L flex, abd, rot; shoulder R flex, abd, rot;
   # elbow L, elbow R (rad). Ranges of motion after the AAOS "Joint Motion: Method of Measuring
   # and Recording" tables (shoulder flexion 180, extension 50, abduction 170, rotation
-  # 70/90 degrees; elbow 0-150 degrees).
+  # 70/90 degrees; elbow 0-150 degrees). The torso pitches forward up to 1.5 rad (bending over
+  # to pick something up, hips and spine together) but leans back only 0.6 rad.
   min: [-3.0, -2.5, 0.3, -1.6, -0.6, -0.5, -0.9, -0.3, -1.2, -0.9, -0.3, -1.2, 0.0, 0.0]
-  max: [3.0, 2.5, 6.0, 1.6, 0.6, 0.5, 3.1, 2.9, 1.6, 3.1, 2.9, 1.6, 2.6, 2.6]
+  max: [3.0, 2.5, 6.0, 1.6, 1.5, 0.5, 3.1, 2.9, 1.6, 3.1, 2.9, 1.6, 2.6, 2.6]

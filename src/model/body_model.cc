@@ -88,6 +88,17 @@ void BodyModel::pose(const State& x, Pose& out) const {
   out.hand_centre_r = out.T_W_S[kHandR] * palm;
 }
 
+State BodyModel::lean_keeping_head(const State& x, double lean_rad) const {
+  Pose pose;
+  this->pose(x, pose);
+  const Eigen::Vector3d head_W = pose.joints[kHeadJoint];
+  State out = x;
+  out[kTorsoPitch] += lean_rad;
+  this->pose(out, pose);
+  out.head<3>() += head_W - pose.joints[kHeadJoint];
+  return out;
+}
+
 State BodyModel::neutral_state(double distance_m) const {
   State x = State::Zero();
   // Pelvis about 25 cm below a head-height camera.

@@ -159,6 +159,11 @@ class BodyModel {
   /// `distance_m` along +z.
   State neutral_state(double distance_m = 2.5) const;
 
+  /// `x` with the torso pitched by `lean_rad` more (positive forward) and the pelvis moved so
+  /// that the head centre stays where it was in W; arms keep their joint angles. Not clamped
+  /// to the limits.
+  State lean_keeping_head(const State& x, double lean_rad) const;
+
  private:
   BodyModelConfig config_;
   std::array<Cone, kSegmentCount> cones_{};

@@ -51,6 +51,36 @@ struct PlacedCone {
   bool active = false;
 };
 
+/// Does the segment from camera k's eye to p_C pass through the solid cone `occ` before
+/// reaching p_C (less kOcclusionToleranceM)? The scalar form of RayTest::hides for one point.
+bool point_hidden_by(const PlacedCone& occ, int k, const Eigen::Vector3d& eye_C,
+                     const Eigen::Vector3d& p_C) {
+  const Eigen::Vector3d& e = occ.eye_S[k];
+  Eigen::Vector3d d = occ.R_S_C * (p_C - occ.t_C_S);
+  d.z() *= occ.inv_depth_ratio;
+  d -= e;
+  const double u0 = d.x(), u1 = d.z(), u2 = occ.beta * d.y();
+  const double A = u0 * u0 + u1 * u1 - u2 * u2;
+  const double B = 2.0 * (e.x() * u0 + e.z() * u1 - occ.eye_radius[k] * u2);
+  const double cq = occ.eye_h[k];
+  const double dist = (p_C - eye_C).norm();
+  const double t_end = 1.0 - kOcclusionToleranceM / std::max(dist, 1e-9);
+  if (!(t_end > 0.0)) return false;
+  double t0 = 1e-9, t1 = t_end;
+  if (std::abs(d.y()) < 1e-12) {
+    if (e.y() < occ.ymin || e.y() > occ.ymax) return false;
+  } else {
+    const double ta = (occ.ymin - e.y()) / d.y(), tb = (occ.ymax - e.y()) / d.y();
+    t0 = std::max(t0, std::min(ta, tb));
+    t1 = std::min(t1, std::max(ta, tb));
+    if (t1 < t0) return false;
+  }
+  const auto h = [&](double t) { return (A * t + B) * t + cq; };
+  if (h(t0) <= 0.0 || h(t1) <= 0.0) return true;
+  const double two_a = 2.0 * A;
+  return A > 0.0 && -B > two_a * t0 && -B < two_a * t1 && 2.0 * two_a * cq <= B * B;
+}
+
 /// A 2D capsule around a segment's projected axis that contains its whole silhouette: the cone
 /// lies inside the union of balls of radius r_max on its axis, and each ball projects inside
 /// a disc of radius f r / (z - r), widened by a margin for off-axis elongation.
@@ -361,6 +391,7 @@ struct RayTest {
 
 Projector::Projector(const BodyModel& model, const StereoRig& rig, const ProjectorConfig& config)
     : model_(model), rig_(rig), config_(config) {
+  face_visible_cos_ = std::cos(config_.face_visible_max_angle_deg * M_PI / 180.0);
   int total = 0;
   for (int s = 0; s < kSegmentCount; ++s) {
     const Cone& c = model_.cones()[s];
@@ -457,6 +488,34 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
     view.head = project(head_C);
     view.hand_l = project(hand_l_C);
     view.hand_r = project(hand_r_C);
+    view.face_visible = view.hand_l_visible = view.hand_r_visible = true;
+    if (config_.skin_visibility && placed[kHeadSeg].active) {
+      // The head frame's -z is the face's forward direction (the model faces -z in B).
+      const Eigen::Vector3d forward_C = -placed[kHeadSeg].R_C_S.col(2);
+      const Eigen::Vector3d to_eye = eye_C - head_C;
+      view.face_visible = forward_C.dot(to_eye) >= face_visible_cos_ * to_eye.norm();
+    }
+    if (config_.skin_visibility && config_.hand_occlusion && mask == PartMask::kFullBody) {
+      const auto hidden = [&](const Eigen::Vector3d& p_C) {
+        for (const int s : {static_cast<int>(kTorsoSeg), static_cast<int>(kHeadSeg)}) {
+          if (placed[s].active && point_hidden_by(placed[s], k, eye_C, p_C)) return true;
+        }
+        return false;
+      };
+      view.hand_l_visible = !hidden(hand_l_C);
+      view.hand_r_visible = !hidden(hand_r_C);
+    }
+    if (config_.skin_visibility) {
+      // A part outside the image (or behind the camera) can show no skin either.
+      const cv::Size size = rig_.processing_size();
+      const auto in_image = [&](const Eigen::Vector3d& p_C, const Eigen::Vector2f& uv) {
+        return p_C.z() > kNearPlaneM && uv.x() >= 0.0f && uv.y() >= 0.0f &&
+               uv.x() < static_cast<float>(size.width) && uv.y() < static_cast<float>(size.height);
+      };
+      view.face_visible = view.face_visible && in_image(head_C, view.head);
+      view.hand_l_visible = view.hand_l_visible && in_image(hand_l_C, view.hand_l);
+      view.hand_r_visible = view.hand_r_visible && in_image(hand_r_C, view.hand_r);
+    }
 
     std::array<Capsule2, kSegmentCount> capsules;
     for (int s = 0; s < kSegmentCount; ++s) {

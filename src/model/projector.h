@@ -23,12 +23,24 @@ struct ProjectorConfig {
   bool hidden_part_removal = true;
   /// Also project into the right camera (off saves time when no cue uses it).
   bool project_right = true;
+  /// Work out whether the face and the palms can show skin to each camera (CameraView), so a
+  /// cue can stop asking for skin where the model itself says none can be seen.
+  bool skin_visibility = true;
+  /// The face shows skin while the angle between its forward direction and the line of sight
+  /// to the camera stays under this, deg (a profile still shows a cheek; a head bent over to
+  /// pick something up shows hair).
+  double face_visible_max_angle_deg = 80.0;
+  /// With skin_visibility, also count a palm behind the torso or head as showing no skin.
+  bool hand_occlusion = true;
 
   template <typename Archive>
   void serialize(Archive& a) {
     a("contour_spacing_m", contour_spacing_m, config::Range{0.005, 0.5});
     a("hidden_part_removal", hidden_part_removal);
     a("project_right", project_right);
+    a("skin_visibility", skin_visibility);
+    a("face_visible_max_angle_deg", face_visible_max_angle_deg, config::Range{0.0, 180.0});
+    a("hand_occlusion", hand_occlusion);
   }
 };
 
@@ -54,6 +66,12 @@ struct CameraView {
   Eigen::Vector2f head = Eigen::Vector2f::Zero();    ///< head centre, px
   Eigen::Vector2f hand_l = Eigen::Vector2f::Zero();  ///< left hand centre, px
   Eigen::Vector2f hand_r = Eigen::Vector2f::Zero();  ///< right hand centre, px
+  /// Whether the face turns towards this camera (ProjectorConfig::face_visible_max_angle_deg)
+  /// and the head centre projects inside the image.
+  bool face_visible = true;
+  /// Whether each palm centre projects inside the image, clear of the torso and head.
+  bool hand_l_visible = true;
+  bool hand_r_visible = true;
   std::array<SegmentView, kSegmentCount> segments;
 };
 
@@ -86,6 +104,7 @@ class Projector {
   const StereoRig& rig_;
   ProjectorConfig config_;
   std::array<int, kSegmentCount> samples_{};
+  double face_visible_cos_ = 0.0;  ///< cos(face_visible_max_angle_deg)
 };
 
 }  // namespace hmc::model

@@ -58,8 +58,9 @@ struct JointLimits {
   /// Lower bounds in State order, m or rad.
   std::array<double, kStateDim> min{-3.0, -2.5, 0.3,  -1.6, -0.6, -0.5, -0.9,
                                     -0.3, -1.2, -0.9, -0.3, -1.2, 0.0,  0.0};
-  /// Upper bounds in State order, m or rad.
-  std::array<double, kStateDim> max{3.0, 2.5, 6.0, 1.6, 0.6, 0.5, 3.1,
+  /// Upper bounds in State order, m or rad. The torso pitches forward up to 1.5 rad: a person
+  /// picking something off the floor bends hips and spine together to about 90 degrees.
+  std::array<double, kStateDim> max{3.0, 2.5, 6.0, 1.6, 1.5, 0.5, 3.1,
                                     2.9, 1.6, 3.1, 2.9, 1.6, 2.6, 2.6};
 
   /// Clamps a state into the limits, component-wise.

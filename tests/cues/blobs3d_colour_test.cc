@@ -197,6 +197,7 @@ TEST(Blobs3D, RefinedDisparityIgnoresADifferentCutInOneImage) {
     Blobs3DConfig c;
     c.use_face_detector = false;
     c.match.refine_disparity_px = refine;
+    c.match.check_block_matching = false;  // BlockMatchingCorrectsACutThatFoolsTheCentroids
     Blobs3DPrepare prepare(skin, *scene.rig, c);
     Blobs3DMeasurement m;
     prepare.process(f, m);
@@ -209,6 +210,176 @@ TEST(Blobs3D, RefinedDisparityIgnoresADifferentCutInOneImage) {
       EXPECT_GT(depth_error, 0.2) << "the centroids alone should be fooled by the cut";
     }
   }
+}
+
+// Dark specks on the spheres' surfaces, the same 3D points in both images, so that block
+// matching finds texture on the skin (darker, same chromaticity: still skin).
+void speckle_spheres(const testing::Scene& scene, const std::vector<Eigen::Vector3d>& centres_W,
+                     const std::vector<double>& radii, PreprocessedFrame& f) {
+  std::mt19937 rng(9);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const Eigen::Isometry3d T_C_W = scene.T_W_C.inverse();
+  for (std::size_t i = 0; i < centres_W.size(); ++i) {
+    const Eigen::Vector3d c = T_C_W * centres_W[i];
+    for (int k = 0; k < 400; ++k) {
+      Eigen::Vector3d d(n(rng), n(rng), -std::abs(n(rng)));  // the half facing the camera
+      const Eigen::Vector3d p = c + radii[i] * d.normalized();
+      const Eigen::Vector2d l = scene.rig->project_left(p), r = scene.rig->project_right(p);
+      const cv::Scalar dark = 0.6 * testing::kSkinBgr;
+      cv::circle(f.left, {cvRound(l.x()), cvRound(l.y())}, 0, dark, cv::FILLED);
+      cv::circle(f.right, {cvRound(r.x()), cvRound(r.y())}, 0, dark, cv::FILLED);
+    }
+  }
+  cv::cvtColor(f.left, f.grey_left, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(f.right, f.grey_right, cv::COLOR_BGR2GRAY);
+}
+
+// A wider cut than above, with no disparity refinement: the centroids are 8 px off, and the
+// block-matching map, where the skin has texture, puts the blob back at its depth.
+TEST(Blobs3D, BlockMatchingCorrectsACutThatFoolsTheCentroids) {
+  const testing::Scene scene;
+  const SkinModel skin = shipped_skin();
+  const Eigen::Vector3d head(0.02, -0.3, 2.4);
+  PreprocessedFrame f;
+  draw_spheres(scene, {head}, {0.1}, f);
+  speckle_spheres(scene, {head}, {0.1}, f);
+  const Eigen::Vector2d r = scene.rig->project_right(scene.T_W_C.inverse() * head);
+  const double r_px = scene.rig->fx() * 0.1 / 2.4;
+  cv::rectangle(f.right,
+                cv::Rect(cvRound(r.x() + 0.6 * r_px), cvRound(r.y() - 0.4 * r_px),
+                         cvRound(2.5 * r_px), cvRound(0.8 * r_px)),
+                testing::kSkinBgr, cv::FILLED);
+  cv::cvtColor(f.right, f.grey_right, cv::COLOR_BGR2GRAY);
+  for (const bool check : {true, false}) {
+    Blobs3DConfig c;
+    c.use_face_detector = false;
+    c.match.refine_disparity_px = 0.0;
+    c.match.check_block_matching = check;
+    Blobs3DPrepare prepare(skin, *scene.rig, c);
+    Blobs3DMeasurement m;
+    prepare.process(f, m);
+    ASSERT_EQ(m.point_count, 1);
+    const double depth_error = (m.points[0].p_W - head).norm();
+    if (check) {
+      EXPECT_LT(depth_error, 0.08);
+    } else {
+      EXPECT_GT(depth_error, 0.5) << "the centroids alone should be fooled by the cut";
+    }
+  }
+}
+
+// A bare forearm and its hand make one long skin blob whose centroid is mid-forearm; with
+// hand_at_blob_ends the hand is looked for at the blob's ends, and a model hand on the palm
+// scores as well as on a round hand blob.
+TEST(Blobs3D, LongBlobPutsTheHandAtItsEnd) {
+  const testing::Scene scene;
+  const SkinModel skin = shipped_skin();
+  const Eigen::Vector3d head(-0.15, -0.5, 2.0);
+  const Eigen::Vector3d elbow(0.1, 0.1, 2.0);
+  const Eigen::Vector3d dir = Eigen::Vector3d(1.0, -0.5, 0.0).normalized();
+  const Eigen::Vector3d tip = elbow + 0.43 * dir;  // forearm 25 cm + hand 18 cm
+  const Eigen::Vector3d palm = tip - 0.108 * dir;  // 40% of the hand from the wrist
+  PreprocessedFrame f;
+  draw_spheres(scene, {head}, {0.12}, f);
+  const Eigen::Isometry3d T_C_W = scene.T_W_C.inverse();
+  const double thick_px = scene.rig->fx() * 0.06 / 2.0;
+  for (int k = 0; k < 2; ++k) {
+    const auto px = [&](const Eigen::Vector3d& p_W) {
+      const Eigen::Vector2d uv =
+          k == 0 ? scene.rig->project_left(T_C_W * p_W) : scene.rig->project_right(T_C_W * p_W);
+      return cv::Point(cvRound(uv.x()), cvRound(uv.y()));
+    };
+    cv::line(k == 0 ? f.left : f.right, px(elbow), px(tip), testing::kSkinBgr, cvRound(thick_px));
+  }
+  cv::cvtColor(f.left, f.grey_left, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(f.right, f.grey_right, cv::COLOR_BGR2GRAY);
+  std::array<float, 2> scores{};
+  for (const bool ends : {true, false}) {
+    Blobs3DConfig c;
+    c.use_face_detector = false;
+    c.head_area_m2 = 0.0;  // the head is the largest blob: the arm is as large as a face
+    c.hand_at_blob_ends = ends;
+    Blobs3DPrepare prepare(skin, *scene.rig, c);
+    Blobs3DMeasurement m;
+    prepare.process(f, m);
+    ASSERT_EQ(m.point_count, 2);
+    ASSERT_GE(m.head, 0);
+    EXPECT_LT((m.head_W - head).norm(), 0.05);
+    const Blob3D& arm = m.points[1 - m.head];
+    // The bar has no texture, so its depth is a few cm off; compare in the image, and score a
+    // model hand on the palm's ray at the blob's depth.
+    const auto image_gap = [&](const Eigen::Vector3d& a_W) {
+      return (scene.rig->project_left(T_C_W * a_W) - scene.rig->project_left(T_C_W * palm)).norm();
+    };
+    const double centroid_gap = image_gap(arm.p_W);
+    EXPECT_GT(centroid_gap, scene.rig->fx() * 0.08 / 2.0) << "the centroid sits mid-forearm";
+    double nearest = 1e9;
+    for (int e = 0; e < arm.hand_point_count(); ++e) {
+      nearest = std::min(nearest, image_gap(arm.hand_point(e)));
+    }
+    const Eigen::Vector3d palm_at_blob_depth =
+        scene.T_W_C * ((T_C_W * palm) * ((T_C_W * arm.p_W).z() / (T_C_W * palm).z()));
+    model::ModelView view;
+    view.mask = model::PartMask::kFullBody;
+    view.head_W = head;
+    view.hand_l_W = palm_at_blob_depth;
+    view.hand_r_W = palm + Eigen::Vector3d(-0.9, 0.0, 0.0);  // a hand with no blob
+    scores[ends ? 0 : 1] = *blobs3d_score(view, m);
+    if (ends) {
+      ASSERT_TRUE(arm.has_ends);
+      EXPECT_LT(nearest, 0.6 * centroid_gap) << nearest << " px vs " << centroid_gap << " px";
+    } else {
+      EXPECT_FALSE(arm.has_ends);
+    }
+  }
+  // The model hand on the palm: a few cm from an end, against about 10 cm from the centroid.
+  EXPECT_LT(scores[0], scores[1] - 0.015f) << scores[0] << " vs " << scores[1];
+  // A round hand-sized blob keeps its centroid.
+  PreprocessedFrame g;
+  draw_spheres(scene, {head, palm}, {0.12, 0.045}, g);
+  Blobs3DConfig c;
+  c.use_face_detector = false;
+  c.head_area_m2 = 0.0;
+  Blobs3DPrepare prepare(skin, *scene.rig, c);
+  Blobs3DMeasurement m;
+  prepare.process(g, m);
+  ASSERT_EQ(m.point_count, 2);
+  EXPECT_FALSE(m.points[1 - m.head].has_ends);
+}
+
+// A face turned away or a palm the torso hides (model::CameraView) costs hidden_part_m and takes
+// no blob.
+TEST(Blobs3D, HiddenPartsCostAConstantAndExplainNothing) {
+  Blobs3DMeasurement m;
+  const std::array<Eigen::Vector3d, 2> blobs{Eigen::Vector3d(0.0, -0.45, 2.0),
+                                             Eigen::Vector3d(0.3, 0.0, 2.0)};
+  for (int i = 0; i < 2; ++i) m.points[i].p_W = blobs[i];
+  m.point_count = 2;
+  m.head = 0;
+  m.head_W = blobs[0];
+  m.head_candidates_W[0] = blobs[0];
+  m.head_candidate_points[0] = 0;
+  m.head_candidate_count = m.head_scored_candidates = 1;
+  m.hands = {1, -1};
+  m.hand_candidates[0] = 1;
+  m.hand_candidate_count = 1;
+  m.valid = true;
+  model::ModelView view;
+  view.mask = model::PartMask::kFullBody;
+  view.head_W = blobs[0];
+  view.hand_l_W = blobs[1];
+  view.hand_r_W = blobs[1] + Eigen::Vector3d(0.0, 0.2, 0.0);
+  EXPECT_NEAR(*blobs3d_score(view, m), 0.2f / 3.0f, 1e-6);
+  view.cameras[0].hand_r_visible = false;
+  EXPECT_NEAR(*blobs3d_score(view, m), m.hidden_part_m / 3.0f, 1e-6);
+  view.cameras[0].face_visible = false;
+  EXPECT_NEAR(*blobs3d_score(view, m), 2.0f * m.hidden_part_m / 3.0f, 1e-6);
+  // With explain_blobs the hand blob is explained by the visible left hand; hide that one too
+  // and nothing explains it: the truncation.
+  view.cameras[0].face_visible = true;
+  EXPECT_NEAR(*blobs3d_score(view, m, true), m.hidden_part_m / 4.0f, 1e-6);
+  view.cameras[0].hand_l_visible = false;
+  EXPECT_NEAR(*blobs3d_score(view, m, true), (2.0f * m.hidden_part_m + m.truncate_m) / 4.0f, 1e-6);
 }
 
 TEST(Blobs3D, AbsentWithoutBlobsAndRejectsWrongSize) {

@@ -227,6 +227,46 @@ TEST(SkinPrepare, DistanceImageIsZeroAtBlobCentresAndGrowsAway) {
   EXPECT_NEAR(skin_score(view, m),
               (m.distance.at<float>(50, 50) + 2.0f * static_cast<float>(config.truncate_px)) / 3.0f,
               1e-4);
+  // Parts the projector says show no skin (a face turned away, a palm behind the torso or out
+  // of the image) cost hidden_part_px wherever they project.
+  view.cameras[0].hand_l_visible = false;
+  view.cameras[0].face_visible = false;
+  const float hidden = static_cast<float>(config.hidden_part_px);
+  EXPECT_NEAR(skin_score(view, m), (2.0f * hidden + static_cast<float>(config.truncate_px)) / 3.0f,
+              1e-4);
+  view.mask = model::PartMask::kTorsoHead;
+  EXPECT_FLOAT_EQ(skin_score(view, m), hidden);
+}
+
+TEST(SkinBlobDetector, ReportsTheLongAxisAndHalfExtentsOfABar) {
+  const SkinModel model = SkinModel::load(default_skin_file());
+  cv::Mat bgr(120, 160, CV_8UC3, cv::Scalar(150, 80, 40));
+  // A 60 x 12 px bar turned 30 degrees (image y down), and a disc.
+  const cv::RotatedRect bar({60.0f, 60.0f}, {60.0f, 12.0f}, 30.0f);
+  cv::Point2f corners[4];
+  bar.points(corners);
+  std::vector<cv::Point> polygon(corners, corners + 4);
+  cv::fillConvexPoly(bgr, polygon, testing::kSkinBgr);
+  cv::circle(bgr, {130, 30}, 10, testing::kSkinBgr, cv::FILLED);
+  cv::Mat probability;
+  model.back_project(bgr, probability);
+  SkinBlobDetector detector;
+  cv::Mat mask;
+  SkinBlobs blobs;
+  detector.process(probability, bgr, mask, blobs);
+  ASSERT_EQ(blobs.count, 2);
+  const SkinBlob& b = blobs.blobs[0];
+  const float angle = std::atan2(b.axis.y(), b.axis.x());
+  const float want = 30.0f * static_cast<float>(M_PI) / 180.0f;
+  // The axis is a direction: either sense.
+  EXPECT_LT(
+      std::min(std::abs(angle - want), std::abs(std::abs(angle - want) - static_cast<float>(M_PI))),
+      0.03f)
+      << angle;
+  EXPECT_NEAR(b.half_length_px, 30.0f, 2.0f);
+  EXPECT_NEAR(b.half_width_px, 6.0f, 1.5f);
+  const SkinBlob& disc = blobs.blobs[1];
+  EXPECT_NEAR(disc.half_length_px, disc.half_width_px, 1.0f);
 }
 
 }  // namespace

@@ -77,6 +77,35 @@ TEST_F(BodyModelTest, TorsoYawTurnsTheBodyAboutVertical) {
   EXPECT_LT(model_.pose(lean).joints[kHeadJoint].z(), 2.0 - 0.1);
 }
 
+TEST_F(BodyModelTest, LeanKeepingHeadPivotsTheTorsoAboutTheHead) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int trial = 0; trial < 100; ++trial) {
+    State x;
+    for (int i = 0; i < kStateDim; ++i) {
+      x[i] = model_.limits().min[i] + u(rng) * (model_.limits().max[i] - model_.limits().min[i]);
+    }
+    const double lean = -0.6 + 1.2 * u(rng);
+    const State y = model_.lean_keeping_head(x, lean);
+    const Pose before = model_.pose(x), after = model_.pose(y);
+    expect_near(after.joints[kHeadJoint], before.joints[kHeadJoint], 1e-9);
+    EXPECT_NEAR(y[kTorsoPitch], x[kTorsoPitch] + lean, 1e-12);
+    for (int i = kTorsoYaw; i < kStateDim; ++i) {
+      if (i != kTorsoPitch) {
+        EXPECT_EQ(y[i], x[i]) << "component " << i;
+      }
+    }
+    // The pelvis swings on a circle of the pelvis-to-head distance around the head.
+    EXPECT_NEAR((after.joints[kTorsoJoint] - after.joints[kHeadJoint]).norm(),
+                (before.joints[kTorsoJoint] - before.joints[kHeadJoint]).norm(), 1e-9);
+  }
+  // Bending forward about the head raises the pelvis behind it, away from the camera.
+  const State upright = at(2.0);
+  const State bent = model_.lean_keeping_head(upright, 1.2);
+  EXPECT_GT(bent[kTorsoZ], upright[kTorsoZ] + 0.4);
+  EXPECT_LT(bent[kTorsoY], upright[kTorsoY] - 0.2);
+}
+
 TEST_F(BodyModelTest, SegmentLengthsHoldForRandomPoses) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(0.0, 1.0);

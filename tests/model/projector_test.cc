@@ -450,6 +450,95 @@ TEST_F(ProjectorTest, TorsoHeadMaskProjectsOnlyThosePartsAndPointsMatchJoints) {
   EXPECT_TRUE(view.head_W.isApprox(pose.joints[kHeadJoint]));
 }
 
+// The palm centres' visibility against the dense rendering: hidden iff the torso or head is
+// nearer at the palm's pixel (and its neighbours) by more than the tolerance.
+TEST_F(ProjectorTest, HandVisibilityAgreesWithDenseRendering) {
+  const Projector projector(model_, rig_);
+  const Eigen::Isometry3d T_W_C = rig_.T_W_C(0, 0);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int scored = 0, agree = 0, hidden_truth = 0, visible_truth = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    // Arms anywhere, often behind the back or across the chest; the body faces the camera.
+    State x = model_.neutral_state(2.2);
+    x[kTorsoYaw] = -0.8 + 1.6 * u(rng);
+    for (int i = kArmsPartitionBegin; i < kArmsPartitionEnd; ++i) {
+      x[i] = model_.limits().min[i] + u(rng) * (model_.limits().max[i] - model_.limits().min[i]);
+    }
+    if (trial % 2 == 1) {
+      // Both arms swung back and hanging close to the body: the palms sit behind the torso.
+      for (const int flex : {kShoulderLFlex, kShoulderRFlex}) x[flex] = -0.9 + 0.5 * u(rng);
+      for (const int abd : {kShoulderLAbd, kShoulderRAbd}) x[abd] = -0.3 + 0.3 * u(rng);
+      for (const int elbow : {kElbowL, kElbowR}) x[elbow] = 0.3 * u(rng);
+    }
+    const Pose pose = model_.pose(x);
+    ModelView view;
+    projector.project(pose, T_W_C, PartMask::kFullBody, view);
+    const DenseRender dense = render_dense(model_, rig_, pose, T_W_C, 0);
+    const Eigen::Isometry3d T_C_W = T_W_C.inverse();
+    for (const auto& [centre, visible] :
+         {std::pair{pose.hand_centre_l, view.cameras[0].hand_l_visible},
+          std::pair{pose.hand_centre_r, view.cameras[0].hand_r_visible}}) {
+      const Eigen::Vector3d p_C = T_C_W * centre;
+      const Eigen::Vector2d uv = rig_.project_left(p_C);
+      const int px = static_cast<int>(std::lround(uv.x())),
+                py = static_cast<int>(std::lround(uv.y()));
+      if (px < 1 || py < 1 || px >= 639 || py >= 479) continue;
+      int occluded = 0;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          for (const int o : {static_cast<int>(kTorsoSeg), static_cast<int>(kHeadSeg)}) {
+            if (dense.depth[o].at<float>(py + dy, px + dx) < p_C.z() - 0.012) {
+              ++occluded;
+              break;
+            }
+          }
+        }
+      }
+      if (occluded != 0 && occluded != 9) continue;  // on the torso's rasterised rim
+      ++scored;
+      hidden_truth += occluded == 9;
+      visible_truth += occluded == 0;
+      agree += (occluded == 9) == !visible;
+    }
+  }
+  ASSERT_GT(hidden_truth, 10) << "arms behind the back should hide some palms";
+  ASSERT_GT(visible_truth, 30);
+  EXPECT_GE(agree, scored * 98 / 100) << agree << " of " << scored;
+}
+
+TEST_F(ProjectorTest, FaceShowsToTheCameraOnlyWhenTurnedTowardsItAndInTheImage) {
+  const Projector projector(model_, rig_);
+  ProjectorConfig off_config;
+  off_config.skin_visibility = false;
+  const Projector off(model_, rig_, off_config);
+  const Eigen::Isometry3d T_W_C = rig_.T_W_C(0, 0);
+  const auto face = [&](const State& x, const Projector& p) {
+    ModelView view;
+    p.project(model_.pose(x), T_W_C, PartMask::kFullBody, view);
+    return view.cameras[0];
+  };
+  State x = model_.neutral_state(2.2);
+  EXPECT_TRUE(face(x, projector).face_visible);
+  EXPECT_TRUE(face(x, projector).hand_l_visible);
+  x[kTorsoYaw] = 1.2;  // 69 degrees: a three-quarter profile still shows a cheek
+  EXPECT_TRUE(face(x, projector).face_visible);
+  x[kTorsoYaw] = 1.6;  // 92 degrees: the back of the head
+  EXPECT_FALSE(face(x, projector).face_visible);
+  EXPECT_TRUE(face(x, off).face_visible) << "skin_visibility off keeps every part visible";
+  // Bent over below the camera: the crown faces it.
+  x = model_.lean_keeping_head(model_.neutral_state(2.2), 1.45);
+  x[kTorsoY] += 0.6;
+  EXPECT_FALSE(face(x, projector).face_visible);
+  // Walked out of the image sideways: nothing can show skin.
+  x = model_.neutral_state(2.2);
+  x[kTorsoX] = 2.5;
+  const CameraView out = face(x, projector);
+  EXPECT_FALSE(out.face_visible);
+  EXPECT_FALSE(out.hand_l_visible);
+  EXPECT_FALSE(out.hand_r_visible);
+}
+
 // Sample i of the contour sequence is kept iff it appears in `visible`, which is a subsequence
 // of `all` (both from one projector, so kept points are bit-identical).
 std::vector<bool> kept_mask(const CameraView& all, const CameraView& visible) {

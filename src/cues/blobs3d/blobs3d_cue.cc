@@ -74,6 +74,31 @@ double refine_disparity(const cv::Mat& grey_l, const cv::Mat& grey_r, const cv::
   return best + std::clamp(0.5 * (cm - cp) / rise, -0.5, 0.5);
 }
 
+/// Median block-matching disparity (CV_16S, 1/16 px, <= 0 = none) over the skin pixels of
+/// `mask` in `box`, px; nothing when under `min_fraction` of the sampled skin pixels have one.
+std::optional<double> median_block_disparity(const cv::Mat& disparity, const cv::Mat& mask,
+                                             const cv::Rect& box, double min_fraction) {
+  constexpr int kMaxSamples = 512;
+  const cv::Rect b = box & cv::Rect(0, 0, mask.cols, mask.rows);
+  if (b.area() <= 0) return std::nullopt;
+  const int step =
+      std::max(1, static_cast<int>(std::ceil(std::sqrt(b.area() / double{kMaxSamples}))));
+  std::array<int16_t, kMaxSamples + 64> values;
+  int n = 0, skin = 0;
+  for (int y = b.y; y < b.y + b.height; y += step) {
+    const uint8_t* m = mask.ptr<uint8_t>(y);
+    const int16_t* d = disparity.ptr<int16_t>(y);
+    for (int x = b.x; x < b.x + b.width && n < static_cast<int>(values.size()); x += step) {
+      if (m[x] == 0) continue;
+      ++skin;
+      if (d[x] > 0) values[n++] = d[x];
+    }
+  }
+  if (n < 8 || n < min_fraction * skin) return std::nullopt;
+  std::nth_element(values.begin(), values.begin() + n / 2, values.begin() + n);
+  return values[n / 2] / 16.0;
+}
+
 }  // namespace
 
 Blobs3DPrepare::Blobs3DPrepare(const SkinModel& model, const model::StereoRig& rig,
@@ -99,10 +124,18 @@ void Blobs3DPrepare::process(const PreprocessedFrame& in, Blobs3DMeasurement& ou
   check_preprocessed(in, "3d (3D skin blobs)", rig_.processing_size());
   out.valid = false;
   out.truncate_m = static_cast<float>(config_.truncate_m);
+  out.hidden_part_m = static_cast<float>(config_.hidden_part_m);
   const cv::Mat* colour[2] = {&in.left, &in.right};
   for (int k = 0; k < 2; ++k) {
     skin_.back_project(*colour[k], out.probability[k]);
     detectors_[k].process(out.probability[k], *colour[k], out.mask[k], out.blobs[k]);
+  }
+  // The block-matching map first: match_and_triangulate checks each blob's depth against it.
+  if (block_matcher_) {
+    block_matcher_->compute(in.grey_left, in.grey_right, out.disparity);
+    out.fx_baseline = rig_.fx() * rig_.baseline_m();
+  } else {
+    out.disparity.release();
   }
   match_and_triangulate(in, out);
   if (config_.min_moving_fraction > 0.0) {
@@ -111,12 +144,6 @@ void Blobs3DPrepare::process(const PreprocessedFrame& in, Blobs3DMeasurement& ou
   }
   find_faces(in.grey_left, out);
   label(in.T_W_C, out);
-  if (block_matcher_) {
-    block_matcher_->compute(in.grey_left, in.grey_right, out.disparity);
-    out.fx_baseline = rig_.fx() * rig_.baseline_m();
-  } else {
-    out.disparity.release();
-  }
   out.valid = true;
 }
 
@@ -239,10 +266,36 @@ void Blobs3DPrepare::match_and_triangulate(const PreprocessedFrame& in,
       disparity = refine_disparity(in.grey_left, in.grey_right, out.mask[0], a.box, disparity,
                                    mc.refine_disparity_px, d_min, d_max);
     }
+    if (mc.check_block_matching && !out.disparity.empty()) {
+      const std::optional<double> dense =
+          median_block_disparity(out.disparity, out.mask[0], a.box, mc.min_block_fraction);
+      if (dense && std::abs(*dense - disparity) >
+                       std::max(mc.block_tolerance_px, mc.block_tolerance * *dense)) {
+        disparity = mc.refine_disparity_px > 0.0
+                        ? refine_disparity(in.grey_left, in.grey_right, out.mask[0], a.box, *dense,
+                                           mc.refine_disparity_px, d_min, d_max)
+                        : *dense;
+      }
+    }
     Blob3D& p = out.points[out.point_count];
     p.p_C = rig_.triangulate({a.centroid.x(), y}, {a.centroid.x() - disparity, y});
     p.p_W = T_W_C * p.p_C;
     const double z = p.p_C.z();
+    p.has_ends = false;
+    if (config_.hand_at_blob_ends && z > 0.0) {
+      const double offset_px =
+          std::max(0.0, a.half_length_px - config_.hand_inset_m * rig_.fx() / z);
+      // Ends closer than this to the centroid are the same hand for the cue (2 cm).
+      if (offset_px * z / rig_.fx() > 0.02) {
+        for (int e = 0; e < 2; ++e) {
+          const Eigen::Vector2d end =
+              a.centroid.cast<double>() + (e == 0 ? offset_px : -offset_px) * a.axis.cast<double>();
+          const double end_y = end.y() + (y - a.centroid.y());
+          p.ends_W[e] = T_W_C * rig_.triangulate({end.x(), end_y}, {end.x() - disparity, end_y});
+        }
+        p.has_ends = true;
+      }
+    }
     p.metric_area_m2 =
         static_cast<float>(0.5 * (a.area + b.area) * z * z / (rig_.fx() * rig_.fy()));
     p.moving_fraction = 1.0f;  // until measure_motion says otherwise
@@ -393,10 +446,22 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
   const auto dist = [t](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
     return std::min(t, static_cast<float>((a - b).norm()));
   };
+  // A model hand against a blob: the nearer of its hand points.
+  const auto hand_dist = [&](const Eigen::Vector3d& hand, const Blob3D& blob) {
+    float d = dist(hand, blob.hand_point(0));
+    for (int e = 1; e < blob.hand_point_count(); ++e)
+      d = std::min(d, dist(hand, blob.hand_point(e)));
+    return d;
+  };
   float sum = 0.0f;
   int terms = 0;
   int head_point = -1;  // the blob the model head took
-  if (m.head >= 0) {
+  // Parts the model shows no skin of (left camera) cost a constant and take no blob.
+  const model::CameraView& cam = view.cameras[0];
+  if (m.head >= 0 && !cam.face_visible) {
+    sum += m.hidden_part_m;
+    ++terms;
+  } else if (m.head >= 0) {
     float head = dist(view.head_W, m.head_W);
     head_point = m.head;
     for (int i = 1; i < m.head_scored_candidates; ++i) {
@@ -418,35 +483,38 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
       const int k = m.hand_candidates[i];
       if (k == head_point) continue;
       any = true;
-      hand_l = std::min(hand_l, dist(view.hand_l_W, m.points[k].p_W));
-      hand_r = std::min(hand_r, dist(view.hand_r_W, m.points[k].p_W));
+      hand_l = std::min(hand_l, hand_dist(view.hand_l_W, m.points[k]));
+      hand_r = std::min(hand_r, hand_dist(view.hand_r_W, m.points[k]));
     }
     if (any) {
-      sum += hand_l + hand_r;
+      sum += (cam.hand_l_visible ? hand_l : m.hidden_part_m) +
+             (cam.hand_r_visible ? hand_r : m.hidden_part_m);
       terms += 2;
     }
     if (explain_blobs) {
       // And each moving hand-sized blob needs a model hand near it: a raised hand that no
       // model hand reaches must cost something even when both model hands rest on other skin.
+      // A hidden model hand explains nothing.
       for (int i = 0; i < m.hand_candidate_count; ++i) {
         const int k = m.hand_candidates[i];
         if (k == head_point) continue;
-        sum += std::min(dist(view.hand_l_W, m.points[k].p_W), dist(view.hand_r_W, m.points[k].p_W));
+        sum += std::min(cam.hand_l_visible ? hand_dist(view.hand_l_W, m.points[k]) : t,
+                        cam.hand_r_visible ? hand_dist(view.hand_r_W, m.points[k]) : t);
         ++terms;
       }
     }
   } else if (view.mask == model::PartMask::kFullBody) {
     const int hands = m.hand_count();
     if (hands == 2) {
-      const Eigen::Vector3d& a = m.points[m.hands[0]].p_W;
-      const Eigen::Vector3d& b = m.points[m.hands[1]].p_W;
-      const float straight = dist(view.hand_l_W, a) + dist(view.hand_r_W, b);
-      const float crossed = dist(view.hand_l_W, b) + dist(view.hand_r_W, a);
+      const Blob3D& a = m.points[m.hands[0]];
+      const Blob3D& b = m.points[m.hands[1]];
+      const float straight = hand_dist(view.hand_l_W, a) + hand_dist(view.hand_r_W, b);
+      const float crossed = hand_dist(view.hand_l_W, b) + hand_dist(view.hand_r_W, a);
       sum += std::min(straight, crossed);
       terms += 2;
     } else if (hands == 1) {
-      const Eigen::Vector3d& a = m.points[m.hands[0] >= 0 ? m.hands[0] : m.hands[1]].p_W;
-      sum += std::min(dist(view.hand_l_W, a), dist(view.hand_r_W, a));
+      const Blob3D& a = m.points[m.hands[0] >= 0 ? m.hands[0] : m.hands[1]];
+      sum += std::min(hand_dist(view.hand_l_W, a), hand_dist(view.hand_r_W, a));
       terms += 1;
     }
   }

@@ -18,6 +18,9 @@
 //    nearest of them (head_nearest_candidate), so a skin-coloured object larger than the face
 //    (wooden furniture, a photograph) cannot capture the head term; with a face, only the
 //    face-labelled blob.
+//  - hand points: a blob's centroid, or for a long blob (a bare forearm joined to its hand) the
+//    two ends of its long axis moved back to the palm (hand_at_blob_ends); a model hand is
+//    compared with the nearer.
 //  - hands: the two largest remaining blobs by metric area, unlabelled. Each particle pairs
 //    its model hands with them by the cheaper of the two assignments, so crossed arms or a
 //    person turned away cannot swap left and right; with one hand blob, the nearer model hand
@@ -76,6 +79,15 @@ struct StereoMatchConfig {
   /// pixel of disparity is ~17 cm of depth, and a blob cut differently in the two images
   /// (face merged with the neck or a white collar in one view) moves its centroid by several.
   double refine_disparity_px = 6.0;
+  /// Check each pair's disparity against the median of the block-matching map (body_depth)
+  /// over the left blob's skin: a blob cut differently in the two images, or matched to the
+  /// wrong partner, can put a face at a third of its depth. Where they disagree by more than
+  /// max(block_tolerance_px, block_tolerance * dense), the dense median (refined) is used.
+  bool check_block_matching = true;
+  double block_tolerance_px = 2.0;  ///< px
+  double block_tolerance = 0.2;     ///< fraction of the dense disparity
+  /// Smallest share of the blob's skin pixels with a block-matching disparity, fraction.
+  double min_block_fraction = 0.2;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -85,6 +97,10 @@ struct StereoMatchConfig {
     a("min_depth_m", min_depth_m, config::Range{0.05, 100.0});
     a("max_depth_m", max_depth_m, config::Range{0.1, 1000.0});
     a("refine_disparity_px", refine_disparity_px, config::Range{0.0, 100.0});
+    a("check_block_matching", check_block_matching);
+    a("block_tolerance_px", block_tolerance_px, config::Range{0.0, 100.0});
+    a("block_tolerance", block_tolerance, config::Range{0.0, 10.0});
+    a("min_block_fraction", min_block_fraction, config::Range{0.0, 1.0});
   }
   void validate() const {
     if (min_depth_m >= max_depth_m) {
@@ -99,6 +115,11 @@ struct Blobs3DConfig {
   /// Each model-to-blob distance is truncated here, so one mismatched blob costs a bounded
   /// amount, m.
   double truncate_m = 0.5;
+  /// What a face turned away, or a palm behind the torso or head, or either out of the image
+  /// (model::CameraView of the left camera) costs instead of its distance to a blob, m: it can
+  /// make no blob. Half the truncation, so that tucking a badly placed hand behind the torso
+  /// is no escape.
+  double hidden_part_m = 0.25;
   /// Blob metric area bounds for a head or hand, m^2 (pixel area * depth^2 / (fx * fy)).
   double min_metric_area_m2 = 0.0008;
   double max_metric_area_m2 = 0.08;
@@ -152,6 +173,15 @@ struct Blobs3DConfig {
   int body_depth_disparities = 48;
   /// Block size of the block matcher, px (odd).
   int body_depth_block_px = 11;
+  /// Place a long blob's hand at its ends rather than at its centroid: a bare forearm joins
+  /// the hand's skin, and that blob's centroid sits mid-forearm, 15-25 cm from the hand. Each
+  /// end of the blob's long axis, moved hand_inset_m back inside, is a hand point; the model
+  /// hand takes the nearer one, true/false.
+  bool hand_at_blob_ends = true;
+  /// From the end of a blob's long axis back to the palm centre, m (the palm centre sits about
+  /// 60% of the 18 cm hand from the fingertips; fingers are thin and partly lost to the
+  /// opening).
+  double hand_inset_m = 0.09;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -160,8 +190,11 @@ struct Blobs3DConfig {
     a("body_depth_truncate_m", body_depth_truncate_m, config::Range{0.01, 10.0});
     a("body_depth_disparities", body_depth_disparities, config::Range{16, 256});
     a("body_depth_block_px", body_depth_block_px, config::Range{5, 51});
+    a("hand_at_blob_ends", hand_at_blob_ends);
+    a("hand_inset_m", hand_inset_m, config::Range{0.0, 1.0});
     a("sigma", sigma, config::Range{0.001, 10.0});
     a("truncate_m", truncate_m, config::Range{0.01, 10.0});
+    a("hidden_part_m", hidden_part_m, config::Range{0.0, 10.0});
     a("min_metric_area_m2", min_metric_area_m2, config::Range{0.0, 10.0});
     a("max_metric_area_m2", max_metric_area_m2, config::Range{0.0, 10.0});
     a("head_offset_m", head_offset_m, config::Range{-0.5, 0.5});
@@ -189,7 +222,15 @@ struct Blobs3DConfig {
 struct Blob3D {
   Eigen::Vector3d p_C = Eigen::Vector3d::Zero();  ///< centroid in C, m
   Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  ///< centroid in W, m
-  float metric_area_m2 = 0.0f;                    ///< approximate skin area, m^2
+  /// For a long blob (hand_at_blob_ends, has_ends): the two ends of its long axis, hand_inset_m
+  /// inside, at the blob's depth, W, m. A hand in the blob is at one of them; in any other blob
+  /// it is at the centroid (hand_point()).
+  std::array<Eigen::Vector3d, 2> ends_W{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  bool has_ends = false;
+
+  int hand_point_count() const { return has_ends ? 2 : 1; }
+  const Eigen::Vector3d& hand_point(int i) const { return has_ends ? ends_W[i] : p_W; }
+  float metric_area_m2 = 0.0f;   ///< approximate skin area, m^2
   float moving_fraction = 1.0f;  ///< share of its left pixels that moved recently, fraction
   int left = -1;                 ///< index into the left blobs
   int right = -1;                ///< index into the right blobs
@@ -227,6 +268,7 @@ struct Blobs3DMeasurement {
   std::array<int, kMaxPoints> hand_candidates{};
   int hand_candidate_count = 0;
   float truncate_m = 0.5f;
+  float hidden_part_m = 0.25f;  ///< Blobs3DConfig::hidden_part_m
   /// Block-matching disparity of the left image, CV_16S in 1/16 px (negative: no match); empty
   /// without body_depth.
   cv::Mat disparity;

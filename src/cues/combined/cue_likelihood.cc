@@ -100,7 +100,10 @@ Detections CueLikelihood::detections() const {
   }
   for (int i = 0; i < m->hand_candidate_count; ++i) {
     const int k = m->hand_candidates[i];
-    if (k != m->head) out.hand_candidates_W[out.hand_candidate_count++] = m->points[k].p_W;
+    if (k == m->head) continue;
+    const Blob3D& blob = m->points[k];
+    for (int e = 0; e < blob.hand_point_count(); ++e)
+      out.hand_candidates_W[out.hand_candidate_count++] = blob.hand_point(e);
   }
   if (m->hand_candidate_count == 0) {
     // Without hand_nearest_candidate the labelled hands are the candidates.

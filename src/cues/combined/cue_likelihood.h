@@ -63,8 +63,9 @@ struct Detections {
   int head_candidate_count = 0;  ///< valid entries of head_candidates_W
   std::array<Eigen::Vector3d, 2> hands_W{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   int hand_count = 0;  ///< valid entries of hands_W (unlabelled left/right)
-  /// Every blob of plausible hand size other than the head blob (unlabelled), W, m.
-  std::array<Eigen::Vector3d, Blobs3DMeasurement::kMaxPoints> hand_candidates_W{};
+  /// The hand points (Blob3D::hand_point) of every blob of plausible hand size other than the head
+  /// blob (unlabelled), W, m.
+  std::array<Eigen::Vector3d, 2 * Blobs3DMeasurement::kMaxPoints> hand_candidates_W{};
   int hand_candidate_count = 0;  ///< valid entries of hand_candidates_W
   Faces faces;                   ///< face boxes in the processed left image, px
 };

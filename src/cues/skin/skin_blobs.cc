@@ -53,6 +53,9 @@ void SkinBlobDetector::process(const cv::Mat& probability, const cv::Mat& bgr, c
       a.n += 1.0;
       a.sx += x;
       a.sy += y;
+      a.sxx += static_cast<double>(x) * x;
+      a.syy += static_cast<double>(y) * y;
+      a.sxy += static_cast<double>(x) * y;
       if (s > 0) {
         a.sr += c[x][2] / s;
         a.sg += c[x][1] / s;
@@ -89,6 +92,9 @@ void SkinBlobDetector::process(const cv::Mat& probability, const cv::Mat& bgr, c
       b.n += a.n;
       b.sx += a.sx;
       b.sy += a.sy;
+      b.sxx += a.sxx;
+      b.syy += a.syy;
+      b.sxy += a.sxy;
       b.sr += a.sr;
       b.sg += a.sg;
       b.x0 = std::min(a.x0, b.x0);
@@ -107,6 +113,19 @@ void SkinBlobDetector::process(const cv::Mat& probability, const cv::Mat& bgr, c
     blob.centroid = {static_cast<float>(a.sx / a.n), static_cast<float>(a.sy / a.n)};
     blob.chroma = {static_cast<float>(a.sr / a.n), static_cast<float>(a.sg / a.n)};
     blob.box = cv::Rect(a.x0, a.y0, a.x1 - a.x0 + 1, a.y1 - a.y0 + 1);
+    {
+      // Central second moments, px^2; their larger eigenvector is the blob's long axis.
+      const double mx = a.sx / a.n, my = a.sy / a.n;
+      const double cxx = std::max(0.0, a.sxx / a.n - mx * mx);
+      const double cyy = std::max(0.0, a.syy / a.n - my * my);
+      const double cxy = a.sxy / a.n - mx * my;
+      const double mean = 0.5 * (cxx + cyy);
+      const double root = std::sqrt(0.25 * (cxx - cyy) * (cxx - cyy) + cxy * cxy);
+      const double angle = 0.5 * std::atan2(2.0 * cxy, cxx - cyy);
+      blob.axis = {static_cast<float>(std::cos(angle)), static_cast<float>(std::sin(angle))};
+      blob.half_length_px = static_cast<float>(std::sqrt(3.0 * (mean + root)));
+      blob.half_width_px = static_cast<float>(std::sqrt(3.0 * std::max(0.0, mean - root)));
+    }
     // Keep the kMaxBlobs largest: insertion into the sorted fixed array.
     int pos = out.count;
     if (pos == SkinBlobs::kMaxBlobs) {

@@ -44,6 +44,12 @@ struct SkinBlob {
   Eigen::Vector2f centroid = Eigen::Vector2f::Zero();  ///< centre of mass, px
   float area = 0.0f;                                   ///< pixel count
   Eigen::Vector2f chroma = Eigen::Vector2f::Zero();    ///< mean normalised (r, g) chromaticity
+  /// Principal axis of the pixels (unit, image x right, y down) and the half-extents along and
+  /// across it of the uniform bar with the same second moments (sqrt(3 * eigenvalue)), px. A
+  /// bare forearm and hand make one long blob whose centroid is far from the hand.
+  Eigen::Vector2f axis = Eigen::Vector2f(1.0f, 0.0f);
+  float half_length_px = 0.0f;
+  float half_width_px = 0.0f;
 };
 
 /// Up to kMaxBlobs blobs, largest first.
@@ -63,7 +69,7 @@ class SkinBlobDetector {
 
  private:
   struct Accum {
-    double n = 0, sx = 0, sy = 0, sr = 0, sg = 0;
+    double n = 0, sx = 0, sy = 0, sr = 0, sg = 0, sxx = 0, syy = 0, sxy = 0;
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
   };
   SkinBlobConfig config_;

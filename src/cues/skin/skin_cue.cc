@@ -25,6 +25,7 @@ void SkinPrepare::process(const PreprocessedFrame& in, SkinMeasurement& out) {
   detector_.process(out.probability, in.left, out.mask, out.blobs);
   const float trunc = static_cast<float>(config_.truncate_px);
   out.truncate_px = trunc;
+  out.hidden_part_px = static_cast<float>(config_.hidden_part_px);
   if (out.blobs.count == 0) {
     out.distance.create(in.left.size(), CV_32F);
     out.distance.setTo(trunc);
@@ -54,10 +55,13 @@ void SkinPrepare::process(const PreprocessedFrame& in, SkinMeasurement& out) {
 float skin_score(const model::ModelView& view, const SkinMeasurement& m) {
   const model::CameraView& cam = view.cameras[0];
   const float t = m.truncate_px;
-  float sum = sample_nearest(m.distance, cam.head.x(), cam.head.y(), t);
+  const auto at = [&](const Eigen::Vector2f& p, bool visible) {
+    return visible ? sample_nearest(m.distance, p.x(), p.y(), t) : m.hidden_part_px;
+  };
+  float sum = at(cam.head, cam.face_visible);
   if (view.mask == model::PartMask::kTorsoHead) return sum;
-  sum += sample_nearest(m.distance, cam.hand_l.x(), cam.hand_l.y(), t);
-  sum += sample_nearest(m.distance, cam.hand_r.x(), cam.hand_r.y(), t);
+  sum += at(cam.hand_l, cam.hand_l_visible);
+  sum += at(cam.hand_r, cam.hand_r_visible);
   return sum / 3.0f;
 }
 

@@ -7,7 +7,8 @@
 // the nearest blob centroid. The centroid term breaks the tie inside a blob (d_blob is 0 all
 // over a face), so a model head at the face centre scores better than one at its rim.
 // Per particle: D = mean of I_SD at the projected head and hands (head only for the
-// torso+head part mask), px; points outside the image count as the truncation.
+// torso+head part mask), px; points outside the image count as the truncation, and a face
+// turned away or a palm hidden behind the torso (model::CameraView) costs hidden_part_px.
 // Thread-safety: SkinPrepare is stateful (motion history, scratch) and runs on one thread at a
 // time; skin_score is pure, thread-safe and allocation-free.
 #pragma once
@@ -38,6 +39,12 @@ struct SkinConfig {
   double centroid_weight = 0.5;
   /// I_SD truncation, px.
   double truncate_px = 40.0;
+  /// What a face turned away, or a palm behind the torso or head, or either out of the image
+  /// costs instead of I_SD at its projection (model::CameraView's visibility), px: no skin is
+  /// to be expected there, so neither should the model be pulled onto skin elsewhere. Near the
+  /// truncation, so that tucking a badly placed hand behind the torso is no escape (at 15 px a
+  /// waving hand hid there).
+  double hidden_part_px = 25.0;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -48,6 +55,7 @@ struct SkinConfig {
     a("blobs", blobs);
     a("centroid_weight", centroid_weight, config::Range{0.0, 10.0});
     a("truncate_px", truncate_px, config::Range{1.0, 1000.0});
+    a("hidden_part_px", hidden_part_px, config::Range{0.0, 1000.0});
   }
 };
 
@@ -59,6 +67,7 @@ struct SkinMeasurement {
   SkinBlobs blobs;      ///< left-image skin blobs, largest first
   cv::Mat distance;     ///< I_SD, CV_32F, px
   float truncate_px = 40.0f;
+  float hidden_part_px = 25.0f;
   bool valid = false;
 };
 

@@ -67,8 +67,11 @@ void blob_gaps(const model::Pose& pose, const cues::Blobs3DMeasurement& m, Oracl
       }
     } else {
       for (int i = 0; i < m.hand_candidate_count; ++i) {
-        const double d = (m.points[m.hand_candidates[i]].p_W - parts[p]).norm();
-        if (!(d >= scored)) scored = d;
+        const cues::Blob3D& blob = m.points[m.hand_candidates[i]];
+        for (int e = 0; e < blob.hand_point_count(); ++e) {
+          const double d = (blob.hand_point(e) - parts[p]).norm();
+          if (!(d >= scored)) scored = d;
+        }
       }
     }
     f.blob_gap_m[p] = any;

@@ -148,6 +148,7 @@ struct Tracker::Impl {
   void finish(FrameSlot& slot);
   pf::Proposal head_proposal(const Eigen::Vector3d& head_W) const;
   int hand_proposals(const cues::Detections& d);
+  int lean_proposals(int first);
 
   TrackerConfig config;
   TrackerOptions options;
@@ -166,8 +167,11 @@ struct Tracker::Impl {
   std::unique_ptr<pf::ParticleSet> particles;
   pf::Proposal prior;
   std::array<pf::Proposal, cues::Blobs3DMeasurement::kMaxPoints> proposals{};
-  // While tracking: each arm reaching each hand candidate, from the last estimate.
-  std::array<pf::Proposal, 2 * cues::Blobs3DMeasurement::kMaxPoints> arm_proposals{};
+  // While tracking: each arm reaching each hand candidate, from the last estimate, then the
+  // torso leaning about the head (InitConfig::lean_proposals_rad).
+  std::array<pf::Proposal, 2 * std::tuple_size_v<decltype(cues::Detections::hand_candidates_W)> +
+                               std::tuple_size_v<decltype(InitConfig::lean_proposals_rad)>>
+      tracking_proposals{};
   model::State last_state = model::State::Zero();
   bool filter_initialised = false;
   std::unique_ptr<model::ModelView> colour_view;
@@ -419,6 +423,30 @@ pf::Proposal Tracker::Impl::head_proposal(const Eigen::Vector3d& head_W) const {
   return pf::Proposal::from_state(mean, spread);
 }
 
+int Tracker::Impl::lean_proposals(int first) {
+  const InitConfig& c = config.init;
+  int count = first;
+  for (const double lean : c.lean_proposals_rad) {
+    if (lean == 0.0 || count >= static_cast<int>(tracking_proposals.size())) continue;
+    // The head is the best-seen part, and a person bending over moves it little at first.
+    const model::State x = body.lean_keeping_head(last_state, lean);
+    // Only the pitch is checked: the estimate, a weighted mean, can sit a rounding error past a
+    // limit, and the filter constrains the draws anyway.
+    if (x[model::kTorsoPitch] < body.limits().min[model::kTorsoPitch] ||
+        x[model::kTorsoPitch] > body.limits().max[model::kTorsoPitch]) {
+      continue;
+    }
+    pf::Proposal& p = tracking_proposals[count++];
+    p = pf::Proposal::from_state(x, model::State::Zero());
+    p.dims_mask = 0;
+    for (const int k : {model::kTorsoX, model::kTorsoY, model::kTorsoZ, model::kTorsoPitch}) {
+      p.spread[k] = k == model::kTorsoPitch ? c.lean_proposal_spread_rad : 0.02;
+      p.dims_mask |= std::uint32_t{1} << k;
+    }
+  }
+  return count;
+}
+
 int Tracker::Impl::hand_proposals(const cues::Detections& d) {
   const InitConfig& c = config.init;
   int count = 0;
@@ -429,7 +457,7 @@ int Tracker::Impl::hand_proposals(const cues::Detections& d) {
       if (model::reach(body, arm, d.hand_candidates_W[i], x) > c.hand_proposal_max_miss_m) {
         continue;
       }
-      pf::Proposal& p = arm_proposals[count++];
+      pf::Proposal& p = tracking_proposals[count++];
       p = pf::Proposal::from_state(x, model::State::Zero());
       p.dims_mask = 0;
       for (const int k : dims) {
@@ -467,19 +495,22 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   pf::StepContext context;
   context.frame = s.raw.seq;
   context.proposals = std::span<const pf::Proposal>(proposals.data(), proposal_count);
-  int arm_proposal_count = 0;
+  int tracking_proposal_count = 0;
   if (config.init.hand_proposals && filter->status() == pf::TrackStatus::kTracking) {
-    arm_proposal_count = hand_proposals(likelihood.detections());
+    tracking_proposal_count = hand_proposals(likelihood.detections());
+  }
+  if (filter->status() == pf::TrackStatus::kTracking) {
+    tracking_proposal_count = lean_proposals(tracking_proposal_count);
   }
   context.tracking_proposals =
-      std::span<const pf::Proposal>(arm_proposals.data(), arm_proposal_count);
+      std::span<const pf::Proposal>(tracking_proposals.data(), tracking_proposal_count);
   const pf::Estimate e = filter->step(*particles, likelihood, context);
   last_state = e.state();
   spdlog::debug(
       "frame {}: {} mean log-l {:.2f} max {:.2f}, position spread {:.3f} m, ESS {:.0f}, "
-      "{} proposals, {} reinitialised, {} arm proposals, {} faces",
+      "{} proposals, {} reinitialised, {} tracking proposals, {} faces",
       s.raw.seq, status_name(e.status), e.mean_log_likelihood, e.max_log_likelihood,
-      e.position_spread, e.ess, proposal_count, e.reinitialised, arm_proposal_count,
+      e.position_spread, e.ess, proposal_count, e.reinitialised, tracking_proposal_count,
       s.blobs3d.faces.count);
 
   PoseRecord& r = s.pose;

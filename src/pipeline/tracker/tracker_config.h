@@ -91,6 +91,13 @@ struct InitConfig {
   double hand_proposal_spread_rad = 0.1;
   /// A blob is proposed for an arm only if its inverse kinematics gets the hand this close, m.
   double hand_proposal_max_miss_m = 0.08;
+  /// While tracking, also propose the torso pitched by each of these from the last estimate,
+  /// the pelvis moved so the head stays put (0 entries are skipped), rad. Bending over moves
+  /// the pelvis and the lean together; the random walk, one component at a time, lowers the
+  /// upright pelvis instead.
+  std::array<double, 4> lean_proposals_rad{-0.3, 0.3, 0.6, 0.0};
+  /// Standard deviation of a lean proposal's pitch, rad.
+  double lean_proposal_spread_rad = 0.1;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -107,6 +114,8 @@ struct InitConfig {
     a("hand_proposals", hand_proposals);
     a("hand_proposal_spread_rad", hand_proposal_spread_rad, config::Range{0.0, 3.2});
     a("hand_proposal_max_miss_m", hand_proposal_max_miss_m, config::Range{0.0, 2.0});
+    a("lean_proposals_rad", lean_proposals_rad, config::Range{-3.2, 3.2});
+    a("lean_proposal_spread_rad", lean_proposal_spread_rad, config::Range{0.0, 3.2});
   }
 };
 
