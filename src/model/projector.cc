@@ -51,8 +51,34 @@ struct PlacedCone {
   bool active = false;
 };
 
+/// Along a ray from an eye, h(t) = x^2 + z^2 - r(y)^2 = (A t + B) t + cq in an occluder's
+/// circularised frame, with d.y = dy the ray's axial component: is h <= 0 (inside the solid)
+/// somewhere on (0, t_end] within the axial slab [slab_lo, slab_hi] (relative to the eye)?
+inline bool ray_enters_solid(double A, double B, double cq, double dy, bool eye_in_slab,
+                             double slab_lo, double slab_hi, double t_end) {
+  double t0 = 1e-9;
+  double t1 = t_end;
+  // Clip to the axial slab.
+  if (std::abs(dy) < 1e-12) {
+    if (!eye_in_slab) return false;
+  } else {
+    const double inv_dy = 1.0 / dy;
+    const double ta = slab_lo * inv_dy, tb = slab_hi * inv_dy;
+    t0 = std::max(t0, std::min(ta, tb));
+    t1 = std::min(t1, std::max(ta, tb));
+    if (t1 < t0) return false;
+  }
+  // r >= 0 holds in the slab, so h <= 0 is exactly "inside the solid". Minimum of a quadratic
+  // on an interval: ends and vertex.
+  const auto h = [&](double t) { return (A * t + B) * t + cq; };
+  if (h(t0) <= 0.0 || h(t1) <= 0.0) return true;
+  // Vertex at tv = -B / 2A inside (t0, t1) with h(tv) = cq - B^2 / 4A <= 0, without dividing.
+  const double two_a = 2.0 * A;
+  return A > 0.0 && -B > two_a * t0 && -B < two_a * t1 && 2.0 * two_a * cq <= B * B;
+}
+
 /// Does the segment from camera k's eye to p_C pass through the solid cone `occ` before
-/// reaching p_C (less kOcclusionToleranceM)? The scalar form of RayTest::hides for one point.
+/// reaching p_C (less kOcclusionToleranceM)? RayTest::hides for one point.
 bool point_hidden_by(const PlacedCone& occ, int k, const Eigen::Vector3d& eye_C,
                      const Eigen::Vector3d& p_C) {
   const Eigen::Vector3d& e = occ.eye_S[k];
@@ -62,23 +88,10 @@ bool point_hidden_by(const PlacedCone& occ, int k, const Eigen::Vector3d& eye_C,
   const double u0 = d.x(), u1 = d.z(), u2 = occ.beta * d.y();
   const double A = u0 * u0 + u1 * u1 - u2 * u2;
   const double B = 2.0 * (e.x() * u0 + e.z() * u1 - occ.eye_radius[k] * u2);
-  const double cq = occ.eye_h[k];
-  const double dist = (p_C - eye_C).norm();
-  const double t_end = 1.0 - kOcclusionToleranceM / std::max(dist, 1e-9);
+  const double t_end = 1.0 - kOcclusionToleranceM / std::max((p_C - eye_C).norm(), 1e-9);
   if (!(t_end > 0.0)) return false;
-  double t0 = 1e-9, t1 = t_end;
-  if (std::abs(d.y()) < 1e-12) {
-    if (e.y() < occ.ymin || e.y() > occ.ymax) return false;
-  } else {
-    const double ta = (occ.ymin - e.y()) / d.y(), tb = (occ.ymax - e.y()) / d.y();
-    t0 = std::max(t0, std::min(ta, tb));
-    t1 = std::min(t1, std::max(ta, tb));
-    if (t1 < t0) return false;
-  }
-  const auto h = [&](double t) { return (A * t + B) * t + cq; };
-  if (h(t0) <= 0.0 || h(t1) <= 0.0) return true;
-  const double two_a = 2.0 * A;
-  return A > 0.0 && -B > two_a * t0 && -B < two_a * t1 && 2.0 * two_a * cq <= B * B;
+  return ray_enters_solid(A, B, occ.eye_h[k], d.y(), e.y() >= occ.ymin && e.y() <= occ.ymax,
+                          occ.ymin - e.y(), occ.ymax - e.y(), t_end);
 }
 
 /// A 2D capsule around a segment's projected axis that contains its whole silhouette: the cone
@@ -252,26 +265,7 @@ struct RayTest {
     const double dist = std::sqrt((ruling.l2 * i + ruling.l1) * i + ruling.l0);
     const double t_end = std::max(0.0, 1.0 - kOcclusionToleranceM / dist);
     if (!(t_end > 0.0)) return false;
-    double t0 = 1e-9;
-    double t1 = t_end;
-    // Clip to the axial slab.
-    const double dy = dy0 + dy1 * i;
-    if (std::abs(dy) < 1e-12) {
-      if (!eye_in_slab) return false;
-    } else {
-      const double inv_dy = 1.0 / dy;
-      const double ta = slab_lo * inv_dy, tb = slab_hi * inv_dy;
-      t0 = std::max(t0, std::min(ta, tb));
-      t1 = std::min(t1, std::max(ta, tb));
-      if (t1 < t0) return false;
-    }
-    // h(t) <= 0 somewhere on [t0, t1]? r >= 0 holds in the slab, so this is exactly "inside
-    // the solid". Minimum of a quadratic on an interval: ends and vertex.
-    const auto h = [&](double t) { return (A * t + B) * t + cq; };
-    if (h(t0) <= 0.0 || h(t1) <= 0.0) return true;
-    // Vertex at tv = -B / 2A inside (t0, t1) with h(tv) = cq - B^2 / 4A <= 0, without dividing.
-    const double two_a = 2.0 * A;
-    return A > 0.0 && -B > two_a * t0 && -B < two_a * t1 && 2.0 * two_a * cq <= B * B;
+    return ray_enters_solid(A, B, cq, dy0 + dy1 * i, eye_in_slab, slab_lo, slab_hi, t_end);
   }
 
   /// Marks hidden the samples flagged in ruling.gated that this occluder hides; true if any.
