@@ -177,6 +177,20 @@ TEST(Blobs3D, HandsAreScoredAgainstTheNearestBlobOtherThanTheHead) {
   }
 }
 
+/// A skin patch on the right of the sphere (centre_W, radius_m), touching it, in the right image
+/// only, `width` sphere radii wide: the blob is cut differently in the two images.
+void cut_in_right_image(const testing::Scene& scene, const Eigen::Vector3d& centre_W,
+                        double radius_m, double width, PreprocessedFrame& f) {
+  const Eigen::Vector3d c = scene.T_W_C.inverse() * centre_W;
+  const Eigen::Vector2d r = scene.rig->project_right(c);
+  const double r_px = scene.rig->fx() * radius_m / c.z();
+  cv::rectangle(f.right,
+                cv::Rect(cvRound(r.x() + 0.6 * r_px), cvRound(r.y() - 0.4 * r_px),
+                         cvRound(width * r_px), cvRound(0.8 * r_px)),
+                testing::kSkinBgr, cv::FILLED);
+  cv::cvtColor(f.right, f.grey_right, cv::COLOR_BGR2GRAY);
+}
+
 // A blob cut differently in the two images (here a skin-coloured collar joins the face in the
 // right image only) moves the right centroid; the intensity-refined disparity keeps the depth.
 TEST(Blobs3D, RefinedDisparityIgnoresADifferentCutInOneImage) {
@@ -185,14 +199,7 @@ TEST(Blobs3D, RefinedDisparityIgnoresADifferentCutInOneImage) {
   const Eigen::Vector3d head(0.02, -0.3, 2.4);
   PreprocessedFrame f;
   draw_spheres(scene, {head}, {0.1}, f);
-  const Eigen::Vector2d r = scene.rig->project_right(scene.T_W_C.inverse() * head);
-  const double r_px = scene.rig->fx() * 0.1 / 2.4;
-  // A patch on the right of the face, touching it, in the right image only.
-  cv::rectangle(f.right,
-                cv::Rect(cvRound(r.x() + 0.6 * r_px), cvRound(r.y() - 0.4 * r_px),
-                         cvRound(1.2 * r_px), cvRound(0.8 * r_px)),
-                testing::kSkinBgr, cv::FILLED);
-  cv::cvtColor(f.right, f.grey_right, cv::COLOR_BGR2GRAY);
+  cut_in_right_image(scene, head, 0.1, 1.2, f);
   for (const double refine : {6.0, 0.0}) {
     Blobs3DConfig c;
     c.use_face_detector = false;
@@ -243,13 +250,7 @@ TEST(Blobs3D, BlockMatchingCorrectsACutThatFoolsTheCentroids) {
   PreprocessedFrame f;
   draw_spheres(scene, {head}, {0.1}, f);
   speckle_spheres(scene, {head}, {0.1}, f);
-  const Eigen::Vector2d r = scene.rig->project_right(scene.T_W_C.inverse() * head);
-  const double r_px = scene.rig->fx() * 0.1 / 2.4;
-  cv::rectangle(f.right,
-                cv::Rect(cvRound(r.x() + 0.6 * r_px), cvRound(r.y() - 0.4 * r_px),
-                         cvRound(2.5 * r_px), cvRound(0.8 * r_px)),
-                testing::kSkinBgr, cv::FILLED);
-  cv::cvtColor(f.right, f.grey_right, cv::COLOR_BGR2GRAY);
+  cut_in_right_image(scene, head, 0.1, 2.5, f);
   for (const bool check : {true, false}) {
     Blobs3DConfig c;
     c.use_face_detector = false;

@@ -477,14 +477,24 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
   if (view.mask == model::PartMask::kFullBody && m.hand_candidate_count > 0) {
     // Nearest candidate per model hand; the head's blob is left out so that model hands
     // cannot rest on the face.
+    // One pass over the candidates: each model hand's nearest, and (explain_blobs) each blob's
+    // distance to the nearer visible model hand, added after the hands' terms.
     float hand_l = t, hand_r = t;
     bool any = false;
+    std::array<float, Blobs3DMeasurement::kMaxPoints> unexplained;
+    int unexplained_count = 0;
     for (int i = 0; i < m.hand_candidate_count; ++i) {
       const int k = m.hand_candidates[i];
       if (k == head_point) continue;
       any = true;
-      hand_l = std::min(hand_l, hand_dist(view.hand_l_W, m.points[k]));
-      hand_r = std::min(hand_r, hand_dist(view.hand_r_W, m.points[k]));
+      const float to_l = hand_dist(view.hand_l_W, m.points[k]);
+      const float to_r = hand_dist(view.hand_r_W, m.points[k]);
+      hand_l = std::min(hand_l, to_l);
+      hand_r = std::min(hand_r, to_r);
+      // A raised hand that no model hand reaches must cost something even when both model
+      // hands rest on other skin; a hidden model hand explains nothing.
+      unexplained[unexplained_count++] =
+          std::min(cam.hand_l_visible ? to_l : t, cam.hand_r_visible ? to_r : t);
     }
     if (any) {
       sum += (cam.hand_l_visible ? hand_l : m.hidden_part_m) +
@@ -492,16 +502,8 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
       terms += 2;
     }
     if (explain_blobs) {
-      // And each moving hand-sized blob needs a model hand near it: a raised hand that no
-      // model hand reaches must cost something even when both model hands rest on other skin.
-      // A hidden model hand explains nothing.
-      for (int i = 0; i < m.hand_candidate_count; ++i) {
-        const int k = m.hand_candidates[i];
-        if (k == head_point) continue;
-        sum += std::min(cam.hand_l_visible ? hand_dist(view.hand_l_W, m.points[k]) : t,
-                        cam.hand_r_visible ? hand_dist(view.hand_r_W, m.points[k]) : t);
-        ++terms;
-      }
+      for (int i = 0; i < unexplained_count; ++i) sum += unexplained[i];
+      terms += unexplained_count;
     }
   } else if (view.mask == model::PartMask::kFullBody) {
     const int hands = m.hand_count();

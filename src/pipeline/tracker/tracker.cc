@@ -423,8 +423,25 @@ pf::Proposal Tracker::Impl::head_proposal(const Eigen::Vector3d& head_W) const {
   return pf::Proposal::from_state(mean, spread);
 }
 
+namespace {
+
+// A proposal that redraws only `dims` of a particle, around `mean`, each with `spread`.
+pf::Proposal partial_proposal(const model::State& mean, std::span<const int> dims, double spread) {
+  pf::Proposal p = pf::Proposal::from_state(mean, model::State::Zero());
+  p.dims_mask = 0;
+  for (const int k : dims) {
+    p.spread[k] = spread;
+    p.dims_mask |= std::uint32_t{1} << k;
+  }
+  return p;
+}
+
+}  // namespace
+
 int Tracker::Impl::lean_proposals(int first) {
   const InitConfig& c = config.init;
+  constexpr std::array<int, 4> kDims{model::kTorsoX, model::kTorsoY, model::kTorsoZ,
+                                     model::kTorsoPitch};
   int count = first;
   for (const double lean : c.lean_proposals_rad) {
     if (lean == 0.0 || count >= static_cast<int>(tracking_proposals.size())) continue;
@@ -437,12 +454,8 @@ int Tracker::Impl::lean_proposals(int first) {
       continue;
     }
     pf::Proposal& p = tracking_proposals[count++];
-    p = pf::Proposal::from_state(x, model::State::Zero());
-    p.dims_mask = 0;
-    for (const int k : {model::kTorsoX, model::kTorsoY, model::kTorsoZ, model::kTorsoPitch}) {
-      p.spread[k] = k == model::kTorsoPitch ? c.lean_proposal_spread_rad : 0.02;
-      p.dims_mask |= std::uint32_t{1} << k;
-    }
+    p = partial_proposal(x, kDims, 0.02);  // the pelvis, m
+    p.spread[model::kTorsoPitch] = c.lean_proposal_spread_rad;
   }
   return count;
 }
@@ -457,13 +470,7 @@ int Tracker::Impl::hand_proposals(const cues::Detections& d) {
       if (model::reach(body, arm, d.hand_candidates_W[i], x) > c.hand_proposal_max_miss_m) {
         continue;
       }
-      pf::Proposal& p = tracking_proposals[count++];
-      p = pf::Proposal::from_state(x, model::State::Zero());
-      p.dims_mask = 0;
-      for (const int k : dims) {
-        p.spread[k] = c.hand_proposal_spread_rad;
-        p.dims_mask |= std::uint32_t{1} << k;
-      }
+      tracking_proposals[count++] = partial_proposal(x, dims, c.hand_proposal_spread_rad);
     }
   }
   return count;
@@ -496,10 +503,9 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   context.frame = s.raw.seq;
   context.proposals = std::span<const pf::Proposal>(proposals.data(), proposal_count);
   int tracking_proposal_count = 0;
-  if (config.init.hand_proposals && filter->status() == pf::TrackStatus::kTracking) {
-    tracking_proposal_count = hand_proposals(likelihood.detections());
-  }
   if (filter->status() == pf::TrackStatus::kTracking) {
+    if (config.init.hand_proposals)
+      tracking_proposal_count = hand_proposals(likelihood.detections());
     tracking_proposal_count = lean_proposals(tracking_proposal_count);
   }
   context.tracking_proposals =
