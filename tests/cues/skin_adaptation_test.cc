@@ -102,6 +102,50 @@ TEST(SkinAdaptation, LearnsNothingFromAHeadOffTheSkin) {
   EXPECT_EQ(learner.frames_learnt(), 0);
 }
 
+// A head estimate half off a face in front of a wooden wall: the disc holds face and wood, both
+// skin to the generic model. The disparity map puts the face at the head's 8 px and the wood at
+// 5 px (further back): the depth gate learns the face alone, without it the mean is dragged
+// towards the wood.
+TEST(SkinAdaptation, DepthGateLearnsOnlyThePixelsAtTheHeadsDepth) {
+  const SkinModel generic = SkinModel::soriano_locus();
+  cv::Mat img(120, 160, CV_8UC3, cv::Scalar(kWood[0], kWood[1], kWood[2]));
+  cv::circle(img, cv::Point(40, 40), 15, cv::Scalar(kSkin[0], kSkin[1], kSkin[2]), cv::FILLED);
+  cv::Mat disparity(img.size(), CV_16SC1, cv::Scalar(5 * 16));
+  cv::circle(disparity, cv::Point(40, 40), 15, cv::Scalar(8 * 16), cv::FILLED);
+  // A patch without a match on the face: the gate skips it rather than guessing.
+  disparity(cv::Rect(36, 36, 4, 4)).setTo(-16);
+  const double s = kSkin[0] + kSkin[1] + kSkin[2];
+  const double skin_g = kSkin[1] / s;
+  const double wood_g = kWood[1] / static_cast<double>(kWood[0] + kWood[1] + kWood[2]);
+  ASSERT_GT(std::abs(skin_g - wood_g), 0.01);
+
+  SkinAdaptationConfig config;
+  config.warmup_frames = 1;
+  const SkinAdaptationConfig gate_on = config;
+  SkinChromaLearner gated(generic, config);
+  ASSERT_TRUE(gated.learn(img, {52.0f, 40.0f}, 10.0f, {&disparity, 8.0}));
+  EXPECT_NEAR(gated.chroma().mean.y(), skin_g, 1e-3);
+
+  SkinChromaLearner ungated(generic, config);
+  ASSERT_TRUE(ungated.learn(img, {52.0f, 40.0f}, 10.0f));
+  EXPECT_GT(std::abs(ungated.chroma().mean.y() - skin_g), 0.25 * std::abs(wood_g - skin_g));
+
+  config.depth_gate = false;
+  SkinChromaLearner switched_off(generic, config);
+  ASSERT_TRUE(switched_off.learn(img, {52.0f, 40.0f}, 10.0f, {&disparity, 8.0}));
+  EXPECT_DOUBLE_EQ(switched_off.chroma().mean.y(), ungated.chroma().mean.y());
+
+  // A head at the wood's depth learns the wood; one at neither depth learns nothing.
+  SkinChromaLearner at_wall(generic, gate_on);
+  ASSERT_TRUE(at_wall.learn(img, {52.0f, 40.0f}, 10.0f, {&disparity, 5.0}));
+  EXPECT_NEAR(at_wall.chroma().mean.y(), wood_g, 1e-3);
+  SkinChromaLearner nowhere(generic, gate_on);
+  EXPECT_FALSE(nowhere.learn(img, {52.0f, 40.0f}, 10.0f, {&disparity, 20.0}));
+
+  const cv::Mat small(60, 80, CV_16SC1, cv::Scalar(16));
+  EXPECT_THROW(gated.learn(img, {52.0f, 40.0f}, 10.0f, {&small, 8.0}), std::invalid_argument);
+}
+
 TEST(SkinAdaptation, SkinPrepareDropsTheWoodBlobOnceAdapted) {
   const SkinModel generic = SkinModel::soriano_locus();
   const SkinAdaptationConfig adapt;

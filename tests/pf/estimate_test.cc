@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <vector>
 
 #include "model/body_model.h"
 #include "pf/core/state_space.h"
@@ -52,6 +54,60 @@ TEST(ComputeEstimate, CircularMeanWrapsAtPlusMinusPi) {
   EXPECT_NEAR(e.spread[0], std::sqrt(-2 * std::log(r)), 1e-12);
   // Only the linear component enters the position spread (both at 0 here).
   EXPECT_DOUBLE_EQ(e.position_spread, 0.0);
+}
+
+// Two clusters a metre apart in the first two components: the heavier one around (0, 0) and a
+// lighter one around (1, 1) that holds the likeliest particle. The mode weights keep the lighter
+// cluster only, so the mean is its mean, not a point between them; the spread, ESS and
+// likelihood summary stay those of the whole set.
+TEST(ModeWeights, MeanOfTheLikeliestModeNotBetweenModes) {
+  ParticleSet set(3, 6);
+  const double x0[] = {0.0, 0.1, -0.1, 1.0, 1.1, 0.9};
+  const double x1[] = {0.0, -0.1, 0.1, 1.0, 0.9, 1.1};
+  const double x2[] = {5.0, 5.0, 5.0, -5.0, -5.0, -5.0};  // outside the position components
+  const double w[] = {0.2, 0.2, 0.2, 0.1, 0.2, 0.1};
+  const double ll[] = {-2.0, -2.0, -2.0, -1.0, -3.0, -3.0};
+  for (int i = 0; i < 6; ++i) {
+    set.x(0, i) = x0[i];
+    set.x(1, i) = x1[i];
+    set.x(2, i) = x2[i];
+    set.weights()[i] = w[i];
+    set.log_likelihoods()[i] = ll[i];
+  }
+  std::vector<double> mode(6);
+  mode_weights(set, 2, 0.3, mode);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(mode[i], 0.0) << i;
+  EXPECT_DOUBLE_EQ(mode[3], 0.25);
+  EXPECT_DOUBLE_EQ(mode[4], 0.5);
+  EXPECT_DOUBLE_EQ(mode[5], 0.25);
+
+  const StateSpace space = StateSpace::toy(3, 0.1, 1);
+  Estimate whole, local;
+  compute_estimate(set, space, whole);
+  compute_estimate(set, mode, space, local);
+  EXPECT_NEAR(whole.mean[0], 0.1 + 0.22 + 0.09, 1e-12)
+      << "the plain mean lies between the clusters";
+  EXPECT_NEAR(local.mean[0], 1.0 * 0.25 + 1.1 * 0.5 + 0.9 * 0.25, 1e-12);
+  EXPECT_NEAR(local.mean[2], -5.0, 1e-12);
+  EXPECT_DOUBLE_EQ(local.spread[0], whole.spread[0]);
+  EXPECT_DOUBLE_EQ(local.position_spread, whole.position_spread);
+  EXPECT_DOUBLE_EQ(local.ess, whole.ess);
+  EXPECT_DOUBLE_EQ(local.mean_log_likelihood, whole.mean_log_likelihood);
+
+  // A ball wide enough for both clusters, or no radius, keeps the set's weights.
+  for (const double radius : {5.0, 0.0}) {
+    mode_weights(set, 2, radius, mode);
+    for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(mode[i], w[i]) << radius << " " << i;
+  }
+  // No finite log-likelihood: nothing to anchor the mode on, the set's weights.
+  for (double& v : set.log_likelihoods()) v = -std::numeric_limits<double>::infinity();
+  mode_weights(set, 2, 0.3, mode);
+  for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(mode[i], w[i]) << i;
+
+  std::vector<double> short_out(5);
+  EXPECT_THROW(mode_weights(set, 2, 0.3, short_out), std::invalid_argument);
+  EXPECT_THROW(mode_weights(set, 4, 0.3, mode), std::invalid_argument);
+  EXPECT_THROW(compute_estimate(set, short_out, space, local), std::invalid_argument);
 }
 
 TEST(ComputeEstimate, StateNeedsTheBodyDimension) {

@@ -366,6 +366,53 @@ TYPED_TEST(EveryFilter, ReportsLostAfterConsecutiveBadFrames) {
   }
 }
 
+// A likelihood that, like the tracker's, scores a locked track with more terms: 30 log-units
+// lower once the filter is tracking. Restarting the running statistics at the lock keeps the
+// track; carrying the searching frames' statistics over flags every tracking frame as bad.
+class LockShiftedLikelihood final : public StateLikelihood {
+ public:
+  LockShiftedLikelihood(const StateLikelihood& inner, const Filter*& filter)
+      : inner_(inner), filter_(filter) {}
+  double log_likelihood(std::span<const double> x, model::PartMask mask) const override {
+    const bool locked = filter_ != nullptr && filter_->status() == TrackStatus::kTracking;
+    return inner_.log_likelihood(x, mask) - (locked ? 30.0 : 0.0);
+  }
+
+ private:
+  const StateLikelihood& inner_;
+  const Filter*& filter_;
+};
+
+TYPED_TEST(EveryFilter, RestartsTheLikelihoodStatisticsWhenItLocks) {
+  constexpr int kDim = 4;
+  const StateSpace space = StateSpace::toy(kDim, 0.1, 2);
+  GaussianLikelihood gaussian(kDim, 2, 0.1);
+  const std::vector<double> target(kDim, 0.0);
+  gaussian.set_target(target);
+  for (const bool restart : {true, false}) {
+    FilterConfig c = toy_config(this->kKind, 1000, 9);
+    c.lost_log_likelihood = -20.0;
+    c.restart_likelihood_statistics = restart;
+    const auto filter = make_filter(c, space);
+    const Filter* observed = filter.get();
+    const LockShiftedLikelihood likelihood(gaussian, observed);
+    ParticleSet set(kDim, filter->particles());
+    filter->initialize(set, proposal_at(target, 0.1));
+    int first_tracking = -1, lost_at = -1;
+    for (int t = 1; t <= 30; ++t) {
+      const Estimate e = filter->step(set, likelihood, at_frame(t));
+      if (e.status == TrackStatus::kTracking && first_tracking < 0) first_tracking = t;
+      if (e.status == TrackStatus::kLost && lost_at < 0) lost_at = t;
+    }
+    ASSERT_GT(first_tracking, 0) << "restart " << restart;
+    if (restart) {
+      EXPECT_EQ(lost_at, -1) << "a likelihood that changes with the lock is not a lost track";
+    } else {
+      EXPECT_GT(lost_at, first_tracking) << "the searching statistics must flag the shift";
+    }
+  }
+}
+
 // The 14-DOF body through the cues::Likelihood interface: particles respect the joint limits.
 class BodyGaussian final : public cues::Likelihood {
  public:

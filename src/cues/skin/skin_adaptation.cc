@@ -12,11 +12,22 @@ SkinChromaLearner::SkinChromaLearner(const SkinModel& generic, const SkinAdaptat
   config_.validate();
 }
 
-bool SkinChromaLearner::learn(const cv::Mat& bgr, const Eigen::Vector2f& centre_px,
-                              float radius_px) {
+bool SkinChromaLearner::learn(const cv::Mat& bgr, const Eigen::Vector2f& centre_px, float radius_px,
+                              const FaceDepth& depth) {
   if (bgr.empty() || bgr.type() != CV_8UC3) {
     throw std::invalid_argument("SkinChromaLearner::learn: expected a non-empty BGR8 image");
   }
+  const bool gated = config_.depth_gate && depth.disparity != nullptr &&
+                     !depth.disparity->empty() && depth.disparity_px > 0.0;
+  if (gated && (depth.disparity->type() != CV_16SC1 || depth.disparity->size() != bgr.size())) {
+    throw std::invalid_argument(
+        "SkinChromaLearner::learn: the disparity map must be CV_16S and the image's size");
+  }
+  // In the map's 1/16 px.
+  const double tolerance =
+      16.0 * std::max(config_.depth_tolerance * depth.disparity_px, config_.depth_tolerance_px);
+  const double lowest = 16.0 * depth.disparity_px - tolerance;
+  const double highest = 16.0 * depth.disparity_px + tolerance;
   if (!(radius_px > 0.0f) || !std::isfinite(centre_px.x()) || !std::isfinite(centre_px.y())) {
     return false;
   }
@@ -29,10 +40,15 @@ bool SkinChromaLearner::learn(const cv::Mat& bgr, const Eigen::Vector2f& centre_
   double n = 0.0, sr = 0.0, sg = 0.0, srr = 0.0, srg = 0.0, sgg = 0.0;
   for (int y = y0; y <= y1; ++y) {
     const cv::Vec3b* row = bgr.ptr<cv::Vec3b>(y);
+    const int16_t* disparity_row = gated ? depth.disparity->ptr<int16_t>(y) : nullptr;
     const float dy = static_cast<float>(y) - centre_px.y();
     for (int x = x0; x <= x1; ++x) {
       const float dx = static_cast<float>(x) - centre_px.x();
       if (dx * dx + dy * dy > r2) continue;
+      if (gated) {
+        const int16_t d = disparity_row[x];
+        if (d <= 0 || d < lowest || d > highest) continue;
+      }
       const int b = row[x][0], g = row[x][1], r = row[x][2];
       // Only what the generic model calls skin: hair, eyes and background at the rim are out.
       if (generic_.probability(b, g, r) < threshold) continue;

@@ -56,6 +56,16 @@ struct SkinAdaptationConfig {
   int bins = 128;
   /// Skin probability (generic model) a face pixel needs to be learnt, 0..1.
   double pixel_threshold = 0.25;
+  /// Learn only the face pixels whose block-matching disparity puts them at the tracked head's
+  /// depth, when the caller has a disparity map. The generic locus also takes beige walls and
+  /// wood: a head estimate a few centimetres off a dark face learnt the wall behind it, the
+  /// narrowed model then marked only the wall, and the track followed it away (fitness, 3 of
+  /// 24 seeds at 80-95 cm RMS).
+  bool depth_gate = true;
+  /// Disparity tolerance of the depth gate: the larger of a share of the head's disparity and
+  /// a floor, fraction and px. At 3 m and 320 px wide (11 px) that is +-1.7 px, ~45 cm.
+  double depth_tolerance = 0.15;
+  double depth_tolerance_px = 1.0;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -70,6 +80,9 @@ struct SkinAdaptationConfig {
     a("weight_floor", weight_floor, config::Range{0.0, 1.0});
     a("bins", bins, config::Range{2, 512});
     a("pixel_threshold", pixel_threshold, config::Range{0.0, 1.0});
+    a("depth_gate", depth_gate);
+    a("depth_tolerance", depth_tolerance, config::Range{0.0, 10.0});
+    a("depth_tolerance_px", depth_tolerance_px, config::Range{0.0, 1000.0});
   }
   void validate() const {
     if (min_sd > max_sd) throw config::ConfigError("min_sd must not exceed max_sd");
@@ -85,14 +98,25 @@ struct SkinChroma {
   uint64_t version = 0;
 };
 
+/// Where the face is expected in a block-matching disparity map (see Blobs3DMeasurement).
+struct FaceDepth {
+  /// CV_16S disparity in 1/16 px of the image learnt from (<= 0: no match).
+  const cv::Mat* disparity = nullptr;
+  /// Disparity of the tracked head, px.
+  double disparity_px = 0.0;
+};
+
 /// Learns a person's skin chroma from face pixels (serial; allocation-free).
 class SkinChromaLearner {
  public:
   /// `generic` must outlive the learner.
   SkinChromaLearner(const SkinModel& generic, const SkinAdaptationConfig& config = {});
   /// Learns from the pixels of BGR8 `bgr` within `radius_px` of `centre_px` that the generic
-  /// model accepts. Returns whether the frame had enough of them to be learnt.
-  bool learn(const cv::Mat& bgr, const Eigen::Vector2f& centre_px, float radius_px);
+  /// model accepts and, with `depth` and depth_gate, whose disparity is the head's within the
+  /// tolerance. Returns whether the frame had enough of them to be learnt. Throws
+  /// std::invalid_argument for an image that is not BGR8 or a map of another size or type.
+  bool learn(const cv::Mat& bgr, const Eigen::Vector2f& centre_px, float radius_px,
+             const FaceDepth& depth = {});
   /// Forgets the person (track lost).
   void reset();
   /// The chroma to use: invalid until warmup_frames have been learnt.

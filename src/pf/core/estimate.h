@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <string_view>
 
 #include "core/config.h"
@@ -57,10 +58,29 @@ struct Estimate {
 
 /// Mean, spread, position spread, ESS and log-likelihood summary of a weighted set.
 void compute_estimate(const ParticleSet& set, const StateSpace& space, Estimate& out);
+/// The same with the mean taken under `mean_weights` (normalised, one per particle, e.g. from
+/// mode_weights); the spread, ESS and log-likelihood summary stay those of the set's weights.
+void compute_estimate(const ParticleSet& set, std::span<const double> mean_weights,
+                      const StateSpace& space, Estimate& out);
+
+/// The set's weights restricted to its most likely mode, normalised, into `out` (size()
+/// entries): a flat-kernel mean shift over the first `position_dims` components (state units,
+/// metres for the body's torso position) starts at the particle of highest finite
+/// log-likelihood and moves to the weighted mean of the particles within `radius` until it
+/// stays put; the particles in that last ball keep their weights, the rest get 0. A set split
+/// between a person and a skin-coloured chair, or a body hanging from a hand, reports the
+/// likelier one instead of a pose between them. radius <= 0, or no finite log-likelihood or
+/// weight in the ball, copies the weights. Serial, no allocation.
+void mode_weights(const ParticleSet& set, int position_dims, double radius, std::span<double> out);
 
 /// Weighted mean position of each scored joint and its spread (weighted RMS distance to that
 /// mean), metres in W. Runs forward kinematics for every particle (serially, no allocation).
 void joint_estimate(const ParticleSet& set, const model::BodyModel& body,
+                    std::array<Eigen::Vector3d, model::kJointCount>& mean,
+                    std::array<double, model::kJointCount>& spread);
+/// The same under `weights` (normalised, one per particle, e.g. Filter::estimate_weights()).
+void joint_estimate(const ParticleSet& set, std::span<const double> weights,
+                    const model::BodyModel& body,
                     std::array<Eigen::Vector3d, model::kJointCount>& mean,
                     std::array<double, model::kJointCount>& spread);
 

@@ -47,6 +47,7 @@ FilterBase::FilterBase(const FilterConfig& config, const StateSpace& space, int 
   ranks_.assign(n_, 0);
   cumulative_.assign(n_, 0.0);
   log_w_.assign(n_, 0.0);
+  estimate_weights_.assign(n_, 1.0 / n_);
 }
 
 void FilterBase::do_initialize(ParticleSet& set, const Proposal& prior, std::uint64_t frame) {
@@ -75,11 +76,16 @@ void FilterBase::do_initialize(ParticleSet& set, const Proposal& prior, std::uin
     }
   });
   set.set_uniform_weights();
+  std::fill(estimate_weights_.begin(), estimate_weights_.end(), 1.0 / n_);
   for (double& v : set.log_likelihoods()) v = 0.0;
   for (double& v : set.partial_log_likelihoods()) v = 0.0;
   status_ = TrackStatus::kSearching;
   bad_frames_ = 0;
   good_frames_ = 0;
+  restart_likelihood_statistics();
+}
+
+void FilterBase::restart_likelihood_statistics() {
   ll_frames_ = 0;
   ll_mean_ = 0.0;
   ll_var_ = 0.0;
@@ -98,7 +104,8 @@ Estimate FilterBase::do_step(ParticleSet& set, const StateLikelihood& likelihood
   const int proposed = propose_while_tracking(set, context);
   run(set, likelihood, context);
   Estimate e;
-  compute_estimate(set, space_, e);
+  mode_weights(set, std::min(3, space_.dim), config_.estimate_mode_radius, estimate_weights_);
+  compute_estimate(set, estimate_weights_, space_, e);
   e.evaluations = total_evaluations_ - before;
   e.particles = n_;
   e.layers = layers_;
@@ -200,12 +207,14 @@ void FilterBase::update_status(const Estimate& e) {
     if (bad_frames_ >= config_.lost_frames) {
       status_ = TrackStatus::kLost;
       good_frames_ = 0;
+      if (config_.restart_likelihood_statistics) restart_likelihood_statistics();
     }
   } else {
     good_frames_ = lock_worthy ? good_frames_ + 1 : 0;
     if (lock_now || good_frames_ >= config_.lock_frames) {
       status_ = TrackStatus::kTracking;
       bad_frames_ = 0;
+      if (config_.restart_likelihood_statistics) restart_likelihood_statistics();
     }
   }
 }

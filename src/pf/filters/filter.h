@@ -91,6 +91,10 @@ class Filter {
   virtual std::int64_t total_evaluations() const = 0;
   /// Status after the last step (searching after initialize()).
   virtual TrackStatus status() const = 0;
+  /// The normalised weights, one per particle, the last step's mean was taken under: the set's
+  /// weights restricted to its likeliest mode (FilterConfig::estimate_mode_radius). Valid until
+  /// the next step or initialize().
+  virtual std::span<const double> estimate_weights() const = 0;
 
   /// Sizes `set` to particles() (its capacity must suffice) and draws it from the prior
   /// N(mean, diag(spread^2)) constrained to the limits (randomised Sobol for the QMC filters,

@@ -42,6 +42,7 @@ class FilterBase : public Filter {
   int layers() const override { return layers_; }
   std::int64_t total_evaluations() const override { return total_evaluations_; }
   TrackStatus status() const override { return status_; }
+  std::span<const double> estimate_weights() const override { return estimate_weights_; }
 
  protected:
   /// The filter's sampling and weighting for one frame.
@@ -63,6 +64,8 @@ class FilterBase : public Filter {
   /// Table I steps 5-8 on [begin, end).
   void table1_resample_diffuse(ParticleSet& set, std::uint64_t frame, int layer, int begin,
                                int end);
+  /// Forgets the running log-likelihood mean and deviation of the status test.
+  void restart_likelihood_statistics();
   /// Two-partition weighting; see the file comment.
   void run_partitioned(ParticleSet& set, const StateLikelihood& likelihood,
                        const StepContext& context, bool qmc_population, bool table1);
@@ -87,6 +90,7 @@ class FilterBase : public Filter {
   std::vector<int> ranks_;
   std::vector<double> cumulative_;
   std::vector<double> log_w_;
+  std::vector<double> estimate_weights_;
 
  private:
   void do_initialize(ParticleSet& set, const Proposal& prior, std::uint64_t frame) override;

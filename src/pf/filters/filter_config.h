@@ -62,6 +62,10 @@ struct FilterConfig {
   double apf_max_beta = 1.0;
   /// Seed of every random stream, unitless.
   std::uint64_t seed = 1;
+  /// Radius of the mode the estimate is taken over, in the units of the first three state
+  /// components (the torso position, m): the mean is that of the particles within it of the
+  /// likeliest mode (pf::mode_weights), not of the whole set; 0 = the whole set.
+  double estimate_mode_radius = 0.3;
   /// Share of the particles drawn from the detection proposals when searching or lost, fraction.
   double reinit_share = 0.2;
   /// Share of the particles whose masked components are redrawn from the tracking proposals
@@ -96,6 +100,10 @@ struct FilterConfig {
   double lock_z = 1.0;
   /// How far below the running mean a bad frame is, running deviations.
   double lost_z = 3.0;
+  /// Restart the running mean and deviation when the status changes between searching and
+  /// tracking: the caller may score a locked track with more terms (FrameMeasurements::locked),
+  /// so the searching frames' log-likelihoods say nothing about the tracking ones.
+  bool restart_likelihood_statistics = true;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -112,6 +120,7 @@ struct FilterConfig {
     a("apf_survival_rate", apf_survival_rate, config::Range{0.01, 0.99});
     a("apf_max_beta", apf_max_beta, config::Range{0.001, 1000.0});
     a("seed", seed);
+    a("estimate_mode_radius", estimate_mode_radius, config::Range{0.0, 1e6});
     a("reinit_share", reinit_share, config::Range{0.0, 1.0});
     a("tracking_proposal_share", tracking_proposal_share, config::Range{0.0, 1.0});
     a("lock_log_likelihood", lock_log_likelihood, config::Range{-1e9, 1e9});
@@ -124,6 +133,7 @@ struct FilterConfig {
     a("likelihood_min_sd", likelihood_min_sd, config::Range{1e-6, 1e6});
     a("lock_z", lock_z, config::Range{0.0, 100.0});
     a("lost_z", lost_z, config::Range{0.0, 100.0});
+    a("restart_likelihood_statistics", restart_likelihood_statistics);
   }
   /// Cross-field checks; throws config::ConfigError naming the field.
   void validate() const;

@@ -525,7 +525,7 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   r.t_capture_ns = s.raw.t_capture_ns;
   r.status = status_name(e.status);
   r.state = e.state();
-  pf::joint_estimate(*particles, body, r.joints, r.spread);
+  pf::joint_estimate(*particles, filter->estimate_weights(), body, r.joints, r.spread);
   r.ess = e.ess;
   r.pan_rad = s.raw.pan_rad;
   r.tilt_rad = s.raw.tilt_rad;
@@ -550,7 +550,12 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
       if (head_C.z() > 0.1) {
         const float radius_px =
             static_cast<float>(rig.fx() * config.cues.skin_adapt.face_radius_m / head_C.z());
-        skin_learner->learn(s.pre.left, rig.project_left(head_C).cast<float>(), radius_px);
+        cues::FaceDepth depth;
+        if (!s.blobs3d.disparity.empty()) {
+          depth.disparity = &s.blobs3d.disparity;
+          depth.disparity_px = s.blobs3d.fx_baseline / head_C.z();
+        }
+        skin_learner->learn(s.pre.left, rig.project_left(head_C).cast<float>(), radius_px, depth);
       }
     } else if (e.status == pf::TrackStatus::kLost) {
       skin_learner->reset();
