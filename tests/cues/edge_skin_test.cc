@@ -203,6 +203,53 @@ TEST(SkinBlobDetector, MergesNearbySmallBlobsAndDropsSpecks) {
   EXPECT_NEAR(blobs.blobs[1].chroma.x(), 190.0f / 370.0f, 1e-4);
 }
 
+// A face disc overlapping a skin-coloured panel of another hue (a poster, a beige door): to the
+// skin model both are skin, so without the cut they make one blob whose centroid is neither.
+// Cut at the change of chromaticity, they are two blobs, and the cut pixels are handed back,
+// so the face keeps nearly all of its area and its centroid.
+TEST(SkinBlobDetector, CutsTouchingSkinColouredRegionsOfAnotherHue) {
+  const SkinModel model = SkinModel::load(default_skin_file());
+  const cv::Scalar panel_bgr(178, 167, 155);  // normalised r 0.31, the face 0.46
+  cv::Mat bgr(120, 160, CV_8UC3, cv::Scalar(150, 80, 40));
+  cv::rectangle(bgr, cv::Rect(60, 20, 70, 60), panel_bgr, cv::FILLED);
+  cv::Mat face_only(bgr.size(), CV_8UC1, cv::Scalar(0));
+  cv::circle(face_only, {52, 50}, 14, cv::Scalar(255), cv::FILLED);
+  bgr.setTo(testing::kSkinBgr, face_only);
+  cv::Mat probability;
+  model.back_project(bgr, probability);
+  ASSERT_GT(probability.at<uint8_t>(50, 100), 128) << "the panel must be skin to the model";
+  ASSERT_GT(probability.at<uint8_t>(50, 52), 128);
+  const double face_area = cv::countNonZero(face_only);
+
+  SkinBlobConfig uncut;
+  uncut.chroma_cut = 0.0;
+  SkinBlobDetector plain(uncut);
+  cv::Mat mask;
+  SkinBlobs blobs;
+  plain.process(probability, bgr, mask, blobs);
+  ASSERT_EQ(blobs.count, 1) << "precondition: the face and the panel touch";
+  EXPECT_GT(blobs.blobs[0].centroid.x(), 70.0f);
+
+  SkinBlobDetector cutting;  // the default cut
+  cv::Mat cut_mask;
+  cutting.process(probability, bgr, cut_mask, blobs);
+  ASSERT_EQ(blobs.count, 2);
+  const SkinBlob& face =
+      std::abs(blobs.blobs[0].centroid.x() - 52.0f) < std::abs(blobs.blobs[1].centroid.x() - 52.0f)
+          ? blobs.blobs[0]
+          : blobs.blobs[1];
+  EXPECT_NEAR(face.centroid.x(), 52.0f, 1.5f);
+  EXPECT_NEAR(face.centroid.y(), 50.0f, 1.0f);
+  EXPECT_GT(face.area, 0.9 * face_area);
+  EXPECT_LT(face.area, 1.1 * face_area);
+  EXPECT_NEAR(
+      face.chroma.x(),
+      testing::kSkinBgr[2] / (testing::kSkinBgr[0] + testing::kSkinBgr[1] + testing::kSkinBgr[2]),
+      0.02);
+  // The mask is the skin, not the skin minus the cut.
+  EXPECT_EQ(cv::countNonZero(cut_mask != mask), 0);
+}
+
 TEST(SkinPrepare, DistanceImageIsZeroAtBlobCentresAndGrowsAway) {
   const SkinModel model = SkinModel::load(default_skin_file());
   cv::Mat img(120, 160, CV_8UC3, cv::Scalar(150, 80, 40));

@@ -10,6 +10,8 @@ namespace {
 
 constexpr int kMaxMergeComponents = 256;
 constexpr int kMaxMergePasses = 4;
+// Forward and backward passes that hand cut skin pixels back to a blob.
+constexpr int kGiveBackRounds = 2;
 
 int box_gap(const cv::Rect& a, const cv::Rect& b) {
   const int gx = std::max({0, b.x - (a.x + a.width), a.x - (b.x + b.width)});
@@ -18,6 +20,77 @@ int box_gap(const cv::Rect& a, const cv::Rect& b) {
 }
 
 }  // namespace
+
+void SkinBlobDetector::cut_at_chroma_edges(const cv::Mat& bgr, cv::Mat& mask) {
+  chroma_.create(bgr.size(), CV_32FC2);
+  cut_.create(bgr.size(), CV_8UC1);
+  cut_.setTo(0);
+  for (int y = 0; y < bgr.rows; ++y) {
+    const cv::Vec3b* c = bgr.ptr<cv::Vec3b>(y);
+    cv::Vec2f* out = chroma_.ptr<cv::Vec2f>(y);
+    for (int x = 0; x < bgr.cols; ++x) {
+      const float s = static_cast<float>(c[x][0]) + c[x][1] + c[x][2];
+      out[x] = s > 0.0f ? cv::Vec2f(c[x][2] / s, c[x][1] / s) : cv::Vec2f(0.0f, 0.0f);
+    }
+  }
+  // Central differences over two pixels, so a transition spread over a blended pixel still
+  // shows; both pixels either side of the centre are cut, which leaves no 8-connected gap.
+  const float limit = static_cast<float>(config_.chroma_cut);
+  const auto differs = [limit](const cv::Vec2f& a, const cv::Vec2f& b) {
+    return std::max(std::abs(a[0] - b[0]), std::abs(a[1] - b[1])) > limit;
+  };
+  for (int y = 1; y + 1 < bgr.rows; ++y) {
+    const cv::Vec2f* up = chroma_.ptr<cv::Vec2f>(y - 1);
+    const cv::Vec2f* row = chroma_.ptr<cv::Vec2f>(y);
+    const cv::Vec2f* down = chroma_.ptr<cv::Vec2f>(y + 1);
+    const uint8_t* m = mask.ptr<uint8_t>(y);
+    uint8_t* cut_row = cut_.ptr<uint8_t>(y);
+    for (int x = 1; x + 1 < bgr.cols; ++x) {
+      if (m[x] != 0 && (differs(row[x - 1], row[x + 1]) || differs(up[x], down[x]))) {
+        cut_row[x] = 255;
+      }
+    }
+  }
+  mask.copyTo(uncut_);
+  mask.setTo(0, cut_);
+}
+
+void SkinBlobDetector::give_back_cut_pixels(cv::Mat& mask) {
+  // Each cut skin pixel joins the blob of a labelled 4-neighbour: from the left or above in a
+  // forward pass, from the right or below in a backward one, repeated so that wider cuts (a
+  // textured patch inside a face) fill from their rims. The cut only decides which pixels are
+  // connected, not which are skin.
+  const int rows = labels_.rows, cols = labels_.cols;
+  for (int round = 0; round < kGiveBackRounds; ++round) {
+    for (int y = 0; y < rows; ++y) {
+      const uint8_t* whole = uncut_.ptr<uint8_t>(y);
+      int* l = labels_.ptr<int>(y);
+      const int* l_up = y > 0 ? labels_.ptr<int>(y - 1) : nullptr;
+      for (int x = 0; x < cols; ++x) {
+        if (whole[x] == 0 || l[x] > 0) continue;
+        if (x > 0 && l[x - 1] > 0) {
+          l[x] = l[x - 1];
+        } else if (l_up != nullptr && l_up[x] > 0) {
+          l[x] = l_up[x];
+        }
+      }
+    }
+    for (int y = rows - 1; y >= 0; --y) {
+      const uint8_t* whole = uncut_.ptr<uint8_t>(y);
+      int* l = labels_.ptr<int>(y);
+      const int* l_down = y + 1 < rows ? labels_.ptr<int>(y + 1) : nullptr;
+      for (int x = cols - 1; x >= 0; --x) {
+        if (whole[x] == 0 || l[x] > 0) continue;
+        if (x + 1 < cols && l[x + 1] > 0) {
+          l[x] = l[x + 1];
+        } else if (l_down != nullptr && l_down[x] > 0) {
+          l[x] = l_down[x];
+        }
+      }
+    }
+  }
+  uncut_.copyTo(mask);
+}
 
 SkinBlobDetector::SkinBlobDetector(const SkinBlobConfig& config) : config_(config) {
   if (config_.open_px > 0) {
@@ -37,7 +110,10 @@ void SkinBlobDetector::process(const cv::Mat& probability, const cv::Mat& bgr, c
   out.count = 0;
   cv::threshold(probability, mask, config_.threshold * 255.0, 255, cv::THRESH_BINARY);
   if (!kernel_.empty()) cv::morphologyEx(mask, mask, cv::MORPH_OPEN, kernel_);
+  const bool cut = config_.chroma_cut > 0.0;
+  if (cut) cut_at_chroma_edges(bgr, mask);
   const int n = cv::connectedComponents(mask, labels_, 8, CV_32S);
+  if (cut) give_back_cut_pixels(mask);
   accum_.assign(static_cast<std::size_t>(std::max(n, 1)), Accum{});
   for (auto& a : accum_) {
     a.x0 = a.y0 = 1 << 30;

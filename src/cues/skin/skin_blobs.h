@@ -27,6 +27,11 @@ struct SkinBlobConfig {
   int merge_gap_px = 4;
   /// Radius of the opening that removes speckle before labelling, px (0 = none).
   int open_px = 1;
+  /// Cut the mask where the normalised (r, g) chromaticity changes by more than this across
+  /// two pixels (0 = no cut), unitless: a face touching a skin-coloured poster or door of
+  /// another hue (0.36 against 0.29 in r) made one blob whose centroid was neither, and the
+  /// face found no stereo partner. Shading barely moves the chromaticity; hue changes do.
+  double chroma_cut = 0.04;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -35,6 +40,7 @@ struct SkinBlobConfig {
     a("merge_max_area_px", merge_max_area_px, config::Range{0, 1000000});
     a("merge_gap_px", merge_gap_px, config::Range{0, 200});
     a("open_px", open_px, config::Range{0, 20});
+    a("chroma_cut", chroma_cut, config::Range{0.0, 2.0});
   }
 };
 
@@ -72,8 +78,16 @@ class SkinBlobDetector {
     double n = 0, sx = 0, sy = 0, sr = 0, sg = 0, sxx = 0, syy = 0, sxy = 0;
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
   };
+  /// Clears the mask's pixels on a chromaticity edge of `bgr` (SkinBlobConfig::chroma_cut).
+  void cut_at_chroma_edges(const cv::Mat& bgr, cv::Mat& mask);
+  /// Labels the cut skin pixels with a neighbouring blob and restores the uncut mask.
+  void give_back_cut_pixels(cv::Mat& mask);
+
   SkinBlobConfig config_;
   cv::Mat kernel_;
+  cv::Mat chroma_;  ///< CV_32FC2 normalised (r, g) of the image, for chroma_cut
+  cv::Mat cut_;     ///< CV_8UC1 pixels on a chromaticity edge
+  cv::Mat uncut_;   ///< CV_8UC1 the mask before the cut
   cv::Mat labels_;
   cv::Mat stats_;
   cv::Mat centroids_;
