@@ -1,4 +1,6 @@
 // The filter output: MMSE estimate, spread, effective sample size, likelihood summary, status.
+// The filters take the mean under mode_weights (the likeliest mode's particles) and the rest
+// under the set's weights.
 //
 // Mean: weighted arithmetic mean for linear components, weighted circular mean
 // atan2(sum w sin, sum w cos) for angles. Spread: weighted standard deviation for linear
