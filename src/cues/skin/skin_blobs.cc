@@ -22,27 +22,24 @@ int box_gap(const cv::Rect& a, const cv::Rect& b) {
 }  // namespace
 
 void SkinBlobDetector::cut_at_chroma_edges(const cv::Mat& bgr, cv::Mat& mask) {
-  chroma_.create(bgr.size(), CV_32FC2);
   cut_.create(bgr.size(), CV_8UC1);
   cut_.setTo(0);
-  for (int y = 0; y < bgr.rows; ++y) {
-    const cv::Vec3b* c = bgr.ptr<cv::Vec3b>(y);
-    cv::Vec2f* out = chroma_.ptr<cv::Vec2f>(y);
-    for (int x = 0; x < bgr.cols; ++x) {
-      const float s = static_cast<float>(c[x][0]) + c[x][1] + c[x][2];
-      out[x] = s > 0.0f ? cv::Vec2f(c[x][2] / s, c[x][1] / s) : cv::Vec2f(0.0f, 0.0f);
-    }
-  }
-  // Central differences over two pixels, so a transition spread over a blended pixel still
-  // shows; both pixels either side of the centre are cut, which leaves no 8-connected gap.
+  const auto chroma = [](const cv::Vec3b& c) {
+    const float s = static_cast<float>(c[0]) + c[1] + c[2];
+    return s > 0.0f ? cv::Vec2f(c[2] / s, c[1] / s) : cv::Vec2f(0.0f, 0.0f);
+  };
+  // A skin pixel is cut when its two neighbours along a row or a column differ, so a
+  // transition spread over a blended pixel still shows; at a sharp edge the pixels on both
+  // sides of it are cut, a line two pixels wide that 8-connectivity cannot cross.
   const float limit = static_cast<float>(config_.chroma_cut);
-  const auto differs = [limit](const cv::Vec2f& a, const cv::Vec2f& b) {
-    return std::max(std::abs(a[0] - b[0]), std::abs(a[1] - b[1])) > limit;
+  const auto differs = [&](const cv::Vec3b& a, const cv::Vec3b& b) {
+    const cv::Vec2f ca = chroma(a), cb = chroma(b);
+    return std::max(std::abs(ca[0] - cb[0]), std::abs(ca[1] - cb[1])) > limit;
   };
   for (int y = 1; y + 1 < bgr.rows; ++y) {
-    const cv::Vec2f* up = chroma_.ptr<cv::Vec2f>(y - 1);
-    const cv::Vec2f* row = chroma_.ptr<cv::Vec2f>(y);
-    const cv::Vec2f* down = chroma_.ptr<cv::Vec2f>(y + 1);
+    const cv::Vec3b* up = bgr.ptr<cv::Vec3b>(y - 1);
+    const cv::Vec3b* row = bgr.ptr<cv::Vec3b>(y);
+    const cv::Vec3b* down = bgr.ptr<cv::Vec3b>(y + 1);
     const uint8_t* m = mask.ptr<uint8_t>(y);
     uint8_t* cut_row = cut_.ptr<uint8_t>(y);
     for (int x = 1; x + 1 < bgr.cols; ++x) {

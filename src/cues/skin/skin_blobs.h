@@ -85,9 +85,8 @@ class SkinBlobDetector {
 
   SkinBlobConfig config_;
   cv::Mat kernel_;
-  cv::Mat chroma_;  ///< CV_32FC2 normalised (r, g) of the image, for chroma_cut
-  cv::Mat cut_;     ///< CV_8UC1 pixels on a chromaticity edge
-  cv::Mat uncut_;   ///< CV_8UC1 the mask before the cut
+  cv::Mat cut_;    ///< CV_8UC1 pixels on a chromaticity edge
+  cv::Mat uncut_;  ///< CV_8UC1 the mask before the cut
   cv::Mat labels_;
   cv::Mat stats_;
   cv::Mat centroids_;

@@ -85,6 +85,13 @@ void FilterBase::do_initialize(ParticleSet& set, const Proposal& prior, std::uin
   restart_likelihood_statistics();
 }
 
+void FilterBase::enter_status(TrackStatus status) {
+  status_ = status;
+  bad_frames_ = 0;
+  good_frames_ = 0;
+  if (config_.restart_likelihood_statistics) restart_likelihood_statistics();
+}
+
 void FilterBase::restart_likelihood_statistics() {
   ll_frames_ = 0;
   ll_mean_ = 0.0;
@@ -204,18 +211,10 @@ void FilterBase::update_status(const Estimate& e) {
   }
   if (status_ == TrackStatus::kTracking) {
     bad_frames_ = bad ? bad_frames_ + 1 : 0;
-    if (bad_frames_ >= config_.lost_frames) {
-      status_ = TrackStatus::kLost;
-      good_frames_ = 0;
-      if (config_.restart_likelihood_statistics) restart_likelihood_statistics();
-    }
+    if (bad_frames_ >= config_.lost_frames) enter_status(TrackStatus::kLost);
   } else {
     good_frames_ = lock_worthy ? good_frames_ + 1 : 0;
-    if (lock_now || good_frames_ >= config_.lock_frames) {
-      status_ = TrackStatus::kTracking;
-      bad_frames_ = 0;
-      if (config_.restart_likelihood_statistics) restart_likelihood_statistics();
-    }
+    if (lock_now || good_frames_ >= config_.lock_frames) enter_status(TrackStatus::kTracking);
   }
 }
 

@@ -550,12 +550,9 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
       if (head_C.z() > 0.1) {
         const float radius_px =
             static_cast<float>(rig.fx() * config.cues.skin_adapt.face_radius_m / head_C.z());
-        cues::FaceDepth depth;
-        if (!s.blobs3d.disparity.empty()) {
-          depth.disparity = &s.blobs3d.disparity;
-          depth.disparity_px = s.blobs3d.fx_baseline / head_C.z();
-        }
-        skin_learner->learn(s.pre.left, rig.project_left(head_C).cast<float>(), radius_px, depth);
+        // Without a block-matching map (cues.3d.body_depth off) the learner does not gate.
+        skin_learner->learn(s.pre.left, rig.project_left(head_C).cast<float>(), radius_px,
+                            {&s.blobs3d.disparity, s.blobs3d.fx_baseline / head_C.z()});
       }
     } else if (e.status == pf::TrackStatus::kLost) {
       skin_learner->reset();
