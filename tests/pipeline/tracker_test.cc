@@ -252,6 +252,8 @@ TEST_F(TrackerTest, EveryFrameOutputIsIdenticalForOneAndTwoThreads) {
   ASSERT_EQ(one.poses.size(), 15u);
   ASSERT_EQ(two.poses.size(), one.poses.size());
   for (std::size_t i = 0; i < one.poses.size(); ++i) {
+    // poses.jsonl is in frame order (the demo had written frames 26 and 27 swapped).
+    EXPECT_EQ(two.poses[i]["seq"].get<uint64_t>(), i) << "line " << i;
     for (const char* key : {"seq", "status", "state", "joints", "spread", "ess"}) {
       EXPECT_EQ(one.poses[i][key], two.poses[i][key]) << "frame " << i << " key " << key;
     }

@@ -342,6 +342,11 @@ void Tracker::Impl::build_graph() {
         run_stage(*s, kStageFilter, [&] { filter_step(*s); });
         return s;
       });
+  // A serial function_node may hand two finished messages on in either order: the sinks
+  // (poses.jsonl, the overlay video, the gaze) get them back in frame order.
+  auto filter_order = std::make_unique<flow::sequencer_node<Slot>>(g, ordinal_of);
+  // A sequencer hands each message to one successor; all three sinks need every frame.
+  auto filter_done = std::make_unique<flow::broadcast_node<Slot>>(g);
   auto pose_sink =
       std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
         run_stage(*s, kStagePoseWriter, [&] { write_pose(*s); });
@@ -382,9 +387,11 @@ void Tracker::Impl::build_graph() {
   flow::make_edge(*cue_3d, flow::input_port<2>(*cue_join));
   flow::make_edge(*cue_join, *cue_order);
   flow::make_edge(*cue_order, *filter_node);
-  flow::make_edge(*filter_node, *pose_sink);
-  flow::make_edge(*filter_node, *overlay_sink);
-  flow::make_edge(*filter_node, *gaze_sink);
+  flow::make_edge(*filter_node, *filter_order);
+  flow::make_edge(*filter_order, *filter_done);
+  flow::make_edge(*filter_done, *pose_sink);
+  flow::make_edge(*filter_done, *overlay_sink);
+  flow::make_edge(*filter_done, *gaze_sink);
   flow::make_edge(*pose_sink, flow::input_port<0>(*sink_join));
   flow::make_edge(*overlay_sink, flow::input_port<1>(*sink_join));
   flow::make_edge(*gaze_sink, flow::input_port<2>(*sink_join));
@@ -403,6 +410,8 @@ void Tracker::Impl::build_graph() {
   nodes.push_back(std::move(cue_join));
   nodes.push_back(std::move(cue_order));
   nodes.push_back(std::move(filter_node));
+  nodes.push_back(std::move(filter_order));
+  nodes.push_back(std::move(filter_done));
   nodes.push_back(std::move(pose_sink));
   nodes.push_back(std::move(overlay_sink));
   nodes.push_back(std::move(gaze_sink));
