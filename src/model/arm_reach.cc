@@ -82,4 +82,43 @@ double reach(const BodyModel& model, Arm arm, const Eigen::Vector3d& target_W, S
   return best;
 }
 
+ArmPair reach_arm_pair(const BodyModel& model, std::span<const Eigen::Vector3d> candidates,
+                       double max_miss_m, State& x, const ArmReachConfig& config) {
+  const int n = std::min(static_cast<int>(candidates.size()), kMaxArmPairCandidates);
+  std::array<State, kMaxArmPairCandidates> reached_l;
+  std::array<State, kMaxArmPairCandidates> reached_r;
+  std::array<double, kMaxArmPairCandidates> miss_l{};
+  std::array<double, kMaxArmPairCandidates> miss_r{};
+  for (int i = 0; i < n; ++i) {
+    reached_l[i] = x;
+    miss_l[i] = reach(model, Arm::kLeft, candidates[i], reached_l[i], config);
+    reached_r[i] = x;
+    miss_r[i] = reach(model, Arm::kRight, candidates[i], reached_r[i], config);
+  }
+  // An arm without a candidate costs the largest miss allowed, so one reaching arm beats none.
+  const auto cost = [max_miss_m](const std::array<double, kMaxArmPairCandidates>& miss, int i) {
+    return i < 0 ? max_miss_m : miss[i];
+  };
+  ArmPair best;
+  double best_cost = 2.0 * max_miss_m;
+  for (int l = -1; l < n; ++l) {
+    if (l >= 0 && miss_l[l] > max_miss_m) continue;
+    for (int r = -1; r < n; ++r) {
+      if (r >= 0 && (miss_r[r] > max_miss_m || r == l)) continue;
+      const double total = cost(miss_l, l) + cost(miss_r, r);
+      if (total < best_cost) {
+        best_cost = total;
+        best = {l, r};
+      }
+    }
+  }
+  if (best.left >= 0) {
+    for (const int d : arm_indices(Arm::kLeft)) x[d] = reached_l[best.left][d];
+  }
+  if (best.right >= 0) {
+    for (const int d : arm_indices(Arm::kRight)) x[d] = reached_r[best.right][d];
+  }
+  return best;
+}
+
 }  // namespace hmc::model

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <span>
 
 #include "model/body_model.h"
 #include "model/state.h"
@@ -30,6 +31,23 @@ struct ArmReachConfig {
 /// nothing.
 double reach(const BodyModel& model, Arm arm, const Eigen::Vector3d& target_W, State& x,
              const ArmReachConfig& config = {});
+
+/// Which arms reach_arm_pair() set.
+struct ArmPair {
+  int left = -1;   ///< index of the candidate the left hand reaches, or -1 (arm unchanged)
+  int right = -1;  ///< the same for the right hand
+  bool both() const { return left >= 0 && right >= 0; }
+};
+
+/// The most candidates reach_arm_pair() considers.
+inline constexpr int kMaxArmPairCandidates = 32;
+
+/// Sets both arms of `x` onto the pair of distinct `candidates` (hand centres in W, m) that
+/// they reach best, each arm within `max_miss_m` (reach()); an arm that reaches none keeps its
+/// angles, and the torso is left as it is. Considers the first kMaxArmPairCandidates
+/// candidates. Allocates nothing.
+ArmPair reach_arm_pair(const BodyModel& model, std::span<const Eigen::Vector3d> candidates,
+                       double max_miss_m, State& x, const ArmReachConfig& config = {});
 
 /// The state indices of an arm's four angles: flexion, abduction, rotation, elbow.
 std::array<int, 4> arm_indices(Arm arm);

@@ -88,15 +88,35 @@ void BodyModel::pose(const State& x, Pose& out) const {
   out.hand_centre_r = out.T_W_S[kHandR] * palm;
 }
 
-State BodyModel::lean_keeping_head(const State& x, double lean_rad) const {
+namespace {
+
+// `changed` with the pelvis moved so that its head centre sits where `original`'s does.
+State keep_head(const BodyModel& body, const State& original, State changed) {
   Pose pose;
-  this->pose(x, pose);
+  body.pose(original, pose);
   const Eigen::Vector3d head_W = pose.joints[kHeadJoint];
+  body.pose(changed, pose);
+  changed.head<3>() += head_W - pose.joints[kHeadJoint];
+  return changed;
+}
+
+}  // namespace
+
+State BodyModel::lean_keeping_head(const State& x, double lean_rad) const {
   State out = x;
   out[kTorsoPitch] += lean_rad;
-  this->pose(out, pose);
-  out.head<3>() += head_W - pose.joints[kHeadJoint];
-  return out;
+  return keep_head(*this, x, out);
+}
+
+State BodyModel::turn_keeping_head(const State& x, double yaw_rad) const {
+  State out = x;
+  out[kTorsoYaw] = yaw_rad;
+  return keep_head(*this, x, out);
+}
+
+double BodyModel::facing_yaw(const Eigen::Vector3d& head_W, const Eigen::Vector3d& camera_W) {
+  const Eigen::Vector3d to_camera = camera_W - head_W;
+  return std::atan2(-to_camera.x(), -to_camera.z());
 }
 
 State BodyModel::neutral_state(double distance_m) const {

@@ -164,6 +164,15 @@ class BodyModel {
   /// to the limits.
   State lean_keeping_head(const State& x, double lean_rad) const;
 
+  /// `x` with the torso yaw set to `yaw_rad` and the pelvis moved so that the head centre stays
+  /// where it was in W; arms keep their joint angles. Not clamped to the limits.
+  State turn_keeping_head(const State& x, double yaw_rad) const;
+
+  /// The torso yaw at which a person with the head centre at `head_W` faces a camera centred
+  /// at `camera_W` (both in W, m), rad: at yaw psi the chest faces (-sin psi, -cos psi) in W's
+  /// (x, z).
+  static double facing_yaw(const Eigen::Vector3d& head_W, const Eigen::Vector3d& camera_W);
+
  private:
   BodyModelConfig config_;
   std::array<Cone, kSegmentCount> cones_{};

@@ -106,6 +106,54 @@ TEST_F(BodyModelTest, LeanKeepingHeadPivotsTheTorsoAboutTheHead) {
   EXPECT_LT(bent[kTorsoY], upright[kTorsoY] - 0.2);
 }
 
+TEST_F(BodyModelTest, TurnKeepingHeadTurnsTheTorsoAboutTheHead) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const JointLimits& limits = model_.limits();
+  for (int trial = 0; trial < 100; ++trial) {
+    State x;
+    for (int i = 0; i < kStateDim; ++i)
+      x[i] = limits.min[i] + u(rng) * (limits.max[i] - limits.min[i]);
+    const double yaw =
+        limits.min[kTorsoYaw] + u(rng) * (limits.max[kTorsoYaw] - limits.min[kTorsoYaw]);
+    const State y = model_.turn_keeping_head(x, yaw);
+    const Pose before = model_.pose(x), after = model_.pose(y);
+    expect_near(after.joints[kHeadJoint], before.joints[kHeadJoint], 1e-9);
+    EXPECT_EQ(y[kTorsoYaw], yaw);
+    for (int i = kTorsoPitch; i < kStateDim; ++i) EXPECT_EQ(y[i], x[i]) << "component " << i;
+    // A turn about the vertical keeps the pelvis' height under the head and its distance.
+    EXPECT_NEAR(after.joints[kTorsoJoint].y() - after.joints[kHeadJoint].y(),
+                before.joints[kTorsoJoint].y() - before.joints[kHeadJoint].y(), 1e-9);
+    EXPECT_NEAR((after.joints[kTorsoJoint] - after.joints[kHeadJoint]).norm(),
+                (before.joints[kTorsoJoint] - before.joints[kHeadJoint]).norm(), 1e-9);
+  }
+}
+
+TEST_F(BodyModelTest, FacingYawTurnsTheChestToTheCamera) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> side(-1.5, 1.5), depth(1.0, 4.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Vector3d camera_W(side(rng), -0.3 * side(rng), 0.2 * side(rng));
+    State x = at(depth(rng));
+    x[kTorsoX] = side(rng);
+    const Eigen::Vector3d head_W = model_.pose(x).joints[kHeadJoint];
+    x = model_.turn_keeping_head(x, BodyModel::facing_yaw(head_W, camera_W));
+    const Pose p = model_.pose(x);
+    // The shoulders are equally far from the camera and the chest (B's -z) points at it.
+    EXPECT_NEAR((p.joints[kShoulderL] - camera_W).norm(), (p.joints[kShoulderR] - camera_W).norm(),
+                1e-3);
+    // R_W_B = Ry(yaw) at zero pitch and roll (state.h); the chest faces B's -z.
+    const Eigen::Vector3d forward_W =
+        Eigen::AngleAxisd(x[kTorsoYaw], Eigen::Vector3d::UnitY()) * Eigen::Vector3d(0, 0, -1);
+    Eigen::Vector3d to_camera = camera_W - head_W;
+    to_camera.y() = 0.0;
+    EXPECT_GT(forward_W.dot(to_camera.normalized()), 1.0 - 1e-9);
+  }
+  // Straight ahead of the camera, facing it is yaw 0.
+  EXPECT_NEAR(BodyModel::facing_yaw(Eigen::Vector3d(0.0, -0.3, 2.5), Eigen::Vector3d::Zero()), 0.0,
+              1e-12);
+}
+
 TEST_F(BodyModelTest, SegmentLengthsHoldForRandomPoses) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(0.0, 1.0);

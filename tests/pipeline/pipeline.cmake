@@ -26,3 +26,8 @@ hmc_test(pipeline_alloc_test
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/alloc_test.cc
   DEPS hmc_pipeline_tracker
   TIMEOUT 30)
+# The proposals the tracker makes while tracking (arms onto blobs, leaning, turning).
+hmc_test(pipeline_tracking_proposals_test
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/tracking_proposals_test.cc
+  DEPS hmc_pipeline_tracker
+  TIMEOUT 30)

@@ -16,7 +16,6 @@
 #include <vector>
 
 #include "core/clock.h"
-#include "model/arm_reach.h"
 #include "model/projector.h"
 #include "model/stereo_rig.h"
 #include "pf/core/estimate.h"
@@ -28,6 +27,7 @@
 #include "pipeline/tracker/cue_stages.h"
 #include "pipeline/tracker/overlay_writer.h"
 #include "pipeline/tracker/pose_output.h"
+#include "pipeline/tracker/tracking_proposals.h"
 
 namespace hmc::pipeline {
 
@@ -147,8 +147,6 @@ struct Tracker::Impl {
   void steer_gaze(FrameSlot& slot);
   void finish(FrameSlot& slot);
   pf::Proposal head_proposal(const Eigen::Vector3d& head_W) const;
-  int hand_proposals(const cues::Detections& d);
-  int lean_proposals(int first);
 
   TrackerConfig config;
   TrackerOptions options;
@@ -167,11 +165,8 @@ struct Tracker::Impl {
   std::unique_ptr<pf::ParticleSet> particles;
   pf::Proposal prior;
   std::array<pf::Proposal, cues::Blobs3DMeasurement::kMaxPoints> proposals{};
-  // While tracking: each arm reaching each hand candidate, from the last estimate, then the
-  // torso leaning about the head (InitConfig::lean_proposals_rad).
-  std::array<pf::Proposal, 2 * std::tuple_size_v<decltype(cues::Detections::hand_candidates_W)> +
-                               std::tuple_size_v<decltype(InitConfig::lean_proposals_rad)>>
-      tracking_proposals{};
+  TrackingProposer proposer;
+  std::array<pf::Proposal, TrackingProposer::kMaxProposals> tracking_proposals{};
   model::State last_state = model::State::Zero();
   bool filter_initialised = false;
   std::unique_ptr<model::ModelView> colour_view;
@@ -225,6 +220,7 @@ Tracker::Impl::Impl(const TrackerConfig& cfg, std::unique_ptr<drivers::StereoSou
       rig(source->calibration(), cv::Size(cfg.run.processing_width, cfg.run.processing_height)),
       projector(body, rig, cfg.projector),
       stages(cfg, body, rig, projector, opts.config_dir),
+      proposer(body, config.init),
       profiler(options.trace_file.empty() ? 0 : cfg.run.trace_max_frames) {
   if (stages.colour()) colour_view = std::make_unique<model::ModelView>();
   if (cfg.cues.skin_adapt.enabled && stages.skin_model() != nullptr) {
@@ -432,59 +428,6 @@ pf::Proposal Tracker::Impl::head_proposal(const Eigen::Vector3d& head_W) const {
   return pf::Proposal::from_state(mean, spread);
 }
 
-namespace {
-
-// A proposal that redraws only `dims` of a particle, around `mean`, each with `spread`.
-pf::Proposal partial_proposal(const model::State& mean, std::span<const int> dims, double spread) {
-  pf::Proposal p = pf::Proposal::from_state(mean, model::State::Zero());
-  p.dims_mask = 0;
-  for (const int k : dims) {
-    p.spread[k] = spread;
-    p.dims_mask |= std::uint32_t{1} << k;
-  }
-  return p;
-}
-
-}  // namespace
-
-int Tracker::Impl::lean_proposals(int first) {
-  const InitConfig& c = config.init;
-  constexpr std::array<int, 4> kDims{model::kTorsoX, model::kTorsoY, model::kTorsoZ,
-                                     model::kTorsoPitch};
-  int count = first;
-  for (const double lean : c.lean_proposals_rad) {
-    if (lean == 0.0 || count >= static_cast<int>(tracking_proposals.size())) continue;
-    // The head is the best-seen part, and a person bending over moves it little at first.
-    const model::State x = body.lean_keeping_head(last_state, lean);
-    // Only the pitch is checked: the estimate, a weighted mean, can sit a rounding error past a
-    // limit, and the filter constrains the draws anyway.
-    if (x[model::kTorsoPitch] < body.limits().min[model::kTorsoPitch] ||
-        x[model::kTorsoPitch] > body.limits().max[model::kTorsoPitch]) {
-      continue;
-    }
-    pf::Proposal& p = tracking_proposals[count++];
-    p = partial_proposal(x, kDims, 0.02);  // the pelvis, m
-    p.spread[model::kTorsoPitch] = c.lean_proposal_spread_rad;
-  }
-  return count;
-}
-
-int Tracker::Impl::hand_proposals(const cues::Detections& d) {
-  const InitConfig& c = config.init;
-  int count = 0;
-  for (const model::Arm arm : {model::Arm::kLeft, model::Arm::kRight}) {
-    const std::array<int, 4> dims = model::arm_indices(arm);
-    for (int i = 0; i < d.hand_candidate_count; ++i) {
-      model::State x = last_state;
-      if (model::reach(body, arm, d.hand_candidates_W[i], x) > c.hand_proposal_max_miss_m) {
-        continue;
-      }
-      tracking_proposals[count++] = partial_proposal(x, dims, c.hand_proposal_spread_rad);
-    }
-  }
-  return count;
-}
-
 void Tracker::Impl::filter_step(FrameSlot& s) {
   cues::ColourPrepare* colour = stages.colour();
   if (colour) colour->process(s.pre, s.colour);
@@ -513,9 +456,8 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   context.proposals = std::span<const pf::Proposal>(proposals.data(), proposal_count);
   int tracking_proposal_count = 0;
   if (filter->status() == pf::TrackStatus::kTracking) {
-    if (config.init.hand_proposals)
-      tracking_proposal_count = hand_proposals(likelihood.detections());
-    tracking_proposal_count = lean_proposals(tracking_proposal_count);
+    tracking_proposal_count = proposer.propose(last_state, likelihood.detections(),
+                                               s.pre.T_W_C.translation(), tracking_proposals);
   }
   context.tracking_proposals =
       std::span<const pf::Proposal>(tracking_proposals.data(), tracking_proposal_count);

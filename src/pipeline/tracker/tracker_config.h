@@ -98,6 +98,21 @@ struct InitConfig {
   std::array<double, 4> lean_proposals_rad{-0.3, 0.3, 0.6, 0.0};
   /// Standard deviation of a lean proposal's pitch, rad.
   double lean_proposal_spread_rad = 0.1;
+  /// While tracking, also propose the torso turned to the mirror image of its yaw about the
+  /// line of sight, and turned to face the camera, the head kept in place and the arms
+  /// re-reaching the hand blobs (the pair of blobs that both arms reach best). A body turned
+  /// either way shows nearly the same silhouette and the 12 cm baseline barely sees the
+  /// shoulders' depth, so a torso locked at the wrong sign of yaw, with its arms crossed to
+  /// the other side's hands, has no downhill path back through the random walk.
+  bool turn_proposals = true;
+  /// Standard deviation of a turn proposal's yaw, rad.
+  double turn_proposal_spread_rad = 0.1;
+  /// No turn proposal while the torso is within this of facing the camera, rad.
+  double turn_proposal_min_rad = 0.2;
+  /// While tracking, also propose both arms at once on the pair of distinct hand blobs they
+  /// reach best (model::reach_arm_pair): arms crossed onto each other's hands cannot uncross
+  /// one at a time, since halfway both hands are on one blob.
+  bool pair_proposal = true;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -116,6 +131,10 @@ struct InitConfig {
     a("hand_proposal_max_miss_m", hand_proposal_max_miss_m, config::Range{0.0, 2.0});
     a("lean_proposals_rad", lean_proposals_rad, config::Range{-3.2, 3.2});
     a("lean_proposal_spread_rad", lean_proposal_spread_rad, config::Range{0.0, 3.2});
+    a("turn_proposals", turn_proposals);
+    a("turn_proposal_spread_rad", turn_proposal_spread_rad, config::Range{0.0, 3.2});
+    a("turn_proposal_min_rad", turn_proposal_min_rad, config::Range{0.0, 3.2});
+    a("pair_proposal", pair_proposal);
   }
 };
 
