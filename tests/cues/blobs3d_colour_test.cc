@@ -433,6 +433,60 @@ TEST(Blobs3D, ExplainBlobsPenalisesABlobNoModelHandReaches) {
   EXPECT_NEAR(*blobs3d_score(both_on_one, m, true), 0.5f / 5.0f, 1e-6);
 }
 
+// A hand the scene hides leaves one hand blob: with exclusive_hands the two model hands on
+// that blob cost more than one on it and the other where no blob is, and a long blob's two
+// ends are two hand points, so two hands together on one long blob cost nothing extra.
+TEST(Blobs3D, ExclusiveHandsKeepTwoModelHandsOffOneHandPoint) {
+  Blobs3DMeasurement m;
+  const Eigen::Vector3d head(0.0, -0.45, 2.0), raised(-0.3, -0.6, 2.0);
+  m.points[0].p_W = head;
+  m.points[1].p_W = raised;
+  m.point_count = 2;
+  m.head = 0;
+  m.head_W = head;
+  m.head_candidates_W[0] = head;
+  m.head_candidate_points[0] = 0;
+  m.head_candidate_count = m.head_scored_candidates = 1;
+  m.hands = {1, -1};
+  m.hand_candidates[0] = 1;
+  m.hand_candidate_count = 1;
+  m.valid = true;
+  model::ModelView both_on_one;
+  both_on_one.mask = model::PartMask::kFullBody;
+  both_on_one.head_W = head;
+  both_on_one.hand_l_W = both_on_one.hand_r_W = raised;
+  model::ModelView one_hanging = both_on_one;
+  one_hanging.hand_l_W = Eigen::Vector3d(0.25, 0.45, 2.0);  // 1.2 m from the blob
+  // Without exclusivity the shared blob is free: the hanging hand pays the truncation.
+  EXPECT_FLOAT_EQ(*blobs3d_score(both_on_one, m), 0.0f);
+  EXPECT_NEAR(*blobs3d_score(one_hanging, m), m.truncate_m / 3.0f, 1e-6);
+  // With it, one of the two hands on the blob takes its next point (none: the truncation).
+  EXPECT_NEAR(*blobs3d_score(both_on_one, m, false, true), m.truncate_m / 3.0f, 1e-6);
+  EXPECT_NEAR(*blobs3d_score(one_hanging, m, false, true), m.truncate_m / 3.0f, 1e-6);
+  // The cheaper assignment wins: a hand slightly off the shared point keeps it when the other
+  // hand sits exactly on it and has a second point 0.1 m away.
+  m.points[2].p_W = raised + Eigen::Vector3d(0.1, 0.0, 0.0);
+  m.point_count = 3;
+  m.hand_candidates[1] = 2;
+  m.hand_candidate_count = 2;
+  model::ModelView near_pair = both_on_one;
+  near_pair.hand_l_W = raised + Eigen::Vector3d(0.0, 0.05, 0.0);
+  // l: 0.05 to blob 1, ~0.112 to blob 2; r: 0 to blob 1, 0.1 to blob 2.
+  const float expected = std::min(0.05f + 0.1f, std::hypot(0.1f, 0.05f) + 0.0f) / 3.0f;
+  EXPECT_NEAR(*blobs3d_score(near_pair, m, false, true), expected, 1e-6);
+  // A hidden model hand takes no point, so the other keeps the blob at no cost.
+  near_pair.cameras[0].hand_l_visible = false;
+  EXPECT_NEAR(*blobs3d_score(near_pair, m, false, true), m.hidden_part_m / 3.0f, 1e-6);
+  // Two hands together in one long blob: one on each end costs nothing.
+  Blob3D& joined = m.points[1];
+  joined.has_ends = true;
+  joined.ends_W = {raised, raised + Eigen::Vector3d(0.2, 0.0, 0.0)};
+  m.hand_candidate_count = 1;
+  model::ModelView on_the_ends = both_on_one;
+  on_the_ends.hand_r_W = joined.ends_W[1];
+  EXPECT_FLOAT_EQ(*blobs3d_score(on_the_ends, m, false, true), 0.0f);
+}
+
 // Messi's face in messi5.jpg (548x342), read off the picture by eye: eyes-to-mouth box centred
 // near (244, 112), about 37 px wide. The cascade also fires on the crowd behind him.
 const cv::Point2d kMessiFaceCentre(244.0, 112.0);

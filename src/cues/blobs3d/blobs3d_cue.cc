@@ -440,7 +440,7 @@ void Blobs3DPrepare::label(const Eigen::Isometry3d& T_W_C, Blobs3DMeasurement& o
 }
 
 std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMeasurement& m,
-                                   bool explain_blobs) {
+                                   bool explain_blobs, bool exclusive_hands) {
   if (!m.available(view.mask)) return std::nullopt;
   const float t = m.truncate_m;
   const auto dist = [t](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -479,7 +479,22 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
     // cannot rest on the face.
     // One pass over the candidates: each model hand's nearest, and (explain_blobs) each blob's
     // distance to the nearer visible model hand, added after the hands' terms.
-    float hand_l = t, hand_r = t;
+    // Each model hand's nearest and second-nearest hand point (2 * blob + end), so that with
+    // exclusive_hands two visible model hands do not both rest on one hand point.
+    struct Nearest {
+      float d1, d2;
+      int id1 = -1;
+    };
+    Nearest l{t, t}, r{t, t};
+    const auto offer = [](Nearest& n, float d, int id) {
+      if (d < n.d1) {
+        n.d2 = n.d1;
+        n.d1 = d;
+        n.id1 = id;
+      } else if (d < n.d2) {
+        n.d2 = d;
+      }
+    };
     bool any = false;
     std::array<float, Blobs3DMeasurement::kMaxPoints> unexplained;
     int unexplained_count = 0;
@@ -487,18 +502,30 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
       const int k = m.hand_candidates[i];
       if (k == head_point) continue;
       any = true;
-      const float to_l = hand_dist(view.hand_l_W, m.points[k]);
-      const float to_r = hand_dist(view.hand_r_W, m.points[k]);
-      hand_l = std::min(hand_l, to_l);
-      hand_r = std::min(hand_r, to_r);
+      const Blob3D& blob = m.points[k];
+      float to_l = t, to_r = t;
+      for (int e = 0; e < blob.hand_point_count(); ++e) {
+        const float dl = dist(view.hand_l_W, blob.hand_point(e));
+        const float dr = dist(view.hand_r_W, blob.hand_point(e));
+        offer(l, dl, 2 * k + e);
+        offer(r, dr, 2 * k + e);
+        to_l = std::min(to_l, dl);
+        to_r = std::min(to_r, dr);
+      }
       // A raised hand that no model hand reaches must cost something even when both model
       // hands rest on other skin; a hidden model hand explains nothing.
       unexplained[unexplained_count++] =
           std::min(cam.hand_l_visible ? to_l : t, cam.hand_r_visible ? to_r : t);
     }
     if (any) {
-      sum += (cam.hand_l_visible ? hand_l : m.hidden_part_m) +
-             (cam.hand_r_visible ? hand_r : m.hidden_part_m);
+      const bool both = cam.hand_l_visible && cam.hand_r_visible;
+      if (both && exclusive_hands && l.id1 >= 0 && l.id1 == r.id1) {
+        // One hand keeps the shared point, the other takes its next: whichever costs less.
+        sum += std::min(l.d1 + r.d2, l.d2 + r.d1);
+      } else {
+        sum += (cam.hand_l_visible ? l.d1 : m.hidden_part_m) +
+               (cam.hand_r_visible ? r.d1 : m.hidden_part_m);
+      }
       terms += 2;
     }
     if (explain_blobs) {

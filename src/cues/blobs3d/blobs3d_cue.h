@@ -120,6 +120,11 @@ struct Blobs3DConfig {
   /// make no blob. Half the truncation, so that tucking a badly placed hand behind the torso
   /// is no escape.
   double hidden_part_m = 0.25;
+  /// While the track is locked (hand_nearest_candidate), two visible model hands cannot both
+  /// take one hand point: the pair scores the cheaper of either hand keeping its nearest point
+  /// and the other taking its next. Otherwise a hand that a table hides, or that hangs on a
+  /// dark sleeve, is drawn onto the other hand's blob and stays there, true/false.
+  bool exclusive_hands = true;
   /// Blob metric area bounds for a head or hand, m^2 (pixel area * depth^2 / (fx * fy)).
   double min_metric_area_m2 = 0.0008;
   double max_metric_area_m2 = 0.08;
@@ -195,6 +200,7 @@ struct Blobs3DConfig {
     a("sigma", sigma, config::Range{0.001, 10.0});
     a("truncate_m", truncate_m, config::Range{0.01, 10.0});
     a("hidden_part_m", hidden_part_m, config::Range{0.0, 10.0});
+    a("exclusive_hands", exclusive_hands);
     a("min_metric_area_m2", min_metric_area_m2, config::Range{0.0, 10.0});
     a("max_metric_area_m2", max_metric_area_m2, config::Range{0.0, 10.0});
     a("head_offset_m", head_offset_m, config::Range{-0.5, 0.5});
@@ -346,8 +352,9 @@ std::optional<float> body_depth_score(const SegmentAxes& axes, const model::Ster
 
 /// D for cue `3d`, m, or nothing when the cue is absent for `view.mask`.
 /// `explain_blobs`: also add the unexplained-blob terms (Blobs3DConfig::explain_blobs and the
-/// track locked, see FrameMeasurements::locked).
+/// track locked, see FrameMeasurements::locked). `exclusive_hands`: two visible model hands
+/// cannot both take one hand point (Blobs3DConfig::exclusive_hands and the track locked).
 std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMeasurement& m,
-                                   bool explain_blobs = false);
+                                   bool explain_blobs = false, bool exclusive_hands = false);
 
 }  // namespace hmc::cues

@@ -17,6 +17,7 @@ CueLikelihood::CueLikelihood(const model::BodyModel& model, const model::Project
   depth_inv_two_sigma2_ = 1.0 / (2.0 * depth_sigma * depth_sigma);
   depth_truncate_m_ = config.blobs3d.body_depth_truncate_m;
   explain_blobs_ = config.blobs3d.explain_blobs && config.blobs3d.hand_nearest_candidate;
+  exclusive_hands_ = config.blobs3d.exclusive_hands && config.blobs3d.hand_nearest_candidate;
 }
 
 void CueLikelihood::set_frame(const FrameMeasurements& frame) {
@@ -67,7 +68,8 @@ double CueLikelihood::evaluate_view(const model::ModelView& view, CueTerms* term
   if (cues_.has(Cue::kEdges) && frame_.ed && frame_.ed->valid) d[0] = edge_score(view, *frame_.ed);
   if (cues_.has(Cue::kSkin) && frame_.sd && frame_.sd->valid) d[1] = skin_score(view, *frame_.sd);
   if (cues_.has(Cue::kBlobs3D) && frame_.blobs3d) {
-    d[2] = blobs3d_score(view, *frame_.blobs3d, explain_blobs_ && frame_.locked);
+    d[2] = blobs3d_score(view, *frame_.blobs3d, explain_blobs_ && frame_.locked,
+                         exclusive_hands_ && frame_.locked);
   }
   if (cues_.has(Cue::kColour) && frame_.c) d[3] = colour_score(view, *frame_.c);
   double log_p = 0.0;

@@ -102,6 +102,7 @@ class CueLikelihood final : public Likelihood {
   double depth_inv_two_sigma2_ = 0.0;
   double depth_truncate_m_ = 0.3;
   bool explain_blobs_ = false;
+  bool exclusive_hands_ = false;
   FrameMeasurements frame_;
   Eigen::Isometry3d T_C_W_ = Eigen::Isometry3d::Identity();  ///< frame_.T_W_C inverted once
 };
