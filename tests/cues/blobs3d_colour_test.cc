@@ -2,6 +2,7 @@
 
 #include <array>
 #include <filesystem>
+#include <initializer_list>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -348,23 +349,35 @@ TEST(Blobs3D, LongBlobPutsTheHandAtItsEnd) {
   EXPECT_FALSE(m.points[1 - m.head].has_ends);
 }
 
+// A scored measurement with blob 0 as the head and the hand blobs after it, each a hand
+// candidate, the first two labelled as the hands.
+Blobs3DMeasurement head_and_hand_blobs(const Eigen::Vector3d& head,
+                                       std::initializer_list<Eigen::Vector3d> hands) {
+  Blobs3DMeasurement m;
+  m.points[0].p_W = head;
+  m.point_count = 1;
+  m.head = 0;
+  m.head_W = head;
+  m.head_candidates_W[0] = head;
+  m.head_candidate_points[0] = 0;
+  m.head_candidate_count = m.head_scored_candidates = 1;
+  m.hands = {-1, -1};
+  for (const Eigen::Vector3d& hand : hands) {
+    const int k = m.point_count++;
+    m.points[k].p_W = hand;
+    if (k <= 2) m.hands[k - 1] = k;
+    m.hand_candidates[m.hand_candidate_count++] = k;
+  }
+  m.valid = true;
+  return m;
+}
+
 // A face turned away or a palm the torso hides (model::CameraView) costs hidden_part_m and takes
 // no blob.
 TEST(Blobs3D, HiddenPartsCostAConstantAndExplainNothing) {
-  Blobs3DMeasurement m;
   const std::array<Eigen::Vector3d, 2> blobs{Eigen::Vector3d(0.0, -0.45, 2.0),
                                              Eigen::Vector3d(0.3, 0.0, 2.0)};
-  for (int i = 0; i < 2; ++i) m.points[i].p_W = blobs[i];
-  m.point_count = 2;
-  m.head = 0;
-  m.head_W = blobs[0];
-  m.head_candidates_W[0] = blobs[0];
-  m.head_candidate_points[0] = 0;
-  m.head_candidate_count = m.head_scored_candidates = 1;
-  m.hands = {1, -1};
-  m.hand_candidates[0] = 1;
-  m.hand_candidate_count = 1;
-  m.valid = true;
+  Blobs3DMeasurement m = head_and_hand_blobs(blobs[0], {blobs[1]});
   model::ModelView view;
   view.mask = model::PartMask::kFullBody;
   view.head_W = blobs[0];
@@ -405,22 +418,10 @@ TEST(Blobs3D, AbsentWithoutBlobsAndRejectsWrongSize) {
 // Both model hands on the left hand's blob score as well as one on each hand, until the blob
 // that no model hand reaches (a raised right hand) is scored too.
 TEST(Blobs3D, ExplainBlobsPenalisesABlobNoModelHandReaches) {
-  Blobs3DMeasurement m;
   const std::array<Eigen::Vector3d, 3> blobs{Eigen::Vector3d(0.0, -0.45, 2.0),
                                              Eigen::Vector3d(0.3, 0.0, 2.0),
                                              Eigen::Vector3d(-0.3, -0.6, 2.0)};
-  for (int i = 0; i < 3; ++i) m.points[i].p_W = blobs[i];
-  m.point_count = 3;
-  m.head = 0;
-  m.head_W = blobs[0];
-  m.head_candidates_W[0] = blobs[0];
-  m.head_candidate_points[0] = 0;
-  m.head_candidate_count = m.head_scored_candidates = 1;
-  m.hands = {1, 2};
-  m.hand_candidates[0] = 1;
-  m.hand_candidates[1] = 2;
-  m.hand_candidate_count = 2;
-  m.valid = true;
+  const Blobs3DMeasurement m = head_and_hand_blobs(blobs[0], {blobs[1], blobs[2]});
   model::ModelView both_on_one;
   both_on_one.mask = model::PartMask::kFullBody;
   both_on_one.head_W = blobs[0];
@@ -437,20 +438,8 @@ TEST(Blobs3D, ExplainBlobsPenalisesABlobNoModelHandReaches) {
 // that blob cost more than one on it and the other where no blob is, and a long blob's two
 // ends are two hand points, so two hands together on one long blob cost nothing extra.
 TEST(Blobs3D, ExclusiveHandsKeepTwoModelHandsOffOneHandPoint) {
-  Blobs3DMeasurement m;
   const Eigen::Vector3d head(0.0, -0.45, 2.0), raised(-0.3, -0.6, 2.0);
-  m.points[0].p_W = head;
-  m.points[1].p_W = raised;
-  m.point_count = 2;
-  m.head = 0;
-  m.head_W = head;
-  m.head_candidates_W[0] = head;
-  m.head_candidate_points[0] = 0;
-  m.head_candidate_count = m.head_scored_candidates = 1;
-  m.hands = {1, -1};
-  m.hand_candidates[0] = 1;
-  m.hand_candidate_count = 1;
-  m.valid = true;
+  Blobs3DMeasurement m = head_and_hand_blobs(head, {raised});
   model::ModelView both_on_one;
   both_on_one.mask = model::PartMask::kFullBody;
   both_on_one.head_W = head;

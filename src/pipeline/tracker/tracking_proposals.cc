@@ -9,14 +9,18 @@
 namespace hmc::pipeline {
 namespace {
 
+// Lets `p` redraw component k of a particle around x[k] with `spread`.
+void redraw(const model::State& x, int k, double spread, pf::Proposal& p) {
+  p.mean[k] = x[k];
+  p.spread[k] = spread;
+  p.dims_mask |= std::uint32_t{1} << k;
+}
+
 // A proposal that redraws only `dims` of a particle, around `mean`, each with `spread`.
 pf::Proposal partial_proposal(const model::State& mean, std::span<const int> dims, double spread) {
   pf::Proposal p = pf::Proposal::from_state(mean, model::State::Zero());
   p.dims_mask = 0;
-  for (const int k : dims) {
-    p.spread[k] = spread;
-    p.dims_mask |= std::uint32_t{1} << k;
-  }
+  for (const int k : dims) redraw(mean, k, spread, p);
   return p;
 }
 
@@ -24,11 +28,7 @@ pf::Proposal partial_proposal(const model::State& mean, std::span<const int> dim
 void add_arms(const model::State& x, const model::ArmPair& arms, double spread, pf::Proposal& p) {
   for (const model::Arm arm : {model::Arm::kLeft, model::Arm::kRight}) {
     if ((arm == model::Arm::kLeft ? arms.left : arms.right) < 0) continue;
-    for (const int k : model::arm_indices(arm)) {
-      p.mean[k] = x[k];
-      p.spread[k] = spread;
-      p.dims_mask |= std::uint32_t{1} << k;
-    }
+    for (const int k : model::arm_indices(arm)) redraw(x, k, spread, p);
   }
 }
 
