@@ -72,6 +72,10 @@ struct CameraView {
   /// Whether each palm centre projects inside the image, clear of the torso and head.
   bool hand_l_visible = true;
   bool hand_r_visible = true;
+  /// Whether each visible palm centre sits behind something nearer in the scene (a table, a
+  /// box): set by the likelihood from the measured depth, never by the projector.
+  bool hand_l_occluded = false;
+  bool hand_r_occluded = false;
   std::array<SegmentView, kSegmentCount> segments;
 };
 

@@ -1,5 +1,6 @@
 // Cue 3d's body-depth term: the block-matching disparity map of the stage, the truncated depth
-// error of the model's segment axes, and its place in the combined likelihood.
+// error of the model's segment axes, and its place in the combined likelihood; palms behind
+// the scene (scene_occlusion), which the same map shows.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -187,6 +188,138 @@ TEST(BodyDepth, LikelihoodSeesATurnedTorsoThatTheSkinBlobsCannot) {
   CueTerms off;
   EXPECT_EQ(with.evaluate(turned, model::PartMask::kFullBody, &off), 0.0);
   EXPECT_FALSE(off.body_depth_present);
+}
+
+TEST(BodyDepth, BehindSceneNeedsASurfaceNearerThanThePalmAndThePersonsFront) {
+  const testing::Scene scene;
+  const model::StereoRig& rig = *scene.rig;
+  Blobs3DMeasurement m = flat_disparity(rig, 2.0);
+  const Eigen::Vector3d palm(0.1, 0.1, 2.6);
+  // A table 0.6 m in front of the palm and 0.5 m in front of the person's front.
+  EXPECT_TRUE(behind_scene(palm, 2.5, rig, m, 0.2));
+  // The surface is within the margin of the person's front: it may be the person.
+  EXPECT_FALSE(behind_scene(palm, 2.1, rig, m, 0.2));
+  // A palm in front of the surface, or within the margin behind it, is not hidden by it.
+  EXPECT_FALSE(behind_scene(Eigen::Vector3d(0.1, 0.1, 1.9), 2.5, rig, m, 0.2));
+  EXPECT_FALSE(behind_scene(Eigen::Vector3d(0.1, 0.1, 2.15), 2.5, rig, m, 0.2));
+
+  // Four matched pixels out of the 25 around the palm are too few to show an occluder; five
+  // are enough, and the nearer ones must be at least 60 % of the matched.
+  const Eigen::Vector2d px = rig.project_left(palm);
+  const int u0 = cvRound(px.x()), v0 = cvRound(px.y());
+  const int16_t table = m.disparity.at<int16_t>(v0, u0);
+  const int16_t far = static_cast<int16_t>(std::lround(16.0 * m.fx_baseline / 3.5));
+  const auto set_grid = [&](int matched, int nearer) {
+    m.disparity.setTo(cv::Scalar(-16));
+    int k = 0;
+    for (int dv = -4; dv <= 4; dv += 2) {
+      for (int du = -4; du <= 4; du += 2, ++k) {
+        if (k < matched) m.disparity.at<int16_t>(v0 + dv, u0 + du) = k < nearer ? table : far;
+      }
+    }
+  };
+  set_grid(4, 4);
+  EXPECT_FALSE(behind_scene(palm, 2.5, rig, m, 0.2));
+  set_grid(5, 5);
+  EXPECT_TRUE(behind_scene(palm, 2.5, rig, m, 0.2));
+  set_grid(10, 6);
+  EXPECT_TRUE(behind_scene(palm, 2.5, rig, m, 0.2));
+  set_grid(10, 5);
+  EXPECT_FALSE(behind_scene(palm, 2.5, rig, m, 0.2));
+  m.disparity.release();
+  EXPECT_FALSE(behind_scene(palm, 2.5, rig, m, 0.2));
+}
+
+TEST(BodyDepth, MeasuredDepthAlongASegmentIsTheMedianOfItsMatchedPixels) {
+  const testing::Scene scene;
+  const model::StereoRig& rig = *scene.rig;
+  Blobs3DMeasurement m = flat_disparity(rig, 2.0);
+  const double measured = m.fx_baseline / (std::lround(16.0 * m.fx_baseline / 2.0) / 16.0);
+  const Eigen::Vector3d a(0.0, 0.3, 2.5), b(0.0, -0.2, 2.5);
+  EXPECT_NEAR(*measured_depth_along(a, b, rig, m), measured, 1e-9);
+  // A nearer object over the lower third of the segment leaves the median where it was.
+  const Eigen::Vector2d pa = rig.project_left(a), pb = rig.project_left(b);
+  const int lower = cvRound(pa.y() - (pa.y() - pb.y()) / 3.0);
+  m.disparity(cv::Rect(0, lower, m.disparity.cols, m.disparity.rows - lower))
+      .setTo(cv::Scalar(std::lround(16.0 * m.fx_baseline / 1.0)));
+  EXPECT_NEAR(*measured_depth_along(a, b, rig, m), measured, 1e-9);
+  m.disparity.setTo(cv::Scalar(-16));
+  EXPECT_FALSE(measured_depth_along(a, b, rig, m).has_value());
+  m.disparity.release();
+  EXPECT_FALSE(measured_depth_along(a, b, rig, m).has_value());
+}
+
+TEST(BodyDepth, APalmBehindANearerSurfaceCostsTheOccludedConstantInTheSkinCue) {
+  const testing::Scene scene;
+  const model::State truth = scene.test_state();
+  Blobs3DMeasurement m = model_disparity(scene, truth);
+  model::ModelView view;
+  scene.project(truth, model::PartMask::kFullBody, view);
+  ASSERT_TRUE(view.cameras[0].hand_l_visible);
+  // A table 0.5 m in front of the person, over the left palm only.
+  const Eigen::Vector3d palm_C = scene.T_W_C.inverse() * view.hand_l_W;
+  const Eigen::Vector2f palm_px = view.cameras[0].hand_l;
+  m.disparity(cv::Rect(cvRound(palm_px.x()) - 8, cvRound(palm_px.y()) - 8, 17, 17))
+      .setTo(cv::Scalar(std::lround(16.0 * m.fx_baseline / (palm_C.z() - 0.5))));
+  // No skin anywhere: every visible part costs the truncation in cue sd.
+  CuesConfig config;
+  config.cues = {"sd", "3d"};
+  SkinMeasurement sd;
+  sd.distance.create(scene.rig->processing_size(), CV_32F);
+  sd.distance.setTo(static_cast<float>(config.sd.truncate_px));
+  sd.truncate_px = static_cast<float>(config.sd.truncate_px);
+  sd.hidden_part_px = static_cast<float>(config.sd.hidden_part_px);
+  sd.occluded_hand_px = static_cast<float>(config.sd.occluded_hand_px);
+  sd.valid = true;
+  FrameMeasurements frame;
+  frame.sd = &sd;
+  frame.blobs3d = &m;
+  frame.T_W_C = scene.T_W_C;
+  const auto skin_distance = [&](const CuesConfig& c, bool locked) {
+    CueLikelihood likelihood(*scene.body, *scene.projector, c);
+    frame.locked = locked;
+    likelihood.set_frame(frame);
+    CueTerms terms;
+    likelihood.evaluate(truth, model::PartMask::kFullBody, &terms);
+    EXPECT_TRUE(terms.present[static_cast<int>(Cue::kSkin)]);
+    return terms.distance[static_cast<int>(Cue::kSkin)];
+  };
+  const float t = sd.truncate_px;
+  EXPECT_NEAR(skin_distance(config, true), (2.0f * t + sd.occluded_hand_px) / 3.0f, 1e-4);
+  // Not while searching, nor with the option off.
+  EXPECT_NEAR(skin_distance(config, false), t, 1e-4);
+  CuesConfig off = config;
+  off.blobs3d.scene_occlusion = false;
+  EXPECT_NEAR(skin_distance(off, true), t, 1e-4);
+  // A palm on skin shows itself, whatever the map says in front of it.
+  sd.distance.setTo(0.0f);
+  EXPECT_NEAR(skin_distance(config, true), 0.0f, 1e-4);
+}
+
+TEST(Blobs3D, AnOccludedPalmCostsTheHiddenConstantAndExplainsNoBlob) {
+  Blobs3DMeasurement m;
+  m.valid = true;
+  m.truncate_m = 0.5f;
+  m.hidden_part_m = 0.25f;
+  m.point_count = 2;
+  m.head = 0;
+  m.head_scored_candidates = 1;
+  m.head_candidate_points[0] = 0;
+  m.head_W = m.points[0].p_W = Eigen::Vector3d(0.0, -0.4, 2.5);
+  m.points[1].p_W = Eigen::Vector3d(0.3, 0.0, 2.4);  // a hand blob near the model's left hand
+  m.hand_candidates[0] = 0;
+  m.hand_candidates[1] = 1;
+  m.hand_candidate_count = 2;
+  model::ModelView view;
+  view.head_W = m.head_W;
+  view.hand_l_W = Eigen::Vector3d(0.3, 0.1, 2.4);   // 0.1 m from the blob
+  view.hand_r_W = Eigen::Vector3d(-0.3, 0.0, 2.4);  // nothing near: truncated
+  // Head 0, left 0.1, right 0.5, and the blob explained by the left hand at 0.1.
+  EXPECT_NEAR(*blobs3d_score(view, m, true, true), (0.0f + 0.1f + 0.5f + 0.1f) / 4.0f, 1e-5);
+  // The left palm behind a table: it costs hidden_part_m and the blob stays unexplained (its
+  // distance to the right hand, truncated).
+  view.cameras[0].hand_l_occluded = true;
+  EXPECT_NEAR(*blobs3d_score(view, m, true, true), (0.0f + 0.25f + 0.5f + 0.5f) / 4.0f, 1e-5);
 }
 
 }  // namespace

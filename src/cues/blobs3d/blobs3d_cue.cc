@@ -213,6 +213,48 @@ std::optional<float> body_depth_score(const SegmentAxes& axes, const model::Ster
   return static_cast<float>(sum / n);
 }
 
+std::optional<double> measured_depth_along(const Eigen::Vector3d& a_C, const Eigen::Vector3d& b_C,
+                                           const model::StereoRig& rig,
+                                           const Blobs3DMeasurement& m) {
+  if (m.disparity.empty()) return std::nullopt;
+  constexpr int kPoints = 7;
+  std::array<double, kPoints> depth{};
+  int n = 0;
+  for (int k = 0; k < kPoints; ++k) {
+    const Eigen::Vector3d q = a_C + (k + 0.5) / kPoints * (b_C - a_C);
+    if (q.z() < 0.1) continue;
+    const int u = static_cast<int>(std::lround(rig.fx() * q.x() / q.z() + rig.cx()));
+    const int v = static_cast<int>(std::lround(rig.fy() * q.y() / q.z() + rig.cy()));
+    if (u < 0 || v < 0 || u >= m.disparity.cols || v >= m.disparity.rows) continue;
+    const int16_t d16 = m.disparity.at<int16_t>(v, u);
+    if (d16 > 0) depth[n++] = m.fx_baseline * 16.0 / d16;
+  }
+  if (n < 3) return std::nullopt;
+  std::nth_element(depth.begin(), depth.begin() + n / 2, depth.begin() + n);
+  return depth[n / 2];
+}
+
+bool behind_scene(const Eigen::Vector3d& p_C, double front_z_m, const model::StereoRig& rig,
+                  const Blobs3DMeasurement& m, double margin_m) {
+  if (m.disparity.empty() || p_C.z() < 0.1) return false;
+  const int u0 = static_cast<int>(std::lround(rig.fx() * p_C.x() / p_C.z() + rig.cx()));
+  const int v0 = static_cast<int>(std::lround(rig.fy() * p_C.y() / p_C.z() + rig.cy()));
+  const int w = m.disparity.cols, h = m.disparity.rows;
+  const double nearest_allowed = std::min(p_C.z(), front_z_m) - margin_m;
+  int valid = 0, nearer = 0;
+  for (int dv = -4; dv <= 4; dv += 2) {
+    for (int du = -4; du <= 4; du += 2) {
+      const int u = u0 + du, v = v0 + dv;
+      if (u < 0 || v < 0 || u >= w || v >= h) continue;
+      const int16_t d16 = m.disparity.at<int16_t>(v, u);
+      if (d16 <= 0) continue;
+      ++valid;
+      if (m.fx_baseline * 16.0 / d16 < nearest_allowed) ++nearer;
+    }
+  }
+  return valid >= 5 && nearer * 5 >= valid * 3;
+}
+
 void Blobs3DPrepare::match_and_triangulate(const PreprocessedFrame& in,
                                            Blobs3DMeasurement& out) const {
   const Eigen::Isometry3d& T_W_C = in.T_W_C;
@@ -495,6 +537,9 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
         n.d2 = d;
       }
     };
+    // A palm behind the scene shows no skin either, but the scene explains why.
+    const bool shows_l = cam.hand_l_visible && !cam.hand_l_occluded;
+    const bool shows_r = cam.hand_r_visible && !cam.hand_r_occluded;
     bool any = false;
     std::array<float, Blobs3DMeasurement::kMaxPoints> unexplained;
     int unexplained_count = 0;
@@ -514,17 +559,14 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
       }
       // A raised hand that no model hand reaches must cost something even when both model
       // hands rest on other skin; a hidden model hand explains nothing.
-      unexplained[unexplained_count++] =
-          std::min(cam.hand_l_visible ? to_l : t, cam.hand_r_visible ? to_r : t);
+      unexplained[unexplained_count++] = std::min(shows_l ? to_l : t, shows_r ? to_r : t);
     }
     if (any) {
-      const bool both = cam.hand_l_visible && cam.hand_r_visible;
-      if (both && exclusive_hands && l.id1 >= 0 && l.id1 == r.id1) {
+      if (shows_l && shows_r && exclusive_hands && l.id1 >= 0 && l.id1 == r.id1) {
         // One hand keeps the shared point, the other takes its next: whichever costs less.
         sum += std::min(l.d1 + r.d2, l.d2 + r.d1);
       } else {
-        sum += (cam.hand_l_visible ? l.d1 : m.hidden_part_m) +
-               (cam.hand_r_visible ? r.d1 : m.hidden_part_m);
+        sum += (shows_l ? l.d1 : m.hidden_part_m) + (shows_r ? r.d1 : m.hidden_part_m);
       }
       terms += 2;
     }

@@ -120,6 +120,15 @@ struct Blobs3DConfig {
   /// make no blob. Half the truncation, so that tucking a badly placed hand behind the torso
   /// is no escape.
   double hidden_part_m = 0.25;
+  /// While the track is locked (body_depth), a visible model palm whose projection is not on
+  /// skin and whose surroundings the block-matching map sees more than occlusion_margin_m
+  /// nearer than both the palm and the person's front is behind the scene (a table, a counter,
+  /// a box held up): it costs hidden_part_m here and SkinConfig::occluded_hand_px in cue sd
+  /// instead of being pulled onto skin elsewhere. A hand hidden by a table had been drawn onto
+  /// the face or the other hand (steps behind a table: both wrists 60 cm off), true/false.
+  bool scene_occlusion = true;
+  /// How much nearer than the palm and the person's front the occluder must be, m.
+  double occlusion_margin_m = 0.2;
   /// While the track is locked (hand_nearest_candidate), two visible model hands cannot both
   /// take one hand point: the pair scores the cheaper of either hand keeping its nearest point
   /// and the other taking its next. Otherwise a hand that a table hides, or that hangs on a
@@ -200,6 +209,8 @@ struct Blobs3DConfig {
     a("sigma", sigma, config::Range{0.001, 10.0});
     a("truncate_m", truncate_m, config::Range{0.01, 10.0});
     a("hidden_part_m", hidden_part_m, config::Range{0.0, 10.0});
+    a("scene_occlusion", scene_occlusion);
+    a("occlusion_margin_m", occlusion_margin_m, config::Range{0.0, 10.0});
     a("exclusive_hands", exclusive_hands);
     a("min_metric_area_m2", min_metric_area_m2, config::Range{0.0, 10.0});
     a("max_metric_area_m2", max_metric_area_m2, config::Range{0.0, 10.0});
@@ -349,6 +360,21 @@ void segment_axes(const model::BodyModel& body, const model::Pose& pose,
 /// disparity map or fewer than 4 samples have a disparity. Pure, allocation-free.
 std::optional<float> body_depth_score(const SegmentAxes& axes, const model::StereoRig& rig,
                                       const Blobs3DMeasurement& m, double truncate_m);
+
+/// Whether the point p_C (left camera frame C, m) is behind the scene: of the block-matching
+/// samples on a 5 x 5 grid (2 px apart) around its projection, at least 5 have a disparity and
+/// at least 60 % of those lie more than `margin_m` nearer than both p_C and `front_z_m` (the
+/// person's own front, so that the person's body is not taken for the occluder). False without
+/// a map. Pure, allocation-free.
+bool behind_scene(const Eigen::Vector3d& p_C, double front_z_m, const model::StereoRig& rig,
+                  const Blobs3DMeasurement& m, double margin_m);
+
+/// The median block-matching depth along the segment a_C -> b_C (left camera frame C, m) at 7
+/// evenly spaced points, m, or nothing when fewer than 3 have a disparity. Pure,
+/// allocation-free.
+std::optional<double> measured_depth_along(const Eigen::Vector3d& a_C, const Eigen::Vector3d& b_C,
+                                           const model::StereoRig& rig,
+                                           const Blobs3DMeasurement& m);
 
 /// D for cue `3d`, m, or nothing when the cue is absent for `view.mask`.
 /// `explain_blobs`: also add the unexplained-blob terms (Blobs3DConfig::explain_blobs and the

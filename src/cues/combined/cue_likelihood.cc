@@ -1,7 +1,10 @@
 #include "cues/combined/cue_likelihood.h"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
+
+#include "cues/preprocess/sample.h"
 
 namespace hmc::cues {
 
@@ -18,6 +21,10 @@ CueLikelihood::CueLikelihood(const model::BodyModel& model, const model::Project
   depth_truncate_m_ = config.blobs3d.body_depth_truncate_m;
   explain_blobs_ = config.blobs3d.explain_blobs && config.blobs3d.hand_nearest_candidate;
   exclusive_hands_ = config.blobs3d.exclusive_hands && config.blobs3d.hand_nearest_candidate;
+  scene_occlusion_ = config.blobs3d.scene_occlusion && config.blobs3d.body_depth;
+  occlusion_margin_m_ = config.blobs3d.occlusion_margin_m;
+  const model::BodyShape& shape = model.config().shape;
+  torso_half_depth_m_ = shape.torso_bottom_half_width * shape.torso_depth_ratio;
 }
 
 void CueLikelihood::set_frame(const FrameMeasurements& frame) {
@@ -46,9 +53,13 @@ double CueLikelihood::evaluate(const model::State& x, model::PartMask mask, CueT
   model_.pose(x, pose);
   model::ModelView view;
   projector_.project(pose, frame_.T_W_C, mask, view);
+  const bool depth = frame_.locked && cues_.has(Cue::kBlobs3D) && frame_.blobs3d &&
+                     !frame_.blobs3d->disparity.empty();
+  if (depth && scene_occlusion_ && mask == model::PartMask::kFullBody) {
+    mark_scene_occlusion(pose, view);
+  }
   double log_p = evaluate_view(view, terms);
-  if (frame_.locked && cues_.has(Cue::kBlobs3D) && frame_.blobs3d &&
-      !frame_.blobs3d->disparity.empty()) {
+  if (depth) {
     SegmentAxes axes;
     segment_axes(model_, pose, T_C_W_, mask, axes);
     const std::optional<float> d =
@@ -61,6 +72,38 @@ double CueLikelihood::evaluate(const model::State& x, model::PartMask mask, CueT
     }
   }
   return log_p;
+}
+
+void CueLikelihood::mark_scene_occlusion(const model::Pose& pose, model::ModelView& view) const {
+  model::CameraView& cam = view.cameras[0];
+  const model::StereoRig& rig = projector_.rig();
+  // The person's front: the nearest of the model's shoulders and pelvis less the torso's half
+  // depth, and the map's median depth under the model torso, so that neither a model pushed
+  // back in depth nor the person's own body is taken for the occluder.
+  const Eigen::Vector3d pelvis_C = T_C_W_ * pose.joints[model::kTorsoJoint];
+  const Eigen::Vector3d shoulder_l_C = T_C_W_ * pose.joints[model::kShoulderL];
+  const Eigen::Vector3d shoulder_r_C = T_C_W_ * pose.joints[model::kShoulderR];
+  double front_z =
+      std::min({pelvis_C.z(), shoulder_l_C.z(), shoulder_r_C.z()}) - torso_half_depth_m_;
+  const Eigen::Vector3d chest_C = 0.5 * (shoulder_l_C + shoulder_r_C);
+  if (const auto measured = measured_depth_along(pelvis_C, chest_C, rig, *frame_.blobs3d)) {
+    front_z = std::min(front_z, *measured);
+  }
+  // A palm whose projection lies on skin shows itself whatever the map says there: stereo
+  // noise on a striped shirt must not hide a hand resting in view.
+  const SkinMeasurement* sd =
+      cues_.has(Cue::kSkin) && frame_.sd && frame_.sd->valid ? frame_.sd : nullptr;
+  const auto occluded = [&](bool visible, const Eigen::Vector2f& px,
+                            const Eigen::Vector3d& hand_W) {
+    if (!visible) return false;
+    if (sd &&
+        sample_nearest(sd->distance, px.x(), px.y(), sd->truncate_px) <= sd->occluded_hand_px) {
+      return false;
+    }
+    return behind_scene(T_C_W_ * hand_W, front_z, rig, *frame_.blobs3d, occlusion_margin_m_);
+  };
+  cam.hand_l_occluded = occluded(cam.hand_l_visible, cam.hand_l, view.hand_l_W);
+  cam.hand_r_occluded = occluded(cam.hand_r_visible, cam.hand_r, view.hand_r_W);
 }
 
 double CueLikelihood::evaluate_view(const model::ModelView& view, CueTerms* terms) const {

@@ -1,7 +1,9 @@
 // The combined likelihood of the enabled cues (paper IV-A, eq. for p(z|x)): cues are
 // independent given the state, so log p(z | x) = - sum over present cues of D_cue^2 /
 // (2 sigma_cue^2), plus cue 3d's body-depth term D_depth^2 / (2 body_depth_sigma_m^2) (see
-// blobs3d_cue.h) when FrameMeasurements::locked is set. A cue with nothing to say this
+// blobs3d_cue.h) when FrameMeasurements::locked is set. While locked, a palm behind something
+// the block-matching map sees nearer than the person (a table) is marked occluded for cues sd
+// and 3d (Blobs3DConfig::scene_occlusion). A cue with nothing to say this
 // frame (no 3D blob, no colour reference) contributes nothing. evaluate_view() has no pose, so
 // it leaves the body-depth term out.
 //
@@ -95,6 +97,11 @@ class CueLikelihood final : public Likelihood {
   void set_cue_set(const CueSet& cues) { cues_ = cues; }
 
  private:
+  /// Sets the left camera's hand_l_occluded / hand_r_occluded of `view` (Blobs3DConfig::
+  /// scene_occlusion): a visible palm not on skin whose surroundings the block-matching map
+  /// sees nearer than both the palm and the person's front.
+  void mark_scene_occlusion(const model::Pose& pose, model::ModelView& view) const;
+
   const model::BodyModel& model_;
   const model::Projector& projector_;
   CueSet cues_;
@@ -103,6 +110,9 @@ class CueLikelihood final : public Likelihood {
   double depth_truncate_m_ = 0.3;
   bool explain_blobs_ = false;
   bool exclusive_hands_ = false;
+  bool scene_occlusion_ = false;
+  double occlusion_margin_m_ = 0.2;
+  double torso_half_depth_m_ = 0.1;
   FrameMeasurements frame_;
   Eigen::Isometry3d T_C_W_ = Eigen::Isometry3d::Identity();  ///< frame_.T_W_C inverted once
 };

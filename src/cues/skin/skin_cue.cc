@@ -26,6 +26,7 @@ void SkinPrepare::process(const PreprocessedFrame& in, SkinMeasurement& out) {
   const float trunc = static_cast<float>(config_.truncate_px);
   out.truncate_px = trunc;
   out.hidden_part_px = static_cast<float>(config_.hidden_part_px);
+  out.occluded_hand_px = static_cast<float>(config_.occluded_hand_px);
   if (out.blobs.count == 0) {
     out.distance.create(in.left.size(), CV_32F);
     out.distance.setTo(trunc);
@@ -60,8 +61,8 @@ float skin_score(const model::ModelView& view, const SkinMeasurement& m) {
   };
   float sum = at(cam.head, cam.face_visible);
   if (view.mask == model::PartMask::kTorsoHead) return sum;
-  sum += at(cam.hand_l, cam.hand_l_visible);
-  sum += at(cam.hand_r, cam.hand_r_visible);
+  sum += cam.hand_l_occluded ? m.occluded_hand_px : at(cam.hand_l, cam.hand_l_visible);
+  sum += cam.hand_r_occluded ? m.occluded_hand_px : at(cam.hand_r, cam.hand_r_visible);
   return sum / 3.0f;
 }
 

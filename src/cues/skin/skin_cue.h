@@ -8,7 +8,8 @@
 // over a face), so a model head at the face centre scores better than one at its rim.
 // Per particle: D = mean of I_SD at the projected head and hands (head only for the
 // torso+head part mask), px; points outside the image count as the truncation, and a face
-// turned away or a palm hidden behind the torso (model::CameraView) costs hidden_part_px.
+// turned away or a palm hidden behind the torso (model::CameraView) costs hidden_part_px, and a
+// palm behind the scene (CameraView::hand_l_occluded, set by the likelihood) occluded_hand_px.
 // Thread-safety: SkinPrepare is stateful (motion history, scratch) and runs on one thread at a
 // time; skin_score is pure, thread-safe and allocation-free.
 #pragma once
@@ -45,6 +46,11 @@ struct SkinConfig {
   /// truncation, so that tucking a badly placed hand behind the torso is no escape (at 15 px a
   /// waving hand hid there).
   double hidden_part_px = 25.0;
+  /// What a palm behind the scene (model::CameraView::hand_l_occluded, set while the track is
+  /// locked from cue 3d's depth map, Blobs3DConfig::scene_occlusion) costs instead, px. The
+  /// scene must show the occluder, so this is well under hidden_part_px; a palm whose
+  /// projection is this near skin is never taken as occluded.
+  double occluded_hand_px = 8.0;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -56,6 +62,7 @@ struct SkinConfig {
     a("centroid_weight", centroid_weight, config::Range{0.0, 10.0});
     a("truncate_px", truncate_px, config::Range{1.0, 1000.0});
     a("hidden_part_px", hidden_part_px, config::Range{0.0, 1000.0});
+    a("occluded_hand_px", occluded_hand_px, config::Range{0.0, 1000.0});
   }
 };
 
@@ -68,6 +75,7 @@ struct SkinMeasurement {
   cv::Mat distance;     ///< I_SD, CV_32F, px
   float truncate_px = 40.0f;
   float hidden_part_px = 25.0f;
+  float occluded_hand_px = 8.0f;
   bool valid = false;
 };
 
