@@ -356,7 +356,8 @@ TYPED_TEST(EveryFilter, ReportsLostAfterConsecutiveBadFrames) {
   ParticleSet set(kDim, filter->particles());
   filter->initialize(set, proposal_at(target, 0.1));
   std::uint64_t frame = 0;
-  for (int t = 0; t < 5; ++t) filter->step(set, likelihood, at_frame(++frame));
+  // Long enough for the running statistics to hold likelihood_min_frames since the lock.
+  for (int t = 0; t < 10; ++t) filter->step(set, likelihood, at_frame(++frame));
   ASSERT_EQ(filter->status(), TrackStatus::kTracking);
   for (double& v : target) v += 5.0;
   likelihood.set_target(target);
@@ -393,6 +394,7 @@ TYPED_TEST(EveryFilter, RestartsTheLikelihoodStatisticsWhenItLocks) {
     FilterConfig c = toy_config(this->kKind, 1000, 9);
     c.lost_log_likelihood = -20.0;
     c.restart_likelihood_statistics = restart;
+    c.likelihood_min_frames = 1;  // this test is about which frames the statistics hold
     const auto filter = make_filter(c, space);
     const Filter* observed = filter.get();
     const LockShiftedLikelihood likelihood(gaussian, observed);
@@ -409,6 +411,56 @@ TYPED_TEST(EveryFilter, RestartsTheLikelihoodStatisticsWhenItLocks) {
       EXPECT_EQ(lost_at, -1) << "a likelihood that changes with the lock is not a lost track";
     } else {
       EXPECT_GT(lost_at, first_tracking) << "the searching statistics must flag the shift";
+    }
+  }
+}
+
+// A likelihood that drops under the lost floor from some frame on and stays there, as when a
+// person starts to move just after the lock. The running statistics restart at the lock and hold
+// one frame when the drop comes; judged against that one frame (min 0.5 deviation) every later
+// frame is bad and kept out of the statistics, so the track is lost. With likelihood_min_frames the
+// statistics fill first.
+class SteppedLikelihood final : public StateLikelihood {
+ public:
+  explicit SteppedLikelihood(const StateLikelihood& inner) : inner_(inner) {}
+  double log_likelihood(std::span<const double> x, model::PartMask mask) const override {
+    return inner_.log_likelihood(x, mask) + shift;
+  }
+  double shift = 0.0;
+
+ private:
+  const StateLikelihood& inner_;
+};
+
+TYPED_TEST(EveryFilter, JudgesTheLikelihoodOnlyOnceTheStatisticsHoldEnoughFrames) {
+  constexpr int kDim = 4;
+  const StateSpace space = StateSpace::toy(kDim, 0.1, 2);
+  GaussianLikelihood gaussian(kDim, 2, 0.1);
+  gaussian.set_target(std::vector<double>(kDim, 0.0));
+  for (const int min_frames : {1, 5}) {
+    FilterConfig c = toy_config(this->kKind, 1000, 10);
+    c.lost_log_likelihood = c.lock_log_likelihood;
+    c.likelihood_min_frames = min_frames;
+    const auto filter = make_filter(c, space);
+    SteppedLikelihood likelihood(gaussian);
+    ParticleSet set(kDim, filter->particles());
+    filter->initialize(set, proposal_at(std::vector<double>(kDim, 0.0), 0.1));
+    int first_tracking = -1, lost_at = -1;
+    for (int t = 1; t <= 25; ++t) {
+      // The lock frame and one more at the old level, then the drop.
+      // Under the floor, and far under the running mean.
+      likelihood.shift =
+          first_tracking > 0 && t >= first_tracking + 2 ? c.lost_log_likelihood - 3.0 : 0.0;
+      const Estimate e = filter->step(set, likelihood, at_frame(t));
+      if (e.status == TrackStatus::kTracking && first_tracking < 0) first_tracking = t;
+      if (e.status == TrackStatus::kLost && lost_at < 0) lost_at = t;
+    }
+    ASSERT_GT(first_tracking, 0) << min_frames;
+    if (min_frames == 1) {
+      EXPECT_GT(lost_at, first_tracking) << "one frame of statistics must flag the drop";
+    } else {
+      EXPECT_EQ(lost_at, -1) << "a level that drops once after the lock is not a lost track";
+      EXPECT_EQ(filter->status(), TrackStatus::kTracking);
     }
   }
 }

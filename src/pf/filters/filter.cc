@@ -199,8 +199,9 @@ void FilterBase::update_status(const Estimate& e) {
   const bool lock_now = finite && tight && ll >= config_.lock_log_likelihood;
   const bool lock_worthy = lock_now || (finite && tight && ll >= config_.lost_log_likelihood &&
                                         have_stats && z >= -config_.lock_z);
+  const bool judged = ll_frames_ >= config_.likelihood_min_frames;
   const bool bad = !finite || e.position_spread > config_.lost_spread_m ||
-                   (ll < config_.lost_log_likelihood && have_stats && z < -config_.lost_z);
+                   (ll < config_.lost_log_likelihood && judged && z < -config_.lost_z);
   if (finite && !bad) {
     // Exponentially weighted, the first frames averaged evenly.
     ++ll_frames_;

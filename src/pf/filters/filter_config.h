@@ -96,6 +96,11 @@ struct FilterConfig {
   int likelihood_window_frames = 30;
   /// Smallest running deviation used, log-units.
   double likelihood_min_sd = 0.5;
+  /// A frame's log-likelihood counts as bad only once the running statistics hold this many
+  /// frames; until then every finite frame joins them. Just after a lock they hold one frame,
+  /// and a lock on an unusually likely frame had every later frame judged bad (and kept out
+  /// of the statistics) until the track was lost, frames.
+  int likelihood_min_frames = 5;
   /// How far below the running mean a relative lock may be, running deviations.
   double lock_z = 1.0;
   /// How far below the running mean a bad frame is, running deviations.
@@ -131,6 +136,7 @@ struct FilterConfig {
     a("lock_frames", lock_frames, config::Range{1, 10000});
     a("likelihood_window_frames", likelihood_window_frames, config::Range{1, 100000});
     a("likelihood_min_sd", likelihood_min_sd, config::Range{1e-6, 1e6});
+    a("likelihood_min_frames", likelihood_min_frames, config::Range{1, 100000});
     a("lock_z", lock_z, config::Range{0.0, 100.0});
     a("lost_z", lost_z, config::Range{0.0, 100.0});
     a("restart_likelihood_statistics", restart_likelihood_statistics);
