@@ -587,5 +587,34 @@ TEST(Colour, RoiHistogramCountsTheColoursUnderTheSegment) {
   EXPECT_FALSE(colour_score(view, m).has_value());
 }
 
+TEST(Blobs3D, StaticBlobsBelowTheHeadHoldARestingHandWhileLockedAndNeedNoExplaining) {
+  Blobs3DMeasurement m;
+  m.valid = true;
+  m.truncate_m = 0.5f;
+  m.point_count = 3;
+  m.head = 0;
+  m.head_scored_candidates = 1;
+  m.head_candidate_points[0] = 0;
+  m.head_W = m.points[0].p_W = Eigen::Vector3d(0.0, -0.4, 2.5);
+  m.hand_candidates[0] = 0;  // the (moving) face is the only moving blob
+  m.hand_candidate_count = 1;
+  m.points[1].p_W = Eigen::Vector3d(0.3, 0.3, 2.5);    // a still hand at the hip
+  m.points[2].p_W = Eigen::Vector3d(0.3, -0.35, 2.5);  // still skin at head height
+  m.static_hand_candidates[0] = 1;
+  m.static_hand_candidates[1] = 2;
+  m.static_hand_candidate_count = 2;
+  model::ModelView view;
+  view.head_W = m.head_W;
+  view.hand_l_W = Eigen::Vector3d(0.3, 0.35, 2.5);  // 5 cm from the still hand
+  view.hand_r_W = Eigen::Vector3d(-0.3, 0.3, 2.5);  // 0.6 m from it: truncated
+  // Without the static blobs no blob is left for the hands: the head alone scores.
+  EXPECT_NEAR(*blobs3d_score(view, m, true, true, false), 0.0f, 1e-6);
+  // With them the left hand rests on the still one; neither still blob adds a term to explain.
+  EXPECT_NEAR(*blobs3d_score(view, m, true, true, true), (0.0f + 0.05f + 0.5f) / 3.0f, 1e-5);
+  // Still skin at head height (hair, a poster, the face itself) holds no hand.
+  view.hand_l_W = Eigen::Vector3d(0.3, -0.3, 2.5);
+  EXPECT_NEAR(*blobs3d_score(view, m, true, true, true), (0.0f + 0.5f + 0.5f) / 3.0f, 1e-5);
+}
+
 }  // namespace
 }  // namespace hmc::cues

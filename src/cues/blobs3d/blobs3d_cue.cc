@@ -440,6 +440,16 @@ void Blobs3DPrepare::label(const Eigen::Isometry3d& T_W_C, Blobs3DMeasurement& o
       if (plausible(out.points[i])) out.hand_candidates[out.hand_candidate_count++] = i;
     }
   }
+  out.static_hand_candidate_count = 0;
+  if (config_.hand_nearest_candidate && config_.static_hands_while_locked) {
+    for (int i = 0; i < out.point_count; ++i) {
+      const Blob3D& p = out.points[i];
+      if (p.metric_area_m2 >= config_.min_metric_area_m2 &&
+          p.metric_area_m2 <= config_.max_metric_area_m2 && !plausible(p)) {
+        out.static_hand_candidates[out.static_hand_candidate_count++] = i;
+      }
+    }
+  }
   for (int slot = 0; slot < 2; ++slot) {
     float best_area = 0.0f;
     for (int i = 0; i < out.point_count; ++i) {
@@ -481,8 +491,11 @@ void Blobs3DPrepare::label(const Eigen::Isometry3d& T_W_C, Blobs3DMeasurement& o
   if (config_.head_nearest_candidate) out.head_scored_candidates = out.head_candidate_count;
 }
 
+// How far below the model head centre a static blob must be to count as a resting hand, m.
+constexpr double kStaticHandBelowHeadM = 0.25;
+
 std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMeasurement& m,
-                                   bool explain_blobs, bool exclusive_hands) {
+                                   bool explain_blobs, bool exclusive_hands, bool static_hands) {
   if (!m.available(view.mask)) return std::nullopt;
   const float t = m.truncate_m;
   const auto dist = [t](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -516,7 +529,8 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
     sum += head;
     ++terms;
   }
-  if (view.mask == model::PartMask::kFullBody && m.hand_candidate_count > 0) {
+  const int static_count = static_hands ? m.static_hand_candidate_count : 0;
+  if (view.mask == model::PartMask::kFullBody && m.hand_candidate_count + static_count > 0) {
     // Nearest candidate per model hand; the head's blob is left out so that model hands
     // cannot rest on the face.
     // One pass over the candidates: each model hand's nearest, and (explain_blobs) each blob's
@@ -543,9 +557,14 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
     bool any = false;
     std::array<float, Blobs3DMeasurement::kMaxPoints> unexplained;
     int unexplained_count = 0;
-    for (int i = 0; i < m.hand_candidate_count; ++i) {
-      const int k = m.hand_candidates[i];
+    for (int i = 0; i < m.hand_candidate_count + static_count; ++i) {
+      const bool moving = i < m.hand_candidate_count;
+      const int k =
+          moving ? m.hand_candidates[i] : m.static_hand_candidates[i - m.hand_candidate_count];
       if (k == head_point) continue;
+      // Resting hands hang below the face (W's y is down); a still face, hair or a poster
+      // behind the head is a static blob too.
+      if (!moving && m.points[k].p_W.y() < view.head_W.y() + kStaticHandBelowHeadM) continue;
       any = true;
       const Blob3D& blob = m.points[k];
       float to_l = t, to_r = t;
@@ -559,7 +578,8 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
       }
       // A raised hand that no model hand reaches must cost something even when both model
       // hands rest on other skin; a hidden model hand explains nothing.
-      unexplained[unexplained_count++] = std::min(shows_l ? to_l : t, shows_r ? to_r : t);
+      if (moving)
+        unexplained[unexplained_count++] = std::min(shows_l ? to_l : t, shows_r ? to_r : t);
     }
     if (any) {
       if (shows_l && shows_r && exclusive_hands && l.id1 >= 0 && l.id1 == r.id1) {

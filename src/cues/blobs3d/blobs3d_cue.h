@@ -158,6 +158,12 @@ struct Blobs3DConfig {
   /// blob) by its distance to the nearer model hand, so a blob no model hand explains costs,
   /// true/false.
   bool explain_blobs = true;
+  /// While the track is locked (hand_nearest_candidate), a model hand may also take a blob of
+  /// plausible area that has not moved (min_moving_fraction) and lies at least 0.25 m below
+  /// the model head (W's y is down): a hand resting at the side is still, and without this
+  /// its true place cost the truncation. Such blobs never need explaining and are never
+  /// proposed, so still furniture cannot call a hand over, true/false.
+  bool static_hands_while_locked = true;
   /// Search faces only around the largest triangulated skin blobs (upscaled when small)
   /// rather than in the whole image: ~10x cheaper, and finds smaller faces.
   bool face_on_skin_blobs_only = true;
@@ -220,6 +226,7 @@ struct Blobs3DConfig {
     a("head_area_m2", head_area_m2, config::Range{0.0, 10.0});
     a("hand_nearest_candidate", hand_nearest_candidate);
     a("explain_blobs", explain_blobs);
+    a("static_hands_while_locked", static_hands_while_locked);
     a("face_on_skin_blobs_only", face_on_skin_blobs_only);
     a("face_candidates", face_candidates, config::Range{1, 16});
     a("min_moving_fraction", min_moving_fraction, config::Range{0.0, 1.0});
@@ -284,6 +291,9 @@ struct Blobs3DMeasurement {
   /// which each model hand is scored against (the nearest, other than the head's blob).
   std::array<int, kMaxPoints> hand_candidates{};
   int hand_candidate_count = 0;
+  /// With static_hands_while_locked: the blobs of plausible area that have not moved.
+  std::array<int, kMaxPoints> static_hand_candidates{};
+  int static_hand_candidate_count = 0;
   float truncate_m = 0.5f;
   float hidden_part_m = 0.25f;  ///< Blobs3DConfig::hidden_part_m
   /// Block-matching disparity of the left image, CV_16S in 1/16 px (negative: no match); empty
@@ -380,7 +390,10 @@ std::optional<double> measured_depth_along(const Eigen::Vector3d& a_C, const Eig
 /// `explain_blobs`: also add the unexplained-blob terms (Blobs3DConfig::explain_blobs and the
 /// track locked, see FrameMeasurements::locked). `exclusive_hands`: two visible model hands
 /// cannot both take one hand point (Blobs3DConfig::exclusive_hands and the track locked).
+/// `static_hands`: the model hands may also take the static hand candidates
+/// (Blobs3DConfig::static_hands_while_locked and the track locked).
 std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMeasurement& m,
-                                   bool explain_blobs = false, bool exclusive_hands = false);
+                                   bool explain_blobs = false, bool exclusive_hands = false,
+                                   bool static_hands = false);
 
 }  // namespace hmc::cues

@@ -21,6 +21,7 @@ CueLikelihood::CueLikelihood(const model::BodyModel& model, const model::Project
   depth_truncate_m_ = config.blobs3d.body_depth_truncate_m;
   explain_blobs_ = config.blobs3d.explain_blobs && config.blobs3d.hand_nearest_candidate;
   exclusive_hands_ = config.blobs3d.exclusive_hands && config.blobs3d.hand_nearest_candidate;
+  static_hands_ = config.blobs3d.static_hands_while_locked && config.blobs3d.hand_nearest_candidate;
   scene_occlusion_ = config.blobs3d.scene_occlusion && config.blobs3d.body_depth;
   occlusion_margin_m_ = config.blobs3d.occlusion_margin_m;
   const model::BodyShape& shape = model.config().shape;
@@ -112,7 +113,7 @@ double CueLikelihood::evaluate_view(const model::ModelView& view, CueTerms* term
   if (cues_.has(Cue::kSkin) && frame_.sd && frame_.sd->valid) d[1] = skin_score(view, *frame_.sd);
   if (cues_.has(Cue::kBlobs3D) && frame_.blobs3d) {
     d[2] = blobs3d_score(view, *frame_.blobs3d, explain_blobs_ && frame_.locked,
-                         exclusive_hands_ && frame_.locked);
+                         exclusive_hands_ && frame_.locked, static_hands_ && frame_.locked);
   }
   if (cues_.has(Cue::kColour) && frame_.c) d[3] = colour_score(view, *frame_.c);
   double log_p = 0.0;

@@ -110,6 +110,7 @@ class CueLikelihood final : public Likelihood {
   double depth_truncate_m_ = 0.3;
   bool explain_blobs_ = false;
   bool exclusive_hands_ = false;
+  bool static_hands_ = false;
   bool scene_occlusion_ = false;
   double occlusion_margin_m_ = 0.2;
   double torso_half_depth_m_ = 0.1;
