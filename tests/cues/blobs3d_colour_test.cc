@@ -587,21 +587,29 @@ TEST(Colour, RoiHistogramCountsTheColoursUnderTheSegment) {
   EXPECT_FALSE(colour_score(view, m).has_value());
 }
 
+TEST(Blobs3D, AnOccludedPalmCostsTheHiddenConstantAndExplainsNoBlob) {
+  // A hand blob 0.1 m from the model's left hand.
+  const Blobs3DMeasurement m =
+      head_and_hand_blobs(Eigen::Vector3d(0.0, -0.4, 2.5), {Eigen::Vector3d(0.3, 0.0, 2.4)});
+  model::ModelView view;
+  view.head_W = m.head_W;
+  view.hand_l_W = Eigen::Vector3d(0.3, 0.1, 2.4);
+  view.hand_r_W = Eigen::Vector3d(-0.3, 0.0, 2.4);  // nothing near: truncated
+  // Head 0, left 0.1, right 0.5, and the blob explained by the left hand at 0.1.
+  EXPECT_NEAR(*blobs3d_score(view, m, true, true), (0.0f + 0.1f + 0.5f + 0.1f) / 4.0f, 1e-5);
+  // The left palm behind a table: it costs hidden_part_m and the blob stays unexplained (its
+  // distance to the right hand, truncated).
+  view.cameras[0].hand_l_occluded = true;
+  EXPECT_NEAR(*blobs3d_score(view, m, true, true), (0.0f + 0.25f + 0.5f + 0.5f) / 4.0f, 1e-5);
+}
+
 TEST(Blobs3D, StaticBlobsBelowTheHeadHoldARestingHandWhileLockedAndNeedNoExplaining) {
-  Blobs3DMeasurement m;
-  m.valid = true;
-  m.truncate_m = 0.5f;
+  // The face is the only blob that moved; a still hand at the hip and still skin at head height.
+  Blobs3DMeasurement m = head_and_hand_blobs(Eigen::Vector3d(0.0, -0.4, 2.5), {});
+  m.points[1].p_W = Eigen::Vector3d(0.3, 0.3, 2.5);
+  m.points[2].p_W = Eigen::Vector3d(0.3, -0.35, 2.5);
   m.point_count = 3;
-  m.head = 0;
-  m.head_scored_candidates = 1;
-  m.head_candidate_points[0] = 0;
-  m.head_W = m.points[0].p_W = Eigen::Vector3d(0.0, -0.4, 2.5);
-  m.hand_candidates[0] = 0;  // the (moving) face is the only moving blob
-  m.hand_candidate_count = 1;
-  m.points[1].p_W = Eigen::Vector3d(0.3, 0.3, 2.5);    // a still hand at the hip
-  m.points[2].p_W = Eigen::Vector3d(0.3, -0.35, 2.5);  // still skin at head height
-  m.static_hand_candidates[0] = 1;
-  m.static_hand_candidates[1] = 2;
+  m.static_hand_candidates = {1, 2};
   m.static_hand_candidate_count = 2;
   model::ModelView view;
   view.head_W = m.head_W;

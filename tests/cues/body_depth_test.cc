@@ -296,31 +296,5 @@ TEST(BodyDepth, APalmBehindANearerSurfaceCostsTheOccludedConstantInTheSkinCue) {
   EXPECT_NEAR(skin_distance(config, true), 0.0f, 1e-4);
 }
 
-TEST(Blobs3D, AnOccludedPalmCostsTheHiddenConstantAndExplainsNoBlob) {
-  Blobs3DMeasurement m;
-  m.valid = true;
-  m.truncate_m = 0.5f;
-  m.hidden_part_m = 0.25f;
-  m.point_count = 2;
-  m.head = 0;
-  m.head_scored_candidates = 1;
-  m.head_candidate_points[0] = 0;
-  m.head_W = m.points[0].p_W = Eigen::Vector3d(0.0, -0.4, 2.5);
-  m.points[1].p_W = Eigen::Vector3d(0.3, 0.0, 2.4);  // a hand blob near the model's left hand
-  m.hand_candidates[0] = 0;
-  m.hand_candidates[1] = 1;
-  m.hand_candidate_count = 2;
-  model::ModelView view;
-  view.head_W = m.head_W;
-  view.hand_l_W = Eigen::Vector3d(0.3, 0.1, 2.4);   // 0.1 m from the blob
-  view.hand_r_W = Eigen::Vector3d(-0.3, 0.0, 2.4);  // nothing near: truncated
-  // Head 0, left 0.1, right 0.5, and the blob explained by the left hand at 0.1.
-  EXPECT_NEAR(*blobs3d_score(view, m, true, true), (0.0f + 0.1f + 0.5f + 0.1f) / 4.0f, 1e-5);
-  // The left palm behind a table: it costs hidden_part_m and the blob stays unexplained (its
-  // distance to the right hand, truncated).
-  view.cameras[0].hand_l_occluded = true;
-  EXPECT_NEAR(*blobs3d_score(view, m, true, true), (0.0f + 0.25f + 0.5f + 0.5f) / 4.0f, 1e-5);
-}
-
 }  // namespace
 }  // namespace hmc::cues
