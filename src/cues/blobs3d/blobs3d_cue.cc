@@ -99,6 +99,22 @@ std::optional<double> median_block_disparity(const cv::Mat& disparity, const cv:
   return values[n / 2] / 16.0;
 }
 
+// The left-image pixel p_C (C, m; z > 0) projects to, rounded.
+cv::Point left_pixel(const model::StereoRig& rig, const Eigen::Vector3d& p_C) {
+  const Eigen::Vector2d uv = rig.project_left(p_C);
+  return {static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y()))};
+}
+
+// The block-matching depth at pixel p, m, or nothing outside the map or where it found no match.
+std::optional<double> map_depth(const Blobs3DMeasurement& m, cv::Point p) {
+  if (p.x < 0 || p.y < 0 || p.x >= m.disparity.cols || p.y >= m.disparity.rows) {
+    return std::nullopt;
+  }
+  const int16_t d16 = m.disparity.at<int16_t>(p.y, p.x);
+  if (d16 <= 0) return std::nullopt;
+  return m.fx_baseline * 16.0 / d16;
+}
+
 }  // namespace
 
 Blobs3DPrepare::Blobs3DPrepare(const SkinModel& model, const model::StereoRig& rig,
@@ -181,8 +197,6 @@ std::optional<float> body_depth_score(const SegmentAxes& axes, const model::Ster
                                       const Blobs3DMeasurement& m, double truncate_m) {
   if (m.disparity.empty()) return std::nullopt;
   constexpr int kSamples = 5;
-  const double fx = rig.fx(), fy = rig.fy(), cx = rig.cx(), cy = rig.cy();
-  const int w = m.disparity.cols, h = m.disparity.rows;
   double sum = 0.0;
   int n = 0;
   for (const SegmentAxis& s : axes) {
@@ -198,13 +212,9 @@ std::optional<float> body_depth_score(const SegmentAxes& axes, const model::Ster
       for (int j = 0; j < 3; ++j) {
         const Eigen::Vector3d& q = points[j];
         if (q.z() < 0.1) continue;
-        const int u = static_cast<int>(std::lround(fx * q.x() / q.z() + cx));
-        const int v = static_cast<int>(std::lround(fy * q.y() / q.z() + cy));
-        if (u < 0 || v < 0 || u >= w || v >= h) continue;
-        const int16_t d16 = m.disparity.at<int16_t>(v, u);
-        if (d16 <= 0) continue;
-        const double measured = m.fx_baseline * 16.0 / d16;
-        sum += std::min(std::abs(q.z() - nearer[j] - measured), truncate_m);
+        const std::optional<double> measured = map_depth(m, left_pixel(rig, q));
+        if (!measured) continue;
+        sum += std::min(std::abs(q.z() - nearer[j] - *measured), truncate_m);
         ++n;
       }
     }
@@ -223,11 +233,7 @@ std::optional<double> measured_depth_along(const Eigen::Vector3d& a_C, const Eig
   for (int k = 0; k < kPoints; ++k) {
     const Eigen::Vector3d q = a_C + (k + 0.5) / kPoints * (b_C - a_C);
     if (q.z() < 0.1) continue;
-    const int u = static_cast<int>(std::lround(rig.fx() * q.x() / q.z() + rig.cx()));
-    const int v = static_cast<int>(std::lround(rig.fy() * q.y() / q.z() + rig.cy()));
-    if (u < 0 || v < 0 || u >= m.disparity.cols || v >= m.disparity.rows) continue;
-    const int16_t d16 = m.disparity.at<int16_t>(v, u);
-    if (d16 > 0) depth[n++] = m.fx_baseline * 16.0 / d16;
+    if (const std::optional<double> d = map_depth(m, left_pixel(rig, q))) depth[n++] = *d;
   }
   if (n < 3) return std::nullopt;
   std::nth_element(depth.begin(), depth.begin() + n / 2, depth.begin() + n);
@@ -237,19 +243,15 @@ std::optional<double> measured_depth_along(const Eigen::Vector3d& a_C, const Eig
 bool behind_scene(const Eigen::Vector3d& p_C, double front_z_m, const model::StereoRig& rig,
                   const Blobs3DMeasurement& m, double margin_m) {
   if (m.disparity.empty() || p_C.z() < 0.1) return false;
-  const int u0 = static_cast<int>(std::lround(rig.fx() * p_C.x() / p_C.z() + rig.cx()));
-  const int v0 = static_cast<int>(std::lround(rig.fy() * p_C.y() / p_C.z() + rig.cy()));
-  const int w = m.disparity.cols, h = m.disparity.rows;
+  const cv::Point centre = left_pixel(rig, p_C);
   const double nearest_allowed = std::min(p_C.z(), front_z_m) - margin_m;
   int valid = 0, nearer = 0;
   for (int dv = -4; dv <= 4; dv += 2) {
     for (int du = -4; du <= 4; du += 2) {
-      const int u = u0 + du, v = v0 + dv;
-      if (u < 0 || v < 0 || u >= w || v >= h) continue;
-      const int16_t d16 = m.disparity.at<int16_t>(v, u);
-      if (d16 <= 0) continue;
+      const std::optional<double> d = map_depth(m, centre + cv::Point(du, dv));
+      if (!d) continue;
       ++valid;
-      if (m.fx_baseline * 16.0 / d16 < nearest_allowed) ++nearer;
+      if (*d < nearest_allowed) ++nearer;
     }
   }
   return valid >= 5 && nearer * 5 >= valid * 3;
@@ -444,8 +446,7 @@ void Blobs3DPrepare::label(const Eigen::Isometry3d& T_W_C, Blobs3DMeasurement& o
   if (config_.hand_nearest_candidate && config_.static_hands_while_locked) {
     for (int i = 0; i < out.point_count; ++i) {
       const Blob3D& p = out.points[i];
-      if (p.metric_area_m2 >= config_.min_metric_area_m2 &&
-          p.metric_area_m2 <= config_.max_metric_area_m2 && !plausible(p)) {
+      if (plausible_area(p) && !plausible(p)) {
         out.static_hand_candidates[out.static_hand_candidate_count++] = i;
       }
     }

@@ -329,10 +329,13 @@ class Blobs3DPrepare {
   void match_and_triangulate(const PreprocessedFrame& in, Blobs3DMeasurement& out) const;
   void find_faces(const cv::Mat& grey, Blobs3DMeasurement& out);
   void label(const Eigen::Isometry3d& T_W_C, Blobs3DMeasurement& out) const;
-  bool plausible(const Blob3D& p) const {
+  bool plausible_area(const Blob3D& p) const {
     return p.metric_area_m2 >= config_.min_metric_area_m2 &&
-           p.metric_area_m2 <= config_.max_metric_area_m2 &&
-           p.moving_fraction >= config_.min_moving_fraction;
+           p.metric_area_m2 <= config_.max_metric_area_m2;
+  }
+  /// A head or hand candidate: of plausible area, and moved recently.
+  bool plausible(const Blob3D& p) const {
+    return plausible_area(p) && p.moving_fraction >= config_.min_moving_fraction;
   }
   void measure_motion(Blobs3DMeasurement& out) const;
 

@@ -22,7 +22,7 @@ CueLikelihood::CueLikelihood(const model::BodyModel& model, const model::Project
   explain_blobs_ = config.blobs3d.explain_blobs && config.blobs3d.hand_nearest_candidate;
   exclusive_hands_ = config.blobs3d.exclusive_hands && config.blobs3d.hand_nearest_candidate;
   static_hands_ = config.blobs3d.static_hands_while_locked && config.blobs3d.hand_nearest_candidate;
-  scene_occlusion_ = config.blobs3d.scene_occlusion && config.blobs3d.body_depth;
+  scene_occlusion_ = config.blobs3d.scene_occlusion;
   occlusion_margin_m_ = config.blobs3d.occlusion_margin_m;
   const model::BodyShape& shape = model.config().shape;
   torso_half_depth_m_ = shape.torso_bottom_half_width * shape.torso_depth_ratio;
@@ -77,6 +77,17 @@ double CueLikelihood::evaluate(const model::State& x, model::PartMask mask, CueT
 
 void CueLikelihood::mark_scene_occlusion(const model::Pose& pose, model::ModelView& view) const {
   model::CameraView& cam = view.cameras[0];
+  // A palm whose projection lies on skin shows itself whatever the map says there: stereo
+  // noise on a striped shirt must not hide a hand resting in view.
+  const SkinMeasurement* sd =
+      cues_.has(Cue::kSkin) && frame_.sd && frame_.sd->valid ? frame_.sd : nullptr;
+  const auto may_be_occluded = [&](bool visible, const Eigen::Vector2f& px) {
+    return visible && !(sd && sample_nearest(sd->distance, px.x(), px.y(), sd->truncate_px) <=
+                                  sd->occluded_hand_px);
+  };
+  const bool check_l = may_be_occluded(cam.hand_l_visible, cam.hand_l);
+  const bool check_r = may_be_occluded(cam.hand_r_visible, cam.hand_r);
+  if (!check_l && !check_r) return;
   const model::StereoRig& rig = projector_.rig();
   // The person's front: the nearest of the model's shoulders and pelvis less the torso's half
   // depth, and the map's median depth under the model torso, so that neither a model pushed
@@ -90,21 +101,11 @@ void CueLikelihood::mark_scene_occlusion(const model::Pose& pose, model::ModelVi
   if (const auto measured = measured_depth_along(pelvis_C, chest_C, rig, *frame_.blobs3d)) {
     front_z = std::min(front_z, *measured);
   }
-  // A palm whose projection lies on skin shows itself whatever the map says there: stereo
-  // noise on a striped shirt must not hide a hand resting in view.
-  const SkinMeasurement* sd =
-      cues_.has(Cue::kSkin) && frame_.sd && frame_.sd->valid ? frame_.sd : nullptr;
-  const auto occluded = [&](bool visible, const Eigen::Vector2f& px,
-                            const Eigen::Vector3d& hand_W) {
-    if (!visible) return false;
-    if (sd &&
-        sample_nearest(sd->distance, px.x(), px.y(), sd->truncate_px) <= sd->occluded_hand_px) {
-      return false;
-    }
+  const auto behind = [&](const Eigen::Vector3d& hand_W) {
     return behind_scene(T_C_W_ * hand_W, front_z, rig, *frame_.blobs3d, occlusion_margin_m_);
   };
-  cam.hand_l_occluded = occluded(cam.hand_l_visible, cam.hand_l, view.hand_l_W);
-  cam.hand_r_occluded = occluded(cam.hand_r_visible, cam.hand_r, view.hand_r_W);
+  cam.hand_l_occluded = check_l && behind(view.hand_l_W);
+  cam.hand_r_occluded = check_r && behind(view.hand_r_W);
 }
 
 double CueLikelihood::evaluate_view(const model::ModelView& view, CueTerms* terms) const {
