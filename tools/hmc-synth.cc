@@ -178,6 +178,10 @@ int synthesize(const Request& req) {
     // A scripted PTU needs a mount; put the cameras on the pan/tilt axes, W = the base frame.
     calib.ptu = model::PtuMount{};
   }
+  // The rendered floor lies camera_height_m below W's origin; the rig says so, as a robot's
+  // calibration of its mount would.
+  calib.floor = model::FloorPlane{Eigen::Vector3d(0.0, cfg.placement.camera_height_m, 0.0),
+                                  Eigen::Vector3d(0.0, -1.0, 0.0)};
 
   sim::WorldConfig world_config;
   world_config.motion = !req.procedural.empty()

@@ -166,7 +166,7 @@ StereoCalibration parse_stereo_calibration(const std::string& yaml_text,
   }
   const RigReader r(source);
   if (!root.IsMap()) throw std::runtime_error(source + ": a rig file must be a map of keys");
-  r.only_keys(root, "", {"left", "right", "R", "T", "ptu", "sync", "name", "description"});
+  r.only_keys(root, "", {"left", "right", "R", "T", "ptu", "floor", "sync", "name", "description"});
   StereoCalibration c;
   c.left = r.camera(root, "left");
   c.right = r.camera(root, "right");
@@ -190,6 +190,19 @@ StereoCalibration parse_stereo_calibration(const std::string& yaml_text,
       m.T_tilt_cam = r.transform(ptu, "T_tilt_C", "ptu.T_tilt_C");
       c.ptu = m;
     }
+  }
+  if (const YAML::Node floor = root["floor"]) {
+    r.only_keys(floor, "floor", {"point", "up"});
+    const auto point = r.numbers(floor, "point", "floor.point", 3, 3);
+    const auto up = r.numbers(floor, "up", "floor.up", 3, 3);
+    FloorPlane f;
+    f.point_W = Eigen::Vector3d(point[0], point[1], point[2]);
+    f.up_W = Eigen::Vector3d(up[0], up[1], up[2]);
+    if (f.up_W.norm() < 1e-6) {
+      r.fail("floor.up", "must be the floor's upward normal in W (e.g. [0, -1, 0]), not zero");
+    }
+    f.up_W.normalize();
+    c.floor = f;
   }
   return c;
 }
@@ -224,6 +237,14 @@ std::string format_stereo_calibration(const StereoCalibration& c) {
     emit_transform(out, c.ptu->T_W_base);
     out << YAML::Key << "T_tilt_C" << YAML::Value;
     emit_transform(out, c.ptu->T_tilt_cam);
+    out << YAML::EndMap;
+  }
+  if (c.floor) {
+    out << YAML::Key << "floor" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "point" << YAML::Value;
+    emit_vector(out, c.floor->point_W);
+    out << YAML::Key << "up" << YAML::Value;
+    emit_vector(out, c.floor->up_W);
     out << YAML::EndMap;
   }
   out << YAML::EndMap;

@@ -1,6 +1,6 @@
 // Stereo calibration as stored in rig.yaml (DESIGN.md, "Recording format"): per camera K,
 // distortion and size; R, T mapping left-camera coordinates into the right camera; optional
-// pan-tilt mount. OpenCV/ROS conventions. Units: pixels, metres.
+// pan-tilt mount; optional floor plane in W. OpenCV/ROS conventions. Units: pixels, metres.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -30,12 +30,24 @@ struct PtuMount {
   Eigen::Isometry3d T_W_cam(double pan_rad, double tilt_rad) const;
 };
 
+/// The floor under the person, in W: what the robot knows of where its head is mounted above
+/// the ground (rig.yaml `floor: {point: [x, y, z], up: [x, y, z]}`). Departs from DESIGN.md's
+/// rig schema by this one optional key; without it the tracker does not know the floor.
+struct FloorPlane {
+  Eigen::Vector3d point_W = Eigen::Vector3d::Zero();  ///< a point on the floor, W, m
+  Eigen::Vector3d up_W{0.0, -1.0, 0.0};               ///< unit normal pointing up, W
+
+  /// Height of p_W above the floor, m (negative below it).
+  double height_of(const Eigen::Vector3d& p_W) const { return up_W.dot(p_W - point_W); }
+};
+
 struct StereoCalibration {
   CameraCalibration left;
   CameraCalibration right;
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  ///< left camera -> right camera rotation
   Eigen::Vector3d T = Eigen::Vector3d::Zero();      ///< left camera -> right camera, m
   std::optional<PtuMount> ptu;
+  std::optional<FloorPlane> floor;
 
   /// Baseline length |T|, m.
   double baseline() const { return T.norm(); }

@@ -151,6 +151,42 @@ TEST(CueLikelihood, AbsentCueContributesNothing) {
   EXPECT_FALSE(with_3d.detections().head_W.has_value());
 }
 
+// The rig's floor costs only a pelvis below FloorPriorConfig::min_pelvis_height_m, by the
+// Gaussian shortfall, whatever the cues say; a rig without a floor or the prior at 0 costs nothing.
+TEST(CueLikelihood, TheFloorPriorCostsOnlyAPelvisBelowItsBound) {
+  const testing::Scene scene;
+  const model::State truth = scene.test_state();
+  const Measured measured(scene, truth);
+  model::StereoCalibration with_floor = scene.calib;
+  const double pelvis_y = scene.body->pose(truth).joints[model::kTorsoJoint].y();
+  // W's y points down: the floor 0.9 m under the pelvis, level.
+  with_floor.floor =
+      model::FloorPlane{Eigen::Vector3d(0.3, pelvis_y + 0.9, 2.0), Eigen::Vector3d(0.0, -1.0, 0.0)};
+  const model::StereoRig floor_rig(with_floor, scene.rig->processing_size());
+  const model::Projector floor_projector(*scene.body, floor_rig);
+  CuesConfig config = config_with("ed,sd,3d");
+  CueLikelihood plain(*scene.body, *scene.projector, config);
+  CueLikelihood floored(*scene.body, floor_projector, config);
+  config.floor.min_pelvis_height_m = 0.0;
+  CueLikelihood prior_off(*scene.body, floor_projector, config);
+  for (CueLikelihood* l : {&plain, &floored, &prior_off}) l->set_frame(measured.pointers(scene));
+
+  for (const model::PartMask mask : {model::PartMask::kFullBody, model::PartMask::kTorsoHead}) {
+    CueTerms terms;
+    EXPECT_DOUBLE_EQ(floored.evaluate(truth, mask, &terms), plain.log_likelihood(truth, mask));
+    EXPECT_EQ(terms.pelvis_below_floor_bound_m, 0.0f);
+    model::State sunk = truth;
+    sunk[model::kTorsoY] += 0.8;  // pelvis 0.1 m above the floor, 0.2 m under the bound
+    const double shortfall = 0.2, sigma = FloorPriorConfig{}.sigma_m;
+    EXPECT_NEAR(floored.evaluate(sunk, mask, &terms),
+                plain.log_likelihood(sunk, mask) - shortfall * shortfall / (2 * sigma * sigma),
+                1e-9);
+    EXPECT_NEAR(terms.pelvis_below_floor_bound_m, shortfall, 1e-6);
+    EXPECT_DOUBLE_EQ(terms.log_likelihood, floored.log_likelihood(sunk, mask));
+    EXPECT_DOUBLE_EQ(prior_off.log_likelihood(sunk, mask), plain.log_likelihood(sunk, mask));
+  }
+}
+
 TEST(CueLikelihood, ExposesDetectionsAndRejectsMissingMeasurements) {
   const testing::Scene scene;
   const model::State truth = scene.test_state();
@@ -184,6 +220,12 @@ TEST(CuesConfig, StrictLoadingAndCueNames) {
   EXPECT_THROW(config::load_string<CuesConfig>("cues: [ed, edges]\n"), config::ConfigError);
   EXPECT_THROW(config::load_string<CuesConfig>("cues: [ed, ed]\n"), config::ConfigError);
   EXPECT_THROW(config::load_string<CuesConfig>("sd: {sigmma: 3}\n"), config::ConfigError);
+  EXPECT_DOUBLE_EQ(config::load_string<CuesConfig>("floor: {min_pelvis_height_m: 0}\n")
+                       .floor.min_pelvis_height_m,
+                   0.0);
+  EXPECT_THROW(config::load_string<CuesConfig>("floor: {min_pelvis_height: 0.3}\n"),
+               config::ConfigError);
+  EXPECT_THROW(config::load_string<CuesConfig>("floor: {sigma_m: 0}\n"), config::ConfigError);
   EXPECT_EQ(parse_cue_set(" ed, sd,3d ").to_string(), "ed,sd,3d");
   EXPECT_EQ(parse_cue_set("c").to_string(), "c");
   EXPECT_THROW(parse_cue_set("ed,,sd"), std::invalid_argument);

@@ -36,6 +36,8 @@ TEST(Calibration, ParsesAndRoundTrips) {
   EXPECT_TRUE(c.right.D.empty());
   EXPECT_NEAR(c.baseline(), 0.12, 1e-12);
   EXPECT_FALSE(c.ptu.has_value());
+  EXPECT_FALSE(c.floor.has_value());
+  c.floor = FloorPlane{Eigen::Vector3d(0, 1.3, 0.5), Eigen::Vector3d(0, -1, 0)};
   PtuMount m;
   m.T_W_base.translation() = Eigen::Vector3d(0, -1.2, 0);
   m.T_tilt_cam.translation() = Eigen::Vector3d(0.06, -0.05, 0.02);
@@ -49,6 +51,29 @@ TEST(Calibration, ParsesAndRoundTrips) {
   EXPECT_TRUE(back.T.isApprox(c.T));
   ASSERT_TRUE(back.ptu.has_value());
   EXPECT_TRUE(back.ptu->T_tilt_cam.translation().isApprox(m.T_tilt_cam.translation()));
+  ASSERT_TRUE(back.floor.has_value());
+  EXPECT_TRUE(back.floor->point_W.isApprox(c.floor->point_W));
+  EXPECT_TRUE(back.floor->up_W.isApprox(c.floor->up_W));
+}
+
+// rig.yaml's floor: a point and the upward normal in W, normalised on reading; heights are
+// measured along it.
+TEST(Calibration, FloorIsReadNormalisedAndMeasuresHeights) {
+  const StereoCalibration c = parse_stereo_calibration(
+      std::string(kRig) + "floor: {point: [0, 1.2, 0], up: [0, -2, 0]}\n", "rig.yaml");
+  ASSERT_TRUE(c.floor.has_value());
+  EXPECT_TRUE(c.floor->up_W.isApprox(Eigen::Vector3d(0, -1, 0)));
+  EXPECT_NEAR(c.floor->height_of(Eigen::Vector3d(0.4, 0.2, 3.0)), 1.0, 1e-12);
+  EXPECT_NEAR(c.floor->height_of(Eigen::Vector3d(0, 1.5, 0)), -0.3, 1e-12);
+  EXPECT_NE(error_of(std::string(kRig) + "floor: {point: [0, 1.2, 0], up: [0, 0, 0]}\n")
+                .find("'floor.up'"),
+            std::string::npos);
+  EXPECT_NE(error_of(std::string(kRig) + "floor: {point: [0, 1.2, 0], normal: [0, -1, 0]}\n")
+                .find("'floor.normal' is not a known key"),
+            std::string::npos);
+  EXPECT_NE(
+      error_of(std::string(kRig) + "floor: {up: [0, -1, 0]}\n").find("'floor.point' is missing"),
+      std::string::npos);
 }
 
 TEST(Calibration, ErrorsNameFileAndKey) {

@@ -76,6 +76,13 @@ TEST(SynthTool, RecordingReplaysWithTruthOnSkin) {
   EXPECT_NEAR(calib.left.K(0, 0), expected.left.K(0, 0), 1e-6);
   EXPECT_NEAR(calib.baseline(), expected.baseline(), 1e-9);
   ASSERT_EQ(calib.left.D.size(), expected.left.D.size());
+  // The rendered floor is in rig.yaml: the standing person's hips are 0.7-1.2 m above it.
+  ASSERT_TRUE(calib.floor.has_value()) << "rig.yaml needs the floor";
+  for (const auto& row : replay.truth()) {
+    const double pelvis_height = calib.floor->height_of(row.joints_W[model::kTorsoJoint]);
+    EXPECT_GT(pelvis_height, 0.7);
+    EXPECT_LT(pelvis_height, 1.2);
+  }
 
   StereoFrame frame;
   int frames = 0, on_skin = 0;

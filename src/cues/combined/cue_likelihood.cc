@@ -26,6 +26,9 @@ CueLikelihood::CueLikelihood(const model::BodyModel& model, const model::Project
   occlusion_margin_m_ = config.blobs3d.occlusion_margin_m;
   const model::BodyShape& shape = model.config().shape;
   torso_half_depth_m_ = shape.torso_bottom_half_width * shape.torso_depth_ratio;
+  if (config.floor.min_pelvis_height_m > 0.0) floor_ = projector.rig().calibration().floor;
+  min_pelvis_height_m_ = config.floor.min_pelvis_height_m;
+  floor_inv_two_sigma2_ = 1.0 / (2.0 * config.floor.sigma_m * config.floor.sigma_m);
 }
 
 void CueLikelihood::set_frame(const FrameMeasurements& frame) {
@@ -60,6 +63,15 @@ double CueLikelihood::evaluate(const model::State& x, model::PartMask mask, CueT
     mark_scene_occlusion(pose, view);
   }
   double log_p = evaluate_view(view, terms);
+  if (floor_) {
+    const double shortfall =
+        min_pelvis_height_m_ - floor_->height_of(pose.joints[model::kTorsoJoint]);
+    if (shortfall > 0.0) log_p -= shortfall * shortfall * floor_inv_two_sigma2_;
+    if (terms) {
+      terms->pelvis_below_floor_bound_m = static_cast<float>(std::max(shortfall, 0.0));
+      terms->log_likelihood = log_p;
+    }
+  }
   if (depth) {
     SegmentAxes axes;
     segment_axes(model_, pose, T_C_W_, mask, axes);

@@ -53,6 +53,7 @@ struct CueTerms {
   std::array<bool, kCueCount> present{};    ///< whether the cue contributed
   float body_depth_m = 0.0f;                ///< cue 3d's body-depth distance, m
   bool body_depth_present = false;          ///< whether the body-depth term contributed
+  float pelvis_below_floor_bound_m = 0.0f;  ///< shortfall under the floor prior's bound, m
   double log_likelihood = 0.0;
 };
 
@@ -114,6 +115,9 @@ class CueLikelihood final : public Likelihood {
   bool scene_occlusion_ = false;
   double occlusion_margin_m_ = 0.2;
   double torso_half_depth_m_ = 0.1;
+  std::optional<model::FloorPlane> floor_;  ///< the rig's, when it has one and the prior is on
+  double min_pelvis_height_m_ = 0.0;
+  double floor_inv_two_sigma2_ = 0.0;
   FrameMeasurements frame_;
   Eigen::Isometry3d T_C_W_ = Eigen::Isometry3d::Identity();  ///< frame_.T_W_C inverted once
 };

@@ -37,6 +37,23 @@ struct CueSet {
 CueSet parse_cue_set(std::string_view text);
 CueSet cue_set_from_names(const std::vector<std::string>& names);
 
+/// The prior the rig's floor (model::FloorPlane, rig.yaml `floor`) puts on the pelvis. A person
+/// who stands, bends, squats or sits on a chair keeps the hip centres at least this high; the
+/// likelihood alone cannot tell a person bent over at the hips from one sunk to the floor (the
+/// face is hidden and the hands leave the image in both). No effect on a rig without a floor.
+struct FloorPriorConfig {
+  /// Lowest pelvis (hip centre) height above the floor that costs nothing, m; 0 turns it off.
+  double min_pelvis_height_m = 0.3;
+  /// Below it, log l falls as a Gaussian of this sd in the shortfall, m.
+  double sigma_m = 0.05;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("min_pelvis_height_m", min_pelvis_height_m, config::Range{0.0, 2.0});
+    a("sigma_m", sigma_m, config::Range{0.001, 10.0});
+  }
+};
+
 struct CuesConfig {
   /// Cues combined in the likelihood, any of: ed, sd, 3d, c.
   std::vector<std::string> cues{"ed", "sd", "3d"};
@@ -47,6 +64,7 @@ struct CuesConfig {
   ColourConfig c;
   /// Per-person adaptation of the skin model shared by sd and 3d (skin_adaptation.h).
   SkinAdaptationConfig skin_adapt;
+  FloorPriorConfig floor;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -57,6 +75,7 @@ struct CuesConfig {
     a("3d", blobs3d);
     a("c", c);
     a("skin_adapt", skin_adapt);
+    a("floor", floor);
   }
   /// Throws config::ConfigError for an unknown or repeated cue name.
   void validate() const;
