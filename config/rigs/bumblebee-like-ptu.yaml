@@ -4,6 +4,8 @@
 # T_tilt_C: the left camera on the tilt stage; camera-like axes, see model/calibration.h) and,
 # for live use, the driver settings (any key of drivers/ptu/ptu_config.h). Keys not listed
 # there are errors. Add `source:` per camera and `sync:` to use it with hmc-track --live.
+# `floor:` (optional) is the floor in W, a point on it and its upward normal: the tracker then
+# keeps the person's pelvis at least cues.floor.min_pelvis_height_m above it.
 left:
   width: 640
   height: 480
@@ -27,3 +29,6 @@ ptu:
   T_tilt_C:                 # left camera 6 cm left of and 5 cm above the tilt axis, 2 cm ahead
     R: [1, 0, 0, 0, 1, 0, 0, 0, 1]
     T: [-0.06, -0.05, 0.02]
+floor:                      # measure it on the robot: here 1.3 m below the pan axis, level
+  point: [0, 1.3, 0]
+  up: [0, -1, 0]

@@ -105,6 +105,11 @@ TEST(Calibration, ShippedRigsLoad) {
     if (entry.path().extension() != ".yaml") continue;
     const StereoCalibration c = load_stereo_calibration(entry.path());
     EXPECT_GT(c.baseline(), 0.01) << entry.path();
+    if (c.floor) {
+      // A head on a robot looks at people from above their hips and below their heads' tops.
+      EXPECT_GT(c.floor->height_of(Eigen::Vector3d::Zero()), 0.8) << entry.path();
+      EXPECT_LT(c.floor->height_of(Eigen::Vector3d::Zero()), 2.2) << entry.path();
+    }
     ++n;
   }
   EXPECT_GE(n, 1);
