@@ -320,6 +320,15 @@ int main(int argc, char** argv) {
     return kExitInput;
   }
   hmc::drivers::StereoSource* outer_source = source.get();
+  if (const auto& floor = outer_source->calibration().floor) {
+    const double min_pelvis_m = config.cues.floor.min_pelvis_height_m;
+    spdlog::info("floor {:.2f} m below W's origin: {}", floor->height_of(Eigen::Vector3d::Zero()),
+                 min_pelvis_m > 0 ? fmt::format("the pelvis is kept {:.2f} m above it (cues.floor)",
+                                                min_pelvis_m)
+                                  : std::string("unused (cues.floor.min_pelvis_height_m is 0)"));
+  } else {
+    spdlog::info("the rig gives no floor: the pelvis height is not bounded (rig.yaml `floor:`)");
+  }
 
   hmc::pipeline::TrackerOptions options;
   options.out_dir = out_dir;

@@ -78,6 +78,39 @@ TEST(TrackTool, DamagedFramesCsvExitsNamingTheFileAndLine) {
   EXPECT_NE(r.err.find("frames.csv"), std::string::npos) << r.err;
 }
 
+// The log says whether the rig gives the floor the pelvis prior uses (hmc-synth writes one).
+TEST(TrackTool, SaysWhetherTheRigGivesAFloor) {
+  ASSERT_FALSE(recording().empty()) << "hmc-synth could not generate a sequence";
+  Result r = run_track({"--config", kConfig, "--replay", recording().string(), "--out",
+                        (kRoot / "o6").string(), "--max-frames", "2"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("floor 1.30 m below W's origin: the pelvis is kept 0.30 m above it"),
+            std::string::npos)
+      << r.err;
+  const fs::path no_floor = kRoot / "no_floor";
+  fs::remove_all(no_floor);
+  fs::copy(recording(), no_floor, fs::copy_options::recursive);
+  std::string rig;
+  {
+    std::ifstream in(no_floor / "rig.yaml");
+    rig.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  // Drop the floor key and its indented lines.
+  const std::size_t begin = rig.find("\nfloor:");
+  ASSERT_NE(begin, std::string::npos) << rig;
+  std::size_t end = rig.find('\n', begin + 1);
+  while (end != std::string::npos && end + 1 < rig.size() && rig[end + 1] == ' ') {
+    end = rig.find('\n', end + 1);
+  }
+  rig.erase(begin, (end == std::string::npos ? rig.size() : end) - begin);
+  ASSERT_EQ(rig.find("floor"), std::string::npos) << rig;
+  std::ofstream(no_floor / "rig.yaml") << rig;
+  r = run_track({"--config", kConfig, "--replay", no_floor.string(), "--out",
+                 (kRoot / "o7").string(), "--max-frames", "2"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("the rig gives no floor"), std::string::npos) << r.err;
+}
+
 TEST(TrackTool, TruncatedImageIsNamedOrSkippedAndCounted) {
   ASSERT_FALSE(recording().empty()) << "hmc-synth could not generate a sequence";
   const fs::path damaged = kRoot / "truncated";
