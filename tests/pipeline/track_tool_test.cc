@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "../common/synthetic_recording.h"
+#include "model/calibration.h"
 
 namespace {
 
@@ -90,21 +91,10 @@ TEST(TrackTool, SaysWhetherTheRigGivesAFloor) {
   const fs::path no_floor = kRoot / "no_floor";
   fs::remove_all(no_floor);
   fs::copy(recording(), no_floor, fs::copy_options::recursive);
-  std::string rig;
-  {
-    std::ifstream in(no_floor / "rig.yaml");
-    rig.assign(std::istreambuf_iterator<char>(in), {});
-  }
-  // Drop the floor key and its indented lines.
-  const std::size_t begin = rig.find("\nfloor:");
-  ASSERT_NE(begin, std::string::npos) << rig;
-  std::size_t end = rig.find('\n', begin + 1);
-  while (end != std::string::npos && end + 1 < rig.size() && rig[end + 1] == ' ') {
-    end = rig.find('\n', end + 1);
-  }
-  rig.erase(begin, (end == std::string::npos ? rig.size() : end) - begin);
-  ASSERT_EQ(rig.find("floor"), std::string::npos) << rig;
-  std::ofstream(no_floor / "rig.yaml") << rig;
+  hmc::model::StereoCalibration rig = hmc::model::load_stereo_calibration(no_floor / "rig.yaml");
+  ASSERT_TRUE(rig.floor.has_value()) << "hmc-synth writes the rendered floor";
+  rig.floor.reset();
+  hmc::model::save_stereo_calibration(rig, no_floor / "rig.yaml");
   r = run_track({"--config", kConfig, "--replay", no_floor.string(), "--out",
                  (kRoot / "o7").string(), "--max-frames", "2"});
   EXPECT_EQ(r.exit_code, 0) << r.err;

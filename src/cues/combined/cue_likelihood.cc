@@ -67,10 +67,7 @@ double CueLikelihood::evaluate(const model::State& x, model::PartMask mask, CueT
     const double shortfall =
         min_pelvis_height_m_ - floor_->height_of(pose.joints[model::kTorsoJoint]);
     if (shortfall > 0.0) log_p -= shortfall * shortfall * floor_inv_two_sigma2_;
-    if (terms) {
-      terms->pelvis_below_floor_bound_m = static_cast<float>(std::max(shortfall, 0.0));
-      terms->log_likelihood = log_p;
-    }
+    if (terms) terms->pelvis_below_floor_bound_m = static_cast<float>(std::max(shortfall, 0.0));
   }
   if (depth) {
     SegmentAxes axes;
@@ -81,9 +78,9 @@ double CueLikelihood::evaluate(const model::State& x, model::PartMask mask, CueT
     if (terms) {
       terms->body_depth_present = d.has_value();
       terms->body_depth_m = d.value_or(0.0f);
-      terms->log_likelihood = log_p;
     }
   }
+  if (terms) terms->log_likelihood = log_p;
   return log_p;
 }
 
