@@ -57,7 +57,9 @@ void write_frames_csv(const OracleReport& r, const fs::path& file) {
     out << ",fit_d_" << c << ",estimate_d_" << c;
   }
   out << ",gap_head,gap_hand_l,gap_hand_r,cand_gap_head,cand_gap_hand_l,cand_gap_hand_r,"
-         "head_blob_dx,head_blob_dy,head_blob_dz,fit_prior,estimate_prior";
+         "head_blob_dx,head_blob_dy,head_blob_dz,fit_prior,estimate_prior,"
+         "fit_sd_head_px,fit_sd_hand_l_px,fit_sd_hand_r_px,estimate_sd_head_px,"
+         "estimate_sd_hand_l_px,estimate_sd_hand_r_px";
   for (const std::string_view n : hmc::model::kStateNames) out << ",fit_" << n;
   out << "\n";
   for (const hmc::pipeline::OracleFrame& f : r.per_frame) {
@@ -73,6 +75,8 @@ void write_frames_csv(const OracleReport& r, const fs::path& file) {
     for (const double g : f.candidate_gap_m) out << fmt::format(",{:.4f}", g);
     for (int a = 0; a < 3; ++a) out << fmt::format(",{:.4f}", f.head_blob_offset_W[a]);
     out << fmt::format(",{:.4f},{:.4f}", f.fit_prior, f.estimate_prior);
+    for (const double d : f.skin_distance_fit_px) out << fmt::format(",{:.2f}", d);
+    for (const double d : f.skin_distance_estimate_px) out << fmt::format(",{:.2f}", d);
     for (int i = 0; i < hmc::model::kStateDim; ++i) {
       out << fmt::format(",{:.5f}", f.truth_fit.state[i]);
     }
