@@ -285,6 +285,40 @@ TEST(SkinPrepare, DistanceImageIsZeroAtBlobCentresAndGrowsAway) {
   EXPECT_FLOAT_EQ(skin_score(view, m), hidden);
 }
 
+// A bare forearm and its hand make one long skin blob. Measured from the centroid point, a
+// palm near the far end cost centroid_weight times its distance up the arm; measured from the
+// principal axis, it costs nothing while it lies on the bar, and a disc (a face) keeps its point.
+TEST(SkinPrepare, LongBlobsMeasureTheCentroidTermFromTheirAxis) {
+  const SkinModel model = SkinModel::load(default_skin_file());
+  cv::Mat img(120, 160, CV_8UC3, cv::Scalar(150, 80, 40));
+  cv::rectangle(img, cv::Rect(20, 56, 80, 9), testing::kSkinBgr, cv::FILLED);  // x 20..99
+  cv::circle(img, {135, 30}, 10, testing::kSkinBgr, cv::FILLED);
+  SkinConfig config;
+  ASSERT_TRUE(config.centroid_along_axis);
+  SkinPrepare along_axis(model, config);
+  SkinMeasurement m;
+  along_axis.process(frame_from(img), m);
+  ASSERT_EQ(m.blobs.count, 2);
+  const Eigen::Vector2f bar_centroid = m.blobs.blobs[0].centroid;
+  ASSERT_NEAR(bar_centroid.x(), 59.5f, 0.5f);
+  // 30 px from the centroid, 10 px in from the end: on the axis segment.
+  EXPECT_LT(m.distance.at<float>(60, 90), 1.0f);
+  EXPECT_LT(m.distance.at<float>(60, 29), 1.0f);
+  // Off the bar the distance still grows, and beyond its end the segment ends.
+  EXPECT_GT(m.distance.at<float>(75, 90), 10.0f);
+  EXPECT_GT(m.distance.at<float>(60, 110), m.distance.at<float>(60, 102));
+  // The disc: zero only at its centre.
+  EXPECT_LT(m.distance.at<float>(30, 135), 1.0f);
+  EXPECT_NEAR(m.distance.at<float>(30, 141), static_cast<float>(config.centroid_weight) * 6.0f,
+              0.6f);
+
+  config.centroid_along_axis = false;
+  SkinPrepare at_centroid(model, config);
+  at_centroid.process(frame_from(img), m);
+  EXPECT_NEAR(m.distance.at<float>(60, 90),
+              static_cast<float>(config.centroid_weight) * (90.0f - bar_centroid.x()), 1.0f);
+}
+
 TEST(SkinBlobDetector, ReportsTheLongAxisAndHalfExtentsOfABar) {
   const SkinModel model = SkinModel::load(default_skin_file());
   cv::Mat bgr(120, 160, CV_8UC3, cv::Scalar(150, 80, 40));

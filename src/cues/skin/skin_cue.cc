@@ -40,11 +40,18 @@ void SkinPrepare::process(const PreprocessedFrame& in, SkinMeasurement& out) {
   if (config_.centroid_weight > 0.0) {
     markers_.create(in.left.size(), CV_8UC1);
     markers_.setTo(255);
+    const auto pixel = [&](const Eigen::Vector2f& p) {
+      return cv::Point(std::clamp(static_cast<int>(p.x() + 0.5f), 0, markers_.cols - 1),
+                       std::clamp(static_cast<int>(p.y() + 0.5f), 0, markers_.rows - 1));
+    };
     for (int i = 0; i < out.blobs.count; ++i) {
-      const Eigen::Vector2f& c = out.blobs.blobs[i].centroid;
-      const int x = std::clamp(static_cast<int>(c.x() + 0.5f), 0, markers_.cols - 1);
-      const int y = std::clamp(static_cast<int>(c.y() + 0.5f), 0, markers_.rows - 1);
-      markers_.at<uint8_t>(y, x) = 0;
+      const SkinBlob& blob = out.blobs.blobs[i];
+      const float reach = config_.centroid_along_axis
+                              ? std::max(0.0f, blob.half_length_px - blob.half_width_px)
+                              : 0.0f;
+      const cv::Point a = pixel(blob.centroid + reach * blob.axis);
+      const cv::Point b = pixel(blob.centroid - reach * blob.axis);
+      cv::line(markers_, a, b, cv::Scalar(0), 1, cv::LINE_8);
     }
     cv::distanceTransform(markers_, centroid_distance_, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
     cv::scaleAdd(centroid_distance_, config_.centroid_weight, out.distance, out.distance);

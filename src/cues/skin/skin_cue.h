@@ -38,6 +38,11 @@ struct SkinConfig {
   SkinBlobConfig blobs;
   /// Weight of the distance to the blob centroid inside I_SD, unitless.
   double centroid_weight = 0.5;
+  /// Measure d_centroid from a segment of each blob's principal axis, its long half-extent less
+  /// its half-width either side of the centroid, rather than from the centroid point: a bare
+  /// forearm and its hand make one long blob whose centroid is mid-forearm, and the point
+  /// pulled the model palm 10-20 px back up the arm. A round face still gets a point, true/false.
+  bool centroid_along_axis = true;
   /// I_SD truncation, px.
   double truncate_px = 40.0;
   /// What a face turned away, or a palm behind the torso or head, or either out of the image
@@ -60,6 +65,7 @@ struct SkinConfig {
     a("motion", motion);
     a("blobs", blobs);
     a("centroid_weight", centroid_weight, config::Range{0.0, 10.0});
+    a("centroid_along_axis", centroid_along_axis);
     a("truncate_px", truncate_px, config::Range{1.0, 1000.0});
     a("hidden_part_px", hidden_part_px, config::Range{0.0, 1000.0});
     a("occluded_hand_px", occluded_hand_px, config::Range{0.0, 1000.0});
