@@ -143,6 +143,28 @@ TEST(StateSpace, ValidateNamesTheField) {
   EXPECT_THROW(StateSpace::toy(3, 0.1, 3), std::invalid_argument);  // split must be < dim
 }
 
+// Tempering flattens the weights the estimate is taken under: power 1 keeps them, 0.5 takes
+// square roots, 0 shares equally among the particles of non-zero weight; zeros stay zero.
+TEST(TemperWeights, RaisesToThePowerAndRenormalises) {
+  const std::vector<double> w{0.64, 0.0, 0.32, 0.04};
+  std::vector<double> t = w;
+  temper_weights(t, 1.0);
+  EXPECT_EQ(t, w);
+  temper_weights(t, 0.5);
+  const double sum = 0.8 + std::sqrt(0.32) + 0.2;
+  EXPECT_DOUBLE_EQ(t[0], 0.8 / sum);
+  EXPECT_EQ(t[1], 0.0);
+  EXPECT_DOUBLE_EQ(t[2], std::sqrt(0.32) / sum);
+  EXPECT_DOUBLE_EQ(t[3], 0.2 / sum);
+  t = w;
+  temper_weights(t, 0.0);
+  for (const int i : {0, 2, 3}) EXPECT_DOUBLE_EQ(t[i], 1.0 / 3.0) << i;
+  EXPECT_EQ(t[1], 0.0);
+  std::vector<double> zeros(3, 0.0);
+  temper_weights(zeros, 0.25);
+  for (const double v : zeros) EXPECT_EQ(v, 0.0);
+}
+
 TEST(StateSpace, BodySpaceUsesModelLimitsAndAngles) {
   const model::JointLimits limits;
   std::array<double, model::kStateDim> sigma{};

@@ -525,6 +525,46 @@ TYPED_TEST(EveryFilter, BodyStatesStayWithinJointLimits) {
   EXPECT_GT(at_elbow_limit, 0) << "the clamp was never exercised";
 }
 
+// The estimate is the mean of the likeliest mode under tempered weights
+// (FilterConfig::estimate_weight_power): estimate_weights() are the mode weights raised to the
+// power, and power 1 gives the plain weighted mean of the same particles.
+TEST(FilterEstimate, MeanIsTakenUnderTheTemperedModeWeights) {
+  constexpr int kDim = 3;
+  const StateSpace space = StateSpace::toy(kDim, 0.1, 1);
+  GaussianLikelihood likelihood(kDim, 1, 0.05);
+  likelihood.set_target({0.2, -0.1, 0.3});
+  for (const double power : {0.25, 1.0}) {
+    FilterConfig config = toy_config(FilterKind::kSir, 300, 7);
+    config.estimate_weight_power = power;
+    const auto filter = make_filter(config, space);
+    ParticleSet set(kDim, filter->particles());
+    filter->initialize(set, proposal_at({0.0, 0.0, 0.0}, 0.3));
+    const Estimate e = filter->step(set, likelihood, at_frame(1));
+    std::vector<double> mode(static_cast<std::size_t>(set.size()));
+    mode_weights(set, kDim, config.estimate_mode_radius, mode);
+    std::vector<double> want = mode;
+    temper_weights(want, power);
+    const auto got = filter->estimate_weights();
+    ASSERT_EQ(got.size(), want.size());
+    int in_mode = 0, differ = 0;
+    for (std::size_t i = 0; i < want.size(); ++i) {
+      EXPECT_DOUBLE_EQ(got[i], want[i]) << power << " " << i;
+      in_mode += mode[i] > 0.0;
+      differ += got[i] != mode[i];
+    }
+    // At 0.25 the sharp likelihood's weights are flattened; at 1 they are the mode's.
+    ASSERT_GT(in_mode, 10);
+    if (power < 1.0) {
+      EXPECT_GT(differ, in_mode / 2);
+    } else {
+      EXPECT_EQ(differ, 0);
+    }
+    Estimate check;
+    compute_estimate(set, want, space, check);
+    for (int d = 0; d < kDim; ++d) EXPECT_DOUBLE_EQ(e.mean[d], check.mean[d]) << power << " " << d;
+  }
+}
+
 TEST(FilterErrors, MisuseThrowsWithAMessage) {
   const StateSpace space = StateSpace::toy(4, 0.1, 2);
   const auto filter = make_filter(toy_config(FilterKind::kSir, 100, 1), space);
@@ -564,6 +604,8 @@ KalmanComparison compare_with_kalman(FilterKind kind, int particles, int seeds, 
     FilterConfig config = toy_config(kind, 0, static_cast<std::uint64_t>(seed));
     config.particles = particles;
     config.resampling = resampling;
+    // The Kalman mean is the posterior mean; the tracker's tempered estimate is another one.
+    config.estimate_weight_power = 1.0;
     const auto filter = make_filter(config, space);
     ParticleSet set(kDim, filter->particles());
     filter->initialize(set, proposal_at(std::vector<double>(kDim, 0.0), std::sqrt(kP0)));

@@ -81,6 +81,15 @@ void compute_estimate(const ParticleSet& set, std::span<const double> mean_weigh
   out.max_log_likelihood = max_ll;
 }
 
+void temper_weights(std::span<double> w, double power) {
+  if (power == 1.0) return;
+  double sum = 0.0;
+  for (double& v : w) sum += (v = v > 0.0 ? std::pow(v, power) : 0.0);
+  if (!(sum > 0.0)) return;
+  const double inv = 1.0 / sum;
+  for (double& v : w) v *= inv;
+}
+
 void mode_weights(const ParticleSet& set, int position_dims, double radius, std::span<double> out) {
   const int n = set.size();
   if (static_cast<int>(out.size()) != n || position_dims < 1 || position_dims > set.dim()) {

@@ -75,6 +75,11 @@ void compute_estimate(const ParticleSet& set, std::span<const double> mean_weigh
 /// weight in the ball, copies the weights. Serial, no allocation.
 void mode_weights(const ParticleSet& set, int position_dims, double radius, std::span<double> out);
 
+/// Raises each weight in `w` to `power` (>= 0) and renormalises, in place; zero weights stay
+/// zero, power 1 leaves `w` as it is and power 0 gives every particle of non-zero weight the
+/// same share. All zero stays all zero. Serial, no allocation.
+void temper_weights(std::span<double> w, double power);
+
 /// Weighted mean position of each scored joint and its spread (weighted RMS distance to that
 /// mean), metres in W. Runs forward kinematics for every particle (serially, no allocation).
 void joint_estimate(const ParticleSet& set, const model::BodyModel& body,

@@ -112,6 +112,7 @@ Estimate FilterBase::do_step(ParticleSet& set, const StateLikelihood& likelihood
   run(set, likelihood, context);
   Estimate e;
   mode_weights(set, std::min(3, space_.dim), config_.estimate_mode_radius, estimate_weights_);
+  temper_weights(estimate_weights_, config_.estimate_weight_power);
   compute_estimate(set, estimate_weights_, space_, e);
   e.evaluations = total_evaluations_ - before;
   e.particles = n_;

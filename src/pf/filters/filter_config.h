@@ -66,6 +66,13 @@ struct FilterConfig {
   /// components (the torso position, m): the mean is that of the particles within it of the
   /// likeliest mode (pf::mode_weights), not of the whole set; 0 = the whole set.
   double estimate_mode_radius = 0.3;
+  /// The estimate averages that mode's particles with their weights raised to this power
+  /// (pf::temper_weights), unitless: 1 = the posterior mean, 0 = the particles' plain mean.
+  /// One frame's weights follow the likelihood's narrow peaks: the likeliest particle alone
+  /// scored 15.8 cm on the standard set against 12.8 cm for the weighted mean, and 0.25 scores
+  /// 12.2. At 0 the arms lag a frame (their plain mean is the prediction) and fast motion
+  /// suffers (CMU 02_10: 32 cm against 26).
+  double estimate_weight_power = 0.25;
   /// Share of the particles drawn from the detection proposals when searching or lost, fraction.
   double reinit_share = 0.2;
   /// Share of the particles whose masked components are redrawn from the tracking proposals
@@ -126,6 +133,7 @@ struct FilterConfig {
     a("apf_max_beta", apf_max_beta, config::Range{0.001, 1000.0});
     a("seed", seed);
     a("estimate_mode_radius", estimate_mode_radius, config::Range{0.0, 1e6});
+    a("estimate_weight_power", estimate_weight_power, config::Range{0.0, 1.0});
     a("reinit_share", reinit_share, config::Range{0.0, 1.0});
     a("tracking_proposal_share", tracking_proposal_share, config::Range{0.0, 1.0});
     a("lock_log_likelihood", lock_log_likelihood, config::Range{-1e9, 1e9});
