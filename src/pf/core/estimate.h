@@ -1,6 +1,6 @@
-// The filter output: MMSE estimate, spread, effective sample size, likelihood summary, status.
-// The filters take the mean under mode_weights (the likeliest mode's particles) and the rest
-// under the set's weights.
+// The filter output: mean estimate, spread, effective sample size, likelihood summary, status.
+// The filters take the mean under mode_weights (the likeliest mode's particles) flattened by
+// temper_weights, and the rest under the set's weights.
 //
 // Mean: weighted arithmetic mean for linear components, weighted circular mean
 // atan2(sum w sin, sum w cos) for angles. Spread: weighted standard deviation for linear
@@ -32,7 +32,7 @@ inline constexpr std::array<config::EnumName<TrackStatus>, 3> kTrackStatusNames{
 
 struct Estimate {
   int dim = 0;
-  /// MMSE estimate per component, state units.
+  /// Mean per component under the mean weights (compute_estimate), state units.
   std::array<double, kMaxDim> mean{};
   /// Spread per component, state units.
   std::array<double, kMaxDim> spread{};
