@@ -4,8 +4,9 @@
 // then the skin distance image
 //   I_SD(p) = min(truncate_px, d_blob(p) + centroid_weight * d_centroid(p))   (px)
 // where d_blob is the distance to the nearest skin-blob pixel and d_centroid the distance to
-// the nearest blob centroid. The centroid term breaks the tie inside a blob (d_blob is 0 all
-// over a face), so a model head at the face centre scores better than one at its rim.
+// the nearest blob centroid, or with centroid_along_axis to the nearest blob's principal-axis
+// segment (a point for a round blob). The centroid term breaks the tie inside a blob (d_blob is
+// 0 all over a face), so a model head at the face centre scores better than one at its rim.
 // Per particle: D = mean of I_SD at the projected head and hands (head only for the
 // torso+head part mask), px; points outside the image count as the truncation, and a face
 // turned away or a palm hidden behind the torso (model::CameraView) costs hidden_part_px, and a
