@@ -41,6 +41,12 @@ class RigReader {
     return v;
   }
 
+  Eigen::Vector3d vector3(const YAML::Node& parent, const std::string& key,
+                          const std::string& path) const {
+    const auto v = numbers(parent, key, path, 3, 3);
+    return Eigen::Vector3d(v[0], v[1], v[2]);
+  }
+
   int integer(const YAML::Node& parent, const std::string& key, const std::string& path) const {
     const YAML::Node n = parent[key];
     if (!n) fail(path, "is missing");
@@ -90,8 +96,7 @@ class RigReader {
     only_keys(n, path, {"R", "T"});
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = rotation(n, "R", path + ".R");
-    const auto t = numbers(n, "T", path + ".T", 3, 3);
-    T.translation() = Eigen::Vector3d(t[0], t[1], t[2]);
+    T.translation() = vector3(n, "T", path + ".T");
     return T;
   }
 
@@ -171,8 +176,7 @@ StereoCalibration parse_stereo_calibration(const std::string& yaml_text,
   c.left = r.camera(root, "left");
   c.right = r.camera(root, "right");
   c.R = r.rotation(root, "R", "R");
-  const auto t = r.numbers(root, "T", "T", 3, 3);
-  c.T = Eigen::Vector3d(t[0], t[1], t[2]);
+  c.T = r.vector3(root, "T", "T");
   if (c.T.norm() < 1e-4) r.fail("T", "gives a zero baseline; a stereo rig needs |T| > 0");
   if (const YAML::Node ptu = root["ptu"]) {
     if (!ptu.IsMap()) r.fail("ptu", "must be a map");
@@ -193,11 +197,9 @@ StereoCalibration parse_stereo_calibration(const std::string& yaml_text,
   }
   if (const YAML::Node floor = root["floor"]) {
     r.only_keys(floor, "floor", {"point", "up"});
-    const auto point = r.numbers(floor, "point", "floor.point", 3, 3);
-    const auto up = r.numbers(floor, "up", "floor.up", 3, 3);
     FloorPlane f;
-    f.point_W = Eigen::Vector3d(point[0], point[1], point[2]);
-    f.up_W = Eigen::Vector3d(up[0], up[1], up[2]);
+    f.point_W = r.vector3(floor, "point", "floor.point");
+    f.up_W = r.vector3(floor, "up", "floor.up");
     if (f.up_W.norm() < 1e-6) {
       r.fail("floor.up", "must be the floor's upward normal in W (e.g. [0, -1, 0]), not zero");
     }

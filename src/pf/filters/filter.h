@@ -93,8 +93,7 @@ class Filter {
   virtual TrackStatus status() const = 0;
   /// The normalised weights, one per particle, the last step's mean was taken under: the set's
   /// weights restricted to its likeliest mode (FilterConfig::estimate_mode_radius) and tempered
-  /// (FilterConfig::estimate_weight_power). Valid until
-  /// the next step or initialize().
+  /// (FilterConfig::estimate_weight_power). Valid until the next step or initialize().
   virtual std::span<const double> estimate_weights() const = 0;
 
   /// Sizes `set` to particles() (its capacity must suffice) and draws it from the prior
