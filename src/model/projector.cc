@@ -465,6 +465,10 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
   out.head_W = pose.joints[kHeadJoint];
   out.hand_l_W = pose.hand_centre_l;
   out.hand_r_W = pose.hand_centre_r;
+  out.shoulder_l_W = pose.joints[kShoulderL];
+  out.shoulder_r_W = pose.joints[kShoulderR];
+  out.elbow_l_W = pose.joints[kElbowLJoint];
+  out.elbow_r_W = pose.joints[kElbowRJoint];
   const Eigen::Vector3d head_C = T_C_W * out.head_W;
   const Eigen::Vector3d hand_l_C = T_C_W * out.hand_l_W;
   const Eigen::Vector3d hand_r_C = T_C_W * out.hand_r_W;

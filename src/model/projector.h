@@ -84,9 +84,13 @@ struct ModelView {
   std::array<CameraView, 2> cameras;  ///< [0] left, [1] right (right valid if projected)
   bool has_right = false;
   PartMask mask = PartMask::kFullBody;
-  Eigen::Vector3d head_W = Eigen::Vector3d::Zero();    ///< head centre in W, m
-  Eigen::Vector3d hand_l_W = Eigen::Vector3d::Zero();  ///< left hand centre in W, m
-  Eigen::Vector3d hand_r_W = Eigen::Vector3d::Zero();  ///< right hand centre in W, m
+  Eigen::Vector3d head_W = Eigen::Vector3d::Zero();        ///< head centre in W, m
+  Eigen::Vector3d hand_l_W = Eigen::Vector3d::Zero();      ///< left hand centre in W, m
+  Eigen::Vector3d hand_r_W = Eigen::Vector3d::Zero();      ///< right hand centre in W, m
+  Eigen::Vector3d shoulder_l_W = Eigen::Vector3d::Zero();  ///< left shoulder in W, m
+  Eigen::Vector3d shoulder_r_W = Eigen::Vector3d::Zero();  ///< right shoulder in W, m
+  Eigen::Vector3d elbow_l_W = Eigen::Vector3d::Zero();     ///< left elbow in W, m
+  Eigen::Vector3d elbow_r_W = Eigen::Vector3d::Zero();     ///< right elbow in W, m
 };
 
 class Projector {

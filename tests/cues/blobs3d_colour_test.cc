@@ -476,6 +476,44 @@ TEST(Blobs3D, ExclusiveHandsKeepTwoModelHandsOffOneHandPoint) {
   EXPECT_FLOAT_EQ(*blobs3d_score(on_the_ends, m, false, true), 0.0f);
 }
 
+// A raised bare forearm makes one long blob, hand at the top end and elbow at the bottom. A
+// model palm at either end explains the blob's nearer end; with explain_far_end only the arm
+// that also runs along the other end explains the whole blob, so a palm parked at the elbow
+// end of the raised forearm (its own forearm hanging below) costs half the forearm's length.
+TEST(Blobs3D, ALongBlobIsExplainedByTheArmAlongBothItsEnds) {
+  const Eigen::Vector3d head(0.0, -0.45, 2.0), hand_l(0.3, 0.0, 2.0);
+  const Eigen::Vector3d top(-0.3, -0.7, 2.0), bottom(-0.3, -0.45, 2.0);
+  Blobs3DMeasurement m = head_and_hand_blobs(head, {0.5 * (top + bottom), hand_l});
+  Blob3D& forearm = m.points[1];
+  forearm.has_ends = true;
+  forearm.ends_W = {top, bottom};
+  model::ModelView reaching;
+  reaching.mask = model::PartMask::kFullBody;
+  reaching.head_W = head;
+  reaching.hand_l_W = hand_l;
+  reaching.elbow_l_W = hand_l + Eigen::Vector3d(0.0, -0.25, 0.0);
+  reaching.shoulder_l_W = Eigen::Vector3d(0.2, -0.25, 2.0);
+  reaching.shoulder_r_W = Eigen::Vector3d(-0.2, -0.2, 2.0);
+  reaching.elbow_r_W = Eigen::Vector3d(-0.3, -0.4, 2.0);
+  reaching.hand_r_W = top;
+  model::ModelView parked = reaching;
+  parked.elbow_r_W = Eigen::Vector3d(-0.3, -0.2, 2.0);
+  parked.hand_r_W = bottom;
+  // Head, two hands and two blobs to explain: five terms.
+  EXPECT_FLOAT_EQ(*blobs3d_score(reaching, m, true), 0.0f);
+  EXPECT_NEAR(*blobs3d_score(parked, m, true), 0.5f * 0.25f / 5.0f, 1e-6);
+  m.explain_far_end = false;
+  EXPECT_FLOAT_EQ(*blobs3d_score(parked, m, true), 0.0f);
+  // Two hands together in a long blob explain it with one on each end.
+  m.explain_far_end = true;
+  model::ModelView together = reaching;
+  together.hand_l_W = bottom;
+  together.elbow_l_W = Eigen::Vector3d(0.1, -0.3, 2.0);
+  m.point_count = 2;
+  m.hand_candidate_count = 1;
+  EXPECT_FLOAT_EQ(*blobs3d_score(together, m, true, true), 0.0f);
+}
+
 // Messi's face in messi5.jpg (548x342), read off the picture by eye: eyes-to-mouth box centred
 // near (244, 112), about 37 px wide. The cascade also fires on the crowd behind him.
 const cv::Point2d kMessiFaceCentre(244.0, 112.0);

@@ -158,6 +158,11 @@ struct Blobs3DConfig {
   /// blob) by its distance to the nearer model hand, so a blob no model hand explains costs,
   /// true/false.
   bool explain_blobs = true;
+  /// With explain_blobs, a long blob (hand_at_blob_ends) is explained by a model hand at one
+  /// end only with the other end on that arm's forearm (or on the other hand): its cost is the
+  /// mean of the two distances. A raised bare forearm is otherwise explained as well by a palm
+  /// at its elbow end as at its hand, true/false.
+  bool explain_far_end = true;
   /// While the track is locked (hand_nearest_candidate), a model hand may also take a blob of
   /// plausible area that has not moved (min_moving_fraction) and lies at least 0.25 m below
   /// the model head (W's y is down): a hand resting at the side is still, and without this
@@ -226,6 +231,7 @@ struct Blobs3DConfig {
     a("head_area_m2", head_area_m2, config::Range{0.0, 10.0});
     a("hand_nearest_candidate", hand_nearest_candidate);
     a("explain_blobs", explain_blobs);
+    a("explain_far_end", explain_far_end);
     a("static_hands_while_locked", static_hands_while_locked);
     a("face_on_skin_blobs_only", face_on_skin_blobs_only);
     a("face_candidates", face_candidates, config::Range{1, 16});
@@ -296,6 +302,7 @@ struct Blobs3DMeasurement {
   int static_hand_candidate_count = 0;
   float truncate_m = 0.5f;
   float hidden_part_m = 0.25f;  ///< Blobs3DConfig::hidden_part_m
+  bool explain_far_end = true;  ///< Blobs3DConfig::explain_far_end
   /// Block-matching disparity of the left image, CV_16S in 1/16 px (negative: no match); empty
   /// without body_depth.
   cv::Mat disparity;
