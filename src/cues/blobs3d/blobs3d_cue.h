@@ -30,8 +30,10 @@
 // min(truncate_m, |H_model - H_blob|), m. With explain_blobs, and while the track is locked,
 // the mean also takes one term per hand candidate other than the model head's blob: its
 // distance to the nearer model hand, so a raised hand that neither model hand reaches costs
-// even when both rest on other skin. With no usable term the cue is absent: it returns no
-// value and the likelihood leaves it out (no penalty).
+// even when both rest on other skin (for a long blob, with explain_far_end, the mean of a model
+// palm's distance to one end and the other end's distance to that arm or the other hand).
+// With no usable term the cue is absent: it returns no value and the likelihood leaves it out
+// (no penalty).
 //
 // Body depth (body_depth, an addition to the paper): the skin blobs place only the head and
 // hands, so a torso turned 60 degrees or an arm folded across the chest instead of reaching
