@@ -59,7 +59,7 @@ void write_frames_csv(const OracleReport& r, const fs::path& file) {
   out << ",gap_head,gap_hand_l,gap_hand_r,cand_gap_head,cand_gap_hand_l,cand_gap_hand_r,"
          "head_blob_dx,head_blob_dy,head_blob_dz,fit_prior,estimate_prior,"
          "fit_sd_head_px,fit_sd_hand_l_px,fit_sd_hand_r_px,estimate_sd_head_px,"
-         "estimate_sd_hand_l_px,estimate_sd_hand_r_px";
+         "estimate_sd_hand_l_px,estimate_sd_hand_r_px,skin_adapted";
   for (const std::string_view n : hmc::model::kStateNames) out << ",fit_" << n;
   out << "\n";
   for (const hmc::pipeline::OracleFrame& f : r.per_frame) {
@@ -77,6 +77,7 @@ void write_frames_csv(const OracleReport& r, const fs::path& file) {
     out << fmt::format(",{:.4f},{:.4f}", f.fit_prior, f.estimate_prior);
     for (const double d : f.skin_distance_fit_px) out << fmt::format(",{:.2f}", d);
     for (const double d : f.skin_distance_estimate_px) out << fmt::format(",{:.2f}", d);
+    out << (f.skin_adapted ? ",1" : ",0");
     for (int i = 0; i < hmc::model::kStateDim; ++i) {
       out << fmt::format(",{:.5f}", f.truth_fit.state[i]);
     }
@@ -112,8 +113,8 @@ int main(int argc, char** argv) {
         hmc::pipeline::load_tracker_config(config_file, sets);
     fs::path config_dir = fs::path(config_file).parent_path();
     if (config_dir.empty()) config_dir = ".";
-    std::map<uint64_t, hmc::model::State> estimates;
-    if (!poses.empty()) estimates = hmc::pipeline::read_pose_states(poses);
+    hmc::pipeline::TrackedPoses estimates;
+    if (!poses.empty()) estimates = hmc::pipeline::read_tracked_poses(poses);
     const OracleReport report =
         hmc::pipeline::run_oracle(config, config_dir, replay, estimates, dump_dir, dump_seq);
     std::fputs(hmc::pipeline::format_oracle_report(report).c_str(), stdout);

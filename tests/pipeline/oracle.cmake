@@ -1,4 +1,8 @@
 # The oracle's truth fit: joints made by the body model are fitted back to the state.
 hmc_test(pipeline_oracle_test SOURCES ${CMAKE_CURRENT_LIST_DIR}/oracle_test.cc
   DEPS hmc_pipeline_oracle hmc_model
-  TIMEOUT 60)
+  TIMEOUT 120)
+# The adaptation replay runs the oracle on a short sequence from hmc-synth.
+if(TARGET hmc-synth)
+  add_dependencies(pipeline_oracle_test hmc-synth)
+endif()

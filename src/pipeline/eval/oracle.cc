@@ -9,12 +9,14 @@
 #include <cstdio>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 #include "cues/preprocess/sample.h"
+#include "cues/skin/skin_adaptation.h"
 #include "drivers/recording/replay_source.h"
 #include "model/projector.h"
 #include "model/stereo_rig.h"
@@ -253,10 +255,39 @@ JointFit TruthFitter::fit(const JointSet& target) {
   return best;
 }
 
-std::map<uint64_t, model::State> read_pose_states(const std::filesystem::path& file) {
+namespace {
+
+/// The tracker's skin learning step for one frame (tracker.cc, after the filter step): learn from
+/// the estimate's head while tracking, forget on a lost frame, and publish the chroma the frame
+/// max_in_flight later uses (invalid unless this frame was tracking).
+void learn_skin(uint64_t seq, const TrackedPoses& estimates, const model::BodyModel& body,
+                const model::StereoRig& rig, const cues::SkinAdaptationConfig& adapt,
+                const CueFrame& frame, cues::SkinChromaLearner& learner,
+                std::vector<cues::SkinChroma>& published) {
+  const auto e = estimates.states.find(seq);
+  const bool tracking = e != estimates.states.end() && estimates.tracking.count(seq) > 0;
+  if (tracking) {
+    const model::Pose pose = body.pose(e->second);
+    const Eigen::Vector3d head_C = frame.pre.T_W_C.inverse() * pose.joints[model::kHeadJoint];
+    if (head_C.z() > 0.1) {
+      const float radius_px = static_cast<float>(rig.fx() * adapt.face_radius_m / head_C.z());
+      learner.learn(frame.pre.left, rig.project_left(head_C).cast<float>(), radius_px,
+                    {&frame.blobs3d.disparity, frame.blobs3d.fx_baseline / head_C.z()});
+    }
+  } else if (estimates.lost.count(seq) > 0) {
+    learner.reset();
+  }
+  cues::SkinChroma chroma = learner.chroma();
+  if (!tracking) chroma.valid = false;
+  published.push_back(chroma);
+}
+
+}  // namespace
+
+TrackedPoses read_tracked_poses(const std::filesystem::path& file) {
   std::ifstream in(file);
   if (!in) throw std::runtime_error(file.string() + ": cannot open");
-  std::map<uint64_t, model::State> out;
+  TrackedPoses out;
   std::string line;
   int line_no = 0;
   while (std::getline(in, line)) {
@@ -270,14 +301,21 @@ std::map<uint64_t, model::State> read_pose_states(const std::filesystem::path& f
     }
     model::State x;
     for (int i = 0; i < model::kStateDim; ++i) x[i] = j["state"][static_cast<std::size_t>(i)];
-    out[j["seq"].get<uint64_t>()] = x;
+    const uint64_t seq = j["seq"].get<uint64_t>();
+    out.states[seq] = x;
+    const std::string status = j.value("status", "");
+    if (status == "tracking") out.tracking.insert(seq);
+    if (status == "lost") out.lost.insert(seq);
   }
   return out;
 }
 
+std::map<uint64_t, model::State> read_pose_states(const std::filesystem::path& file) {
+  return read_tracked_poses(file).states;
+}
+
 OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path& config_dir,
-                        const std::filesystem::path& recording,
-                        const std::map<uint64_t, model::State>& estimates,
+                        const std::filesystem::path& recording, const TrackedPoses& estimates,
                         const std::filesystem::path& dump_dir, uint64_t dump_seq) {
   drivers::ReplayConfig replay_config = config.replay;
   replay_config.realtime = false;
@@ -295,8 +333,18 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
   JointRmsAccumulator estimate_rms;
   OracleReport report;
   report.recording = recording.string();
-  report.skin_adaptation_not_replayed =
-      config.cues.skin_adapt.enabled && stages.skin_model() != nullptr;
+  const bool adapts = config.cues.skin_adapt.enabled && stages.skin_model() != nullptr;
+  report.skin_adaptation_replayed = adapts && !estimates.tracking.empty();
+  report.skin_adaptation_not_replayed = adapts && !report.skin_adaptation_replayed;
+  // The tracker's adaptation (tracker.cc): frame o uses the chroma published after frame
+  // o - max_in_flight, valid only if that frame was tracking.
+  std::unique_ptr<cues::SkinChromaLearner> learner;
+  const std::size_t lag = static_cast<std::size_t>(config.run.max_in_flight);
+  std::vector<cues::SkinChroma> published;
+  if (report.skin_adaptation_replayed) {
+    learner =
+        std::make_unique<cues::SkinChromaLearner>(*stages.skin_model(), config.cues.skin_adapt);
+  }
   std::array<double, cues::kCueCount> fit_sum{};
   std::array<double, cues::kCueCount> est_sum{};
   std::array<int, cues::kCueCount> cue_frames{};
@@ -309,12 +357,27 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
   StereoFrame raw;
   model::Pose pose;
   while (source.next(raw)) {
+    bool skin_adapted = false;
+    if (learner) {
+      const std::size_t ordinal = published.size();
+      const cues::SkinChroma chroma =
+          ordinal >= lag ? published[ordinal - lag] : cues::SkinChroma{};
+      if (stages.skin() != nullptr) stages.skin()->set_skin_chroma(chroma);
+      if (stages.blobs3d() != nullptr) stages.blobs3d()->set_skin_chroma(chroma);
+      skin_adapted = chroma.valid;
+    }
     const std::ptrdiff_t row = drivers::find_truth(source.truth(), raw.seq);
-    if (row < 0) continue;
+    if (row < 0) {
+      if (learner) published.push_back(cues::SkinChroma{});
+      continue;
+    }
     const JointSet& truth = source.truth()[static_cast<std::size_t>(row)].joints_W;
     stages.process_serial(raw, frame);
+    if (learner)
+      learn_skin(raw.seq, estimates, body, rig, config.cues.skin_adapt, frame, *learner, published);
     OracleFrame f;
     f.seq = raw.seq;
+    f.skin_adapted = skin_adapted;
     f.truth_fit = fitter.fit(truth);
     body.pose(f.truth_fit.state, pose);
     floor.add(pose.joints, truth);
@@ -353,7 +416,7 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
         mark(pose.hand_centre_r, cv::Scalar(0, 255, 0));
         for (int k = 0; k < b.point_count; ++k) mark(b.points[k].p_W, cv::Scalar(255, 0, 255));
         // The tracker's estimate, if any, in red.
-        if (const auto e = estimates.find(raw.seq); e != estimates.end()) {
+        if (const auto e = estimates.states.find(raw.seq); e != estimates.states.end()) {
           const model::Pose estimate_pose = body.pose(e->second);
           for (const Eigen::Vector3d& j : estimate_pose.joints) mark(j, cv::Scalar(0, 0, 255));
         }
@@ -378,8 +441,8 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
     stages.likelihood().evaluate(f.truth_fit.state, model::PartMask::kFullBody, &f.fit_terms);
     f.fit_prior = upright_prior(f.truth_fit.state);
     ++report.frames;
-    const auto e = estimates.find(raw.seq);
-    if (e != estimates.end()) {
+    const auto e = estimates.states.find(raw.seq);
+    if (e != estimates.states.end()) {
       f.has_estimate = true;
       f.estimate = e->second;
       body.pose(f.estimate, pose);
@@ -437,6 +500,10 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
 std::string format_oracle_report(const OracleReport& r) {
   std::string s = fmt::format("oracle: {} ({} frames, {} with an estimate)\n", r.recording,
                               r.frames, r.frames_with_estimate);
+  if (r.skin_adaptation_replayed) {
+    s += "  skin and 3D-blob terms use the tracker's per-person skin model, replayed from the "
+         "estimate's head on its tracking frames\n";
+  }
   if (r.skin_adaptation_not_replayed) {
     s += "  note: skin and 3D-blob terms use the generic skin model; the tracker's per-person "
          "adaptation (cues.skin_adapt) is not replayed (--set cues.skin_adapt.enabled=false to "

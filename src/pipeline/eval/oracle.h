@@ -20,6 +20,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -82,6 +83,8 @@ class TruthFitter {
 /// One frame of the oracle.
 struct OracleFrame {
   uint64_t seq = 0;
+  /// The skin cues scored this frame with the person's learnt skin model (replayed adaptation).
+  bool skin_adapted = false;
   JointFit truth_fit;
   bool has_estimate = false;
   model::State estimate = model::State::Zero();
@@ -112,9 +115,11 @@ struct OracleFrame {
 
 struct OracleReport {
   std::string recording;
-  /// The tracker adapts its skin model to the person while tracking (cues.skin_adapt); the
-  /// oracle scores both states with the generic model, so its skin terms are not the ones the
-  /// tracker weighed.
+  /// The tracker adapts its skin model to the person while tracking (cues.skin_adapt). With the
+  /// run's statuses (TrackedPoses::tracking) the oracle replays that adaptation from the
+  /// estimate's head, as the tracker learnt it; without them it scores both states with the
+  /// generic model, so its skin terms are not the ones the tracker weighed.
+  bool skin_adaptation_replayed = false;
   bool skin_adaptation_not_replayed = false;
   /// The fit's residual (the model floor) and the estimate's error, per joint.
   RmsReport floor;
@@ -142,19 +147,30 @@ struct OracleReport {
   std::vector<OracleFrame> per_frame;
 };
 
-/// Poses of a tracker run (poses.jsonl): the state per seq. Throws std::runtime_error naming the
-/// file for one that cannot be read or parsed.
+/// A tracker run's poses: the state per seq, and the seqs whose status was "tracking" or "lost".
+struct TrackedPoses {
+  std::map<uint64_t, model::State> states;
+  std::set<uint64_t> tracking;
+  std::set<uint64_t> lost;
+};
+
+/// Poses of a tracker run (poses.jsonl). Throws std::runtime_error naming the file and line for
+/// one that cannot be read or parsed.
+TrackedPoses read_tracked_poses(const std::filesystem::path& poses_jsonl);
+/// The states alone of read_tracked_poses.
 std::map<uint64_t, model::State> read_pose_states(const std::filesystem::path& poses_jsonl);
 
 /// Runs the oracle over a recording with truth.csv: the tracker's cue stages on every frame
 /// (serially, in order, as the tracker sees them), the truth fit, and, for frames in
-/// `estimates` (may be empty: floor only), both scores. Throws std::runtime_error for a
-/// recording without truth, config::ConfigError for a bad config.
-/// With `dump_dir` set, frame `dump_seq`'s 3d-cue masks (skin blobs left / right, motion) are
-/// written there as PNGs and its triangulated blobs listed on stdout.
+/// `estimates` (may be empty: floor only), both scores. With cues.skin_adapt on and
+/// `estimates.tracking` not empty, the skin model is adapted as the tracker adapted it: learnt
+/// from the estimate's head on its tracking frames and forgotten on its lost ones, each frame's
+/// chroma used run.max_in_flight frames later and only while that frame was tracking. Throws
+/// std::runtime_error for a recording without truth, config::ConfigError for a bad config. With
+/// `dump_dir` set, frame `dump_seq`'s 3d-cue masks (skin blobs left / right, motion) are written
+/// there as PNGs and its triangulated blobs listed on stdout.
 OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path& config_dir,
-                        const std::filesystem::path& recording,
-                        const std::map<uint64_t, model::State>& estimates,
+                        const std::filesystem::path& recording, const TrackedPoses& estimates,
                         const std::filesystem::path& dump_dir = {}, uint64_t dump_seq = 0);
 
 /// The report as text (per joint floor and estimate RMS, the shares, the per-cue distances).
