@@ -16,12 +16,12 @@
 #include <stdexcept>
 
 #include "cues/preprocess/sample.h"
-#include "cues/skin/skin_adaptation.h"
 #include "drivers/recording/replay_source.h"
 #include "model/projector.h"
 #include "model/stereo_rig.h"
 #include "pf/filters/upright_prior.h"
 #include "pipeline/tracker/cue_stages.h"
+#include "pipeline/tracker/skin_adaptation_loop.h"
 
 namespace hmc::pipeline {
 
@@ -255,35 +255,6 @@ JointFit TruthFitter::fit(const JointSet& target) {
   return best;
 }
 
-namespace {
-
-/// The tracker's skin learning step for one frame (tracker.cc, after the filter step): learn from
-/// the estimate's head while tracking, forget on a lost frame, and publish the chroma the frame
-/// max_in_flight later uses (invalid unless this frame was tracking).
-void learn_skin(uint64_t seq, const TrackedPoses& estimates, const model::BodyModel& body,
-                const model::StereoRig& rig, const cues::SkinAdaptationConfig& adapt,
-                const CueFrame& frame, cues::SkinChromaLearner& learner,
-                std::vector<cues::SkinChroma>& published) {
-  const auto e = estimates.states.find(seq);
-  const bool tracking = e != estimates.states.end() && estimates.tracking.count(seq) > 0;
-  if (tracking) {
-    const model::Pose pose = body.pose(e->second);
-    const Eigen::Vector3d head_C = frame.pre.T_W_C.inverse() * pose.joints[model::kHeadJoint];
-    if (head_C.z() > 0.1) {
-      const float radius_px = static_cast<float>(rig.fx() * adapt.face_radius_m / head_C.z());
-      learner.learn(frame.pre.left, rig.project_left(head_C).cast<float>(), radius_px,
-                    {&frame.blobs3d.disparity, frame.blobs3d.fx_baseline / head_C.z()});
-    }
-  } else if (estimates.lost.count(seq) > 0) {
-    learner.reset();
-  }
-  cues::SkinChroma chroma = learner.chroma();
-  if (!tracking) chroma.valid = false;
-  published.push_back(chroma);
-}
-
-}  // namespace
-
 TrackedPoses read_tracked_poses(const std::filesystem::path& file) {
   std::ifstream in(file);
   if (!in) throw std::runtime_error(file.string() + ": cannot open");
@@ -308,6 +279,12 @@ TrackedPoses read_tracked_poses(const std::filesystem::path& file) {
     if (status == "lost") out.lost.insert(seq);
   }
   return out;
+}
+
+pf::TrackStatus TrackedPoses::status(uint64_t seq) const {
+  if (tracking.count(seq) > 0) return pf::TrackStatus::kTracking;
+  if (lost.count(seq) > 0) return pf::TrackStatus::kLost;
+  return pf::TrackStatus::kSearching;
 }
 
 std::map<uint64_t, model::State> read_pose_states(const std::filesystem::path& file) {
@@ -336,15 +313,12 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
   const bool adapts = config.cues.skin_adapt.enabled && stages.skin_model() != nullptr;
   report.skin_adaptation_replayed = adapts && !estimates.tracking.empty();
   report.skin_adaptation_not_replayed = adapts && !report.skin_adaptation_replayed;
-  // The tracker's adaptation (tracker.cc): frame o uses the chroma published after frame
-  // o - max_in_flight, valid only if that frame was tracking.
-  std::unique_ptr<cues::SkinChromaLearner> learner;
-  const std::size_t lag = static_cast<std::size_t>(config.run.max_in_flight);
-  std::vector<cues::SkinChroma> published;
+  std::unique_ptr<SkinAdaptationLoop> skin_adaptation;
   if (report.skin_adaptation_replayed) {
-    learner =
-        std::make_unique<cues::SkinChromaLearner>(*stages.skin_model(), config.cues.skin_adapt);
+    skin_adaptation = std::make_unique<SkinAdaptationLoop>(
+        *stages.skin_model(), rig, config.cues.skin_adapt, config.run.max_in_flight);
   }
+  uint64_t ordinal = 0;
   std::array<double, cues::kCueCount> fit_sum{};
   std::array<double, cues::kCueCount> est_sum{};
   std::array<int, cues::kCueCount> cue_frames{};
@@ -356,25 +330,24 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
   };
   StereoFrame raw;
   model::Pose pose;
-  while (source.next(raw)) {
+  for (; source.next(raw); ++ordinal) {
     bool skin_adapted = false;
-    if (learner) {
-      const std::size_t ordinal = published.size();
-      const cues::SkinChroma chroma =
-          ordinal >= lag ? published[ordinal - lag] : cues::SkinChroma{};
+    if (skin_adaptation) {
+      const cues::SkinChroma chroma = skin_adaptation->for_frame(ordinal);
       if (stages.skin() != nullptr) stages.skin()->set_skin_chroma(chroma);
       if (stages.blobs3d() != nullptr) stages.blobs3d()->set_skin_chroma(chroma);
       skin_adapted = chroma.valid;
     }
     const std::ptrdiff_t row = drivers::find_truth(source.truth(), raw.seq);
-    if (row < 0) {
-      if (learner) published.push_back(cues::SkinChroma{});
-      continue;
-    }
+    if (row < 0) continue;
     const JointSet& truth = source.truth()[static_cast<std::size_t>(row)].joints_W;
     stages.process_serial(raw, frame);
-    if (learner)
-      learn_skin(raw.seq, estimates, body, rig, config.cues.skin_adapt, frame, *learner, published);
+    if (skin_adaptation) {
+      const auto e = estimates.states.find(raw.seq);
+      skin_adaptation->update(ordinal, estimates.status(raw.seq), body,
+                              e != estimates.states.end() ? e->second : model::State::Zero(), pose,
+                              frame.pre, frame.blobs3d);
+    }
     OracleFrame f;
     f.seq = raw.seq;
     f.skin_adapted = skin_adapted;

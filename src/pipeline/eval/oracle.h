@@ -26,6 +26,7 @@
 
 #include "cues/combined/cue_likelihood.h"
 #include "model/body_model.h"
+#include "pf/core/estimate.h"
 #include "pipeline/runtime/joint_rms.h"
 #include "pipeline/tracker/tracker_config.h"
 
@@ -152,6 +153,8 @@ struct TrackedPoses {
   std::map<uint64_t, model::State> states;
   std::set<uint64_t> tracking;
   std::set<uint64_t> lost;
+  /// The status of frame `seq`: searching unless it is in `tracking` or `lost`.
+  pf::TrackStatus status(uint64_t seq) const;
 };
 
 /// Poses of a tracker run (poses.jsonl). Throws std::runtime_error naming the file and line for

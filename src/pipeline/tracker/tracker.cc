@@ -9,7 +9,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <tuple>
@@ -27,6 +26,7 @@
 #include "pipeline/tracker/cue_stages.h"
 #include "pipeline/tracker/overlay_writer.h"
 #include "pipeline/tracker/pose_output.h"
+#include "pipeline/tracker/skin_adaptation_loop.h"
 #include "pipeline/tracker/tracking_proposals.h"
 
 namespace hmc::pipeline {
@@ -76,40 +76,6 @@ class SpanScope {
 
  private:
   StageSpan& span_;
-};
-
-/// The learnt skin chroma published by each frame's filter step, for the prepare stages of a
-/// later frame. Frame o is admitted only once fewer than max_in_flight frames are inside and
-/// frames leave in order, so the filter step of frame o - max_in_flight has always finished
-/// when o's prepare stages run: using exactly that frame's chroma makes the result independent
-/// of thread timing. A frame whose filter step was skipped (failed) leaves a stale entry,
-/// which is detected by its ordinal and reads as "not adapted".
-class SkinChromaRing {
- public:
-  explicit SkinChromaRing(int lag) : lag_(lag), entries_(static_cast<std::size_t>(lag) + 1) {}
-  void publish(uint64_t ordinal, const cues::SkinChroma& chroma) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    Entry& e = entries_[ordinal % entries_.size()];
-    e.ordinal = ordinal;
-    e.chroma = chroma;
-  }
-  /// The chroma frame `ordinal` uses (invalid for the first `lag` frames).
-  cues::SkinChroma for_frame(uint64_t ordinal) const {
-    if (ordinal < static_cast<uint64_t>(lag_)) return {};
-    const uint64_t source = ordinal - static_cast<uint64_t>(lag_);
-    std::lock_guard<std::mutex> lock(mutex_);
-    const Entry& e = entries_[source % entries_.size()];
-    return e.ordinal == source ? e.chroma : cues::SkinChroma{};
-  }
-
- private:
-  struct Entry {
-    uint64_t ordinal = ~uint64_t{0};
-    cues::SkinChroma chroma;
-  };
-  const int lag_;
-  mutable std::mutex mutex_;
-  std::vector<Entry> entries_;
 };
 
 std::string_view status_name(pf::TrackStatus s) {
@@ -171,8 +137,7 @@ struct Tracker::Impl {
   bool filter_initialised = false;
   std::unique_ptr<model::ModelView> colour_view;
   // Per-person skin adaptation (cues/skin/skin_adaptation.h): learnt in the filter step.
-  std::unique_ptr<cues::SkinChromaLearner> skin_learner;
-  std::unique_ptr<SkinChromaRing> skin_chroma;
+  std::unique_ptr<SkinAdaptationLoop> skin_adaptation;
 
   // Outputs.
   std::unique_ptr<PoseFileWriter> pose_file;
@@ -224,9 +189,8 @@ Tracker::Impl::Impl(const TrackerConfig& cfg, std::unique_ptr<drivers::StereoSou
       profiler(options.trace_file.empty() ? 0 : cfg.run.trace_max_frames) {
   if (stages.colour()) colour_view = std::make_unique<model::ModelView>();
   if (cfg.cues.skin_adapt.enabled && stages.skin_model() != nullptr) {
-    skin_learner =
-        std::make_unique<cues::SkinChromaLearner>(*stages.skin_model(), cfg.cues.skin_adapt);
-    skin_chroma = std::make_unique<SkinChromaRing>(cfg.run.max_in_flight);
+    skin_adaptation = std::make_unique<SkinAdaptationLoop>(
+        *stages.skin_model(), rig, cfg.cues.skin_adapt, cfg.run.max_in_flight);
   }
 
   filter = pf::make_filter(cfg.filter, pf::body_space(cfg.filter, body.limits()));
@@ -314,7 +278,7 @@ void Tracker::Impl::build_graph() {
   auto cue_sd = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
     if (cues::SkinPrepare* skin = stages.skin()) {
       run_stage(*s, kStageSkin, [&] {
-        if (skin_chroma) skin->set_skin_chroma(skin_chroma->for_frame(s->ordinal));
+        if (skin_adaptation) skin->set_skin_chroma(skin_adaptation->for_frame(s->ordinal));
         skin->process(s->pre, s->sd);
       });
     }
@@ -323,7 +287,7 @@ void Tracker::Impl::build_graph() {
   auto cue_3d = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
     if (cues::Blobs3DPrepare* blobs3d = stages.blobs3d()) {
       run_stage(*s, kStageBlobs3D, [&] {
-        if (skin_chroma) blobs3d->set_skin_chroma(skin_chroma->for_frame(s->ordinal));
+        if (skin_adaptation) blobs3d->set_skin_chroma(skin_adaptation->for_frame(s->ordinal));
         blobs3d->process(s->pre, s->blobs3d);
       });
     }
@@ -491,26 +455,10 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
       colour->clear_reference();
     }
   }
-  if (skin_learner) {
-    // Learn the person's skin from the tracked face; forget it once the track is lost, and
-    // use the generic model whenever the track is not locked.
-    if (e.status == pf::TrackStatus::kTracking) {
-      // Only the head centre is needed: forward kinematics and one pinhole projection.
-      body.pose(r.state, s.body_pose);
-      const Eigen::Vector3d head_C = s.pre.T_W_C.inverse() * s.body_pose.joints[model::kHeadJoint];
-      if (head_C.z() > 0.1) {
-        const float radius_px =
-            static_cast<float>(rig.fx() * config.cues.skin_adapt.face_radius_m / head_C.z());
-        // Without a block-matching map (cues.3d.body_depth off) the learner does not gate.
-        skin_learner->learn(s.pre.left, rig.project_left(head_C).cast<float>(), radius_px,
-                            {&s.blobs3d.disparity, s.blobs3d.fx_baseline / head_C.z()});
-      }
-    } else if (e.status == pf::TrackStatus::kLost) {
-      skin_learner->reset();
-    }
-    cues::SkinChroma chroma = skin_learner->chroma();
-    if (e.status != pf::TrackStatus::kTracking) chroma.valid = false;
-    skin_chroma->publish(s.ordinal, chroma);
+  // Learn the person's skin from the tracked face; forget it once the track is lost, and use
+  // the generic model whenever the track is not locked.
+  if (skin_adaptation) {
+    skin_adaptation->update(s.ordinal, e.status, body, r.state, s.body_pose, s.pre, s.blobs3d);
   }
   if (options.filter_hook) options.filter_hook(r.seq);
   r.t_estimate_ns = monotonic_now_ns();
