@@ -588,12 +588,15 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
           // other hand (hands together); otherwise a palm at the elbow end of a raised forearm
           // explained it.
           const Eigen::Vector3d& far = blob.hand_point(1 - e);
-          const float far_l = std::min({segment_dist(far, view.elbow_l_W, view.hand_l_W),
-                                        segment_dist(far, view.shoulder_l_W, view.elbow_l_W),
-                                        dist(far, view.hand_r_W)});
-          const float far_r = std::min({segment_dist(far, view.elbow_r_W, view.hand_r_W),
-                                        segment_dist(far, view.shoulder_r_W, view.elbow_r_W),
-                                        dist(far, view.hand_l_W)});
+          const auto far_cost = [&](const Eigen::Vector3d& shoulder, const Eigen::Vector3d& elbow,
+                                    const Eigen::Vector3d& hand, const Eigen::Vector3d& other) {
+            return std::min({segment_dist(far, elbow, hand), segment_dist(far, shoulder, elbow),
+                             dist(far, other)});
+          };
+          const float far_l =
+              far_cost(view.shoulder_l_W, view.elbow_l_W, view.hand_l_W, view.hand_r_W);
+          const float far_r =
+              far_cost(view.shoulder_r_W, view.elbow_r_W, view.hand_r_W, view.hand_l_W);
           to_l = std::min(to_l, 0.5f * (dl + far_l));
           to_r = std::min(to_r, 0.5f * (dr + far_r));
         } else {
