@@ -16,6 +16,11 @@ shape:
   pelvis_to_neck: 0.52          # C7 sits ~5 cm above the GH line
   shoulder_half_width: 0.18     # GH centres ~0.36 m apart
   neck_to_head_centre: 0.16     # C7 to the middle of the head
+  # The face's skin spans chin to hairline (~0.19 of the 0.23 m head height) and the neck's
+  # front joins it below the chin; the crown is hair. Their centroid sits ~4 cm under the head
+  # centre (hmc-oracle finds the synthetic people's head blobs 5-8 cm under it).
+  face_skin_down: 0.04
+  face_skin_forward: 0.0        # see body_model.h: ties the head to the poorly seen yaw
   head_half_width: 0.078
   head_half_height: 0.115
   head_half_depth: 0.095

@@ -77,6 +77,10 @@ void BodyModel::pose(const State& x, Pose& out) const {
   // The palm centre sits about 40% of the hand length from the wrist.
   const Eigen::Vector3d palm(0.0, 0.4 * s.hand_length, 0.0);
   out.joints[kHeadJoint] = out.T_W_S[kHeadSeg] * Eigen::Vector3d(0.0, -s.neck_to_head_centre, 0.0);
+  // The head frame's +y points down the neck and its -z is the face's forward direction.
+  out.face_skin =
+      out.T_W_S[kHeadSeg] *
+      Eigen::Vector3d(0.0, s.face_skin_down - s.neck_to_head_centre, -s.face_skin_forward);
   out.joints[kShoulderL] = out.T_W_S[kUpperArmL].translation();
   out.joints[kElbowLJoint] = out.T_W_S[kForearmL].translation();
   out.joints[kWristL] = out.T_W_S[kHandL].translation();

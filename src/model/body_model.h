@@ -72,6 +72,15 @@ struct BodyShape {
   double shoulder_half_width = 0.18;
   /// Neck base to the head centre, m.
   double neck_to_head_centre = 0.16;
+  /// Head centre to the centroid of the face's and the front of the neck's skin, down the head
+  /// frame (towards the neck), m. Hair covers the crown and the neck's skin joins the face's
+  /// blob, so the skin cues see the head's skin below its centre, and a head scored at its
+  /// centre sank by that much (config/body/average.yaml).
+  double face_skin_down = 0.04;
+  /// The same centroid's offset forward, towards the face, m. The face is the head's front, but
+  /// the offset ties the head's place to the torso yaw, which the cues resolve poorly: 0.05 m
+  /// cost the eight other recordings 1.6 cm (README), so the depth is left to cue 3d.
+  double face_skin_forward = 0.0;
   /// Head semi-axes: width, height, depth, m.
   double head_half_width = 0.078;
   double head_half_height = 0.115;
@@ -102,6 +111,8 @@ struct BodyShape {
     a("pelvis_to_neck", pelvis_to_neck, len);
     a("shoulder_half_width", shoulder_half_width, len);
     a("neck_to_head_centre", neck_to_head_centre, len);
+    a("face_skin_down", face_skin_down, config::Range{-0.2, 0.2});
+    a("face_skin_forward", face_skin_forward, config::Range{-0.2, 0.2});
     a("head_half_width", head_half_width, rad);
     a("head_half_height", head_half_height, rad);
     a("head_half_depth", head_half_depth, rad);
@@ -134,6 +145,7 @@ struct BodyModelConfig {
 struct Pose {
   std::array<Eigen::Isometry3d, kSegmentCount> T_W_S;       ///< segment frames
   std::array<Eigen::Vector3d, kJointCount> joints;          ///< scored joints, m
+  Eigen::Vector3d face_skin = Eigen::Vector3d::Zero();      ///< face skin centroid (blob), m
   Eigen::Vector3d hand_centre_l = Eigen::Vector3d::Zero();  ///< palm centre (skin blob), m
   Eigen::Vector3d hand_centre_r = Eigen::Vector3d::Zero();
 };

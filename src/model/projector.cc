@@ -462,7 +462,7 @@ void Projector::project(const Pose& pose, const Eigen::Isometry3d& T_W_C, PartMa
 
   out.mask = mask;
   out.has_right = config_.project_right;
-  out.head_W = pose.joints[kHeadJoint];
+  out.head_W = pose.face_skin;
   out.hand_l_W = pose.hand_centre_l;
   out.hand_r_W = pose.hand_centre_r;
   out.shoulder_l_W = pose.joints[kShoulderL];

@@ -63,11 +63,11 @@ struct CameraView {
   int contour_count = 0;
   /// Contour points before hidden-part removal (visible + hidden), for normalisation.
   int contour_total = 0;
-  Eigen::Vector2f head = Eigen::Vector2f::Zero();    ///< head centre, px
+  Eigen::Vector2f head = Eigen::Vector2f::Zero();    ///< face skin centroid (head_W), px
   Eigen::Vector2f hand_l = Eigen::Vector2f::Zero();  ///< left hand centre, px
   Eigen::Vector2f hand_r = Eigen::Vector2f::Zero();  ///< right hand centre, px
   /// Whether the face turns towards this camera (ProjectorConfig::face_visible_max_angle_deg)
-  /// and the head centre projects inside the image.
+  /// and its skin centroid (head) projects inside the image.
   bool face_visible = true;
   /// Whether each palm centre projects inside the image, clear of the torso and head.
   bool hand_l_visible = true;
@@ -84,7 +84,7 @@ struct ModelView {
   std::array<CameraView, 2> cameras;  ///< [0] left, [1] right (right valid if projected)
   bool has_right = false;
   PartMask mask = PartMask::kFullBody;
-  Eigen::Vector3d head_W = Eigen::Vector3d::Zero();        ///< head centre in W, m
+  Eigen::Vector3d head_W = Eigen::Vector3d::Zero();        ///< face skin centroid in W, m
   Eigen::Vector3d hand_l_W = Eigen::Vector3d::Zero();      ///< left hand centre in W, m
   Eigen::Vector3d hand_r_W = Eigen::Vector3d::Zero();      ///< right hand centre in W, m
   Eigen::Vector3d shoulder_l_W = Eigen::Vector3d::Zero();  ///< left shoulder in W, m

@@ -38,6 +38,27 @@ TEST_F(BodyModelTest, ZeroPoseHangsArmsUnderShoulders) {
   expect_near(p.joints[kHeadJoint], {0, -s_.pelvis_to_neck - s_.neck_to_head_centre, 2});
 }
 
+TEST_F(BodyModelTest, FaceSkinSitsBelowAndInFrontOfTheHeadCentreAndTurnsWithTheHead) {
+  BodyModelConfig config;
+  config.shape.face_skin_down = 0.05;
+  config.shape.face_skin_forward = 0.06;
+  const BodyModel model(config);
+  State x = at(2.0);
+  Pose p = model.pose(x);
+  // Facing the camera (-z in W, y down): lower and nearer the camera than the head centre.
+  expect_near(p.face_skin - p.joints[kHeadJoint], {0.0, 0.05, -0.06});
+  // Bent over by 90 degrees the face looks at the floor: its skin is under the head centre by
+  // the forward offset and back towards the pelvis (+z) by the downward one.
+  x[kTorsoPitch] = M_PI / 2;
+  p = model.pose(x);
+  expect_near(p.face_skin - p.joints[kHeadJoint], {0.0, 0.06, 0.05});
+  // Turned to face +x (FacingYawTurnsTheChestToTheCamera), the skin moves to that side.
+  x = at(2.0);
+  x[kTorsoYaw] = -M_PI / 2;
+  p = model.pose(x);
+  expect_near(p.face_skin - p.joints[kHeadJoint], {0.06, 0.05, 0.0});
+}
+
 TEST_F(BodyModelTest, FlexionRaisesForwardAbductionSideways) {
   State x = at(2.0);
   x[kShoulderLFlex] = M_PI / 2;  // left arm straight forward: towards -z

@@ -199,7 +199,7 @@ void reference_project(const Projector& projector, const ProjectorConfig& config
 
   out.mask = mask;
   out.has_right = config.project_right;
-  out.head_W = pose.joints[kHeadJoint];
+  out.head_W = pose.face_skin;
   out.hand_l_W = pose.hand_centre_l;
   out.hand_r_W = pose.hand_centre_r;
   const Eigen::Vector3d head_C = T_C_W * out.head_W;
@@ -442,12 +442,14 @@ TEST_F(ProjectorTest, TorsoHeadMaskProjectsOnlyThosePartsAndPointsMatchJoints) {
     EXPECT_TRUE(s == kTorsoSeg || s == kHeadSeg) << s;
   }
   EXPECT_GT(view.cameras[0].contour_count, 10);
-  const Eigen::Vector2d head = rig_.project_left(T_W_C.inverse() * pose.joints[kHeadJoint]);
+  // The skin cues look for the face's skin, which sits below and in front of the head centre.
+  EXPECT_GT((pose.face_skin - pose.joints[kHeadJoint]).norm(), 0.02);
+  const Eigen::Vector2d head = rig_.project_left(T_W_C.inverse() * pose.face_skin);
   EXPECT_NEAR(view.cameras[0].head.x(), head.x(), 1e-3);
   EXPECT_NEAR(view.cameras[0].head.y(), head.y(), 1e-3);
   const Eigen::Vector2d hand_r = rig_.project_right(T_W_C.inverse() * pose.hand_centre_r);
   EXPECT_NEAR(view.cameras[1].hand_r.x(), hand_r.x(), 1e-3);
-  EXPECT_TRUE(view.head_W.isApprox(pose.joints[kHeadJoint]));
+  EXPECT_TRUE(view.head_W.isApprox(pose.face_skin));
 }
 
 // The palm centres' visibility against the dense rendering: hidden iff the torso or head is

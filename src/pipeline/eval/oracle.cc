@@ -50,7 +50,7 @@ void residual(const model::BodyModel& body, const JointSet& target, const model:
 /// NaN-aware minimum: the first distance replaces the NaN of "none yet".
 void blob_gaps(const model::Pose& pose, const cues::Blobs3DMeasurement& m, OracleFrame& f) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const std::array<Eigen::Vector3d, 3> parts{pose.joints[model::kHeadJoint], pose.hand_centre_l,
+  const std::array<Eigen::Vector3d, 3> parts{pose.face_skin, pose.hand_centre_l,
                                              pose.hand_centre_r};
   for (int p = 0; p < 3; ++p) {
     double any = nan;
@@ -88,7 +88,7 @@ std::array<double, 3> skin_distances(const model::Pose& pose, const model::Stere
   std::array<double, 3> out{};
   if (!sd.valid) return out;
   const Eigen::Isometry3d T_C_W = pre.T_W_C.inverse();
-  const std::array<Eigen::Vector3d, 3> parts{pose.joints[model::kHeadJoint], pose.hand_centre_l,
+  const std::array<Eigen::Vector3d, 3> parts{pose.face_skin, pose.hand_centre_l,
                                              pose.hand_centre_r};
   for (int p = 0; p < 3; ++p) {
     const Eigen::Vector3d p_C = T_C_W * parts[p];

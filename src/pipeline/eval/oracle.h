@@ -98,15 +98,15 @@ struct OracleFrame {
   /// filter weights by fit_terms.log_likelihood + fit_prior, and so do the shares below.
   double fit_prior = 0.0;
   double estimate_prior = 0.0;
-  /// For the truth fit's head, left and right palm centres: the distance to the nearest
+  /// For the truth fit's face skin point, left and right palm centres: the distance to the nearest
   /// triangulated skin blob of any size or motion, and to the nearest blob the 3d cue scores
   /// that part against (head candidates; hand candidates, the head's own blob not left out)
   /// (NaN: none), m. Large first: the blob is missing or misplaced; large
   /// second only: the labelling or the gates dropped it.
   std::array<double, 3> blob_gap_m{};
   std::array<double, 3> candidate_gap_m{};
-  /// The scored head candidate nearest the truth fit's head centre, minus that centre, W, m
-  /// (NaN: none): the bias of the head measurement against the model's head joint.
+  /// The scored head candidate nearest the truth fit's face skin point (model::Pose::face_skin),
+  /// minus that point, W, m (NaN: none): the bias of the head measurement against the model.
   Eigen::Vector3d head_blob_offset_W = Eigen::Vector3d::Constant(std::nan(""));
   /// The skin distance image I_SD (cue sd) at the projected head, left and right palm centre
   /// of the truth fit and of the estimate, px.

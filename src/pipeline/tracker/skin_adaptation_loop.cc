@@ -16,9 +16,9 @@ void SkinAdaptationLoop::update(uint64_t ordinal, pf::TrackStatus status,
                                 const cues::Blobs3DMeasurement& blobs3d) {
   const bool tracking = status == pf::TrackStatus::kTracking;
   if (tracking) {
-    // Only the head centre is needed: forward kinematics and one pinhole projection.
+    // Only the face is needed: forward kinematics and one pinhole projection.
     body.pose(x, scratch);
-    const Eigen::Vector3d head_C = pre.T_W_C.inverse() * scratch.joints[model::kHeadJoint];
+    const Eigen::Vector3d head_C = pre.T_W_C.inverse() * scratch.face_skin;
     if (head_C.z() > 0.1) {
       const float radius_px = static_cast<float>(rig_.fx() * face_radius_m_ / head_C.z());
       // Without a block-matching map (cues.3d.body_depth off) the learner does not gate.

@@ -123,7 +123,7 @@ struct Tracker::Impl {
   model::BodyModel body;
   model::StereoRig rig;
   model::Projector projector;
-  Eigen::Vector3d head_to_pelvis_B = Eigen::Vector3d::Zero();
+  Eigen::Vector3d face_to_pelvis_B = Eigen::Vector3d::Zero();  ///< neutral posture, m
 
   // Stages (plain classes from the cues and pf modules).
   CueStages stages;
@@ -202,8 +202,7 @@ Tracker::Impl::Impl(const TrackerConfig& cfg, std::unique_ptr<drivers::StereoSou
   for (int i = 0; i < 3; ++i) spread[i] = cfg.init.prior_position_spread_m[i];
   prior = pf::Proposal::from_state(neutral, spread);
   const model::Pose neutral_pose = body.pose(neutral);
-  head_to_pelvis_B =
-      neutral_pose.joints[model::kTorsoJoint] - neutral_pose.joints[model::kHeadJoint];
+  face_to_pelvis_B = neutral_pose.joints[model::kTorsoJoint] - neutral_pose.face_skin;
 
   pose_file = std::make_unique<PoseFileWriter>(options.out_dir / "poses.jsonl");
   if (!options.publish_url.empty()) publisher = std::make_unique<UdpPublisher>(options.publish_url);
@@ -382,7 +381,7 @@ void Tracker::Impl::build_graph() {
 
 pf::Proposal Tracker::Impl::head_proposal(const Eigen::Vector3d& head_W) const {
   model::State mean = body.neutral_state(std::max(head_W.z(), 0.5));
-  mean.head<3>() = head_W + head_to_pelvis_B;
+  mean.head<3>() = head_W + face_to_pelvis_B;
   const InitConfig& c = config.init;
   model::State spread = model::State::Constant(c.proposal_arm_spread_rad);
   spread.head<3>().setConstant(c.proposal_position_spread_m);
