@@ -30,6 +30,7 @@ shape:
   upper_arm_length: 0.30        # 0.186 H = 0.316 m; GH to elbow axis slightly less
   forearm_length: 0.25          # 0.146 H
   hand_length: 0.18             # 0.108 H
+  palm_centre_fraction: 0.25    # hand skin centroid from the wrist: relaxed, fingers curled
   shoulder_radius: 0.050
   elbow_radius: 0.040
   wrist_radius: 0.030

@@ -74,8 +74,7 @@ void BodyModel::pose(const State& x, Pose& out) const {
   arm(+1.0, kShoulderLFlex, kShoulderLAbd, kShoulderLRot, kElbowL, kUpperArmL, kForearmL, kHandL);
   arm(-1.0, kShoulderRFlex, kShoulderRAbd, kShoulderRRot, kElbowR, kUpperArmR, kForearmR, kHandR);
 
-  // The palm centre sits about 40% of the hand length from the wrist.
-  const Eigen::Vector3d palm(0.0, 0.4 * s.hand_length, 0.0);
+  const Eigen::Vector3d palm(0.0, s.palm_centre_fraction * s.hand_length, 0.0);
   out.joints[kHeadJoint] = out.T_W_S[kHeadSeg] * Eigen::Vector3d(0.0, -s.neck_to_head_centre, 0.0);
   // The head frame's +y points down the neck and its -z is the face's forward direction.
   out.face_skin =

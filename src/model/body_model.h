@@ -97,6 +97,10 @@ struct BodyShape {
   double forearm_length = 0.25;
   /// Wrist to fingertip, m.
   double hand_length = 0.18;
+  /// Where the hand's skin centres (the palm centre the skin cues look for), as a fraction of
+  /// hand_length from the wrist, unitless: a relaxed hand curls its fingers into the palm, and
+  /// at 0.4 (an open hand) the estimated wrists fell 5-6 cm short along the forearm (README).
+  double palm_centre_fraction = 0.25;
   /// Radii at the shoulder, elbow, wrist and fingertips, m.
   double shoulder_radius = 0.050;
   double elbow_radius = 0.040;
@@ -122,6 +126,7 @@ struct BodyShape {
     a("upper_arm_length", upper_arm_length, len);
     a("forearm_length", forearm_length, len);
     a("hand_length", hand_length, len);
+    a("palm_centre_fraction", palm_centre_fraction, config::Range{0.0, 1.0});
     a("shoulder_radius", shoulder_radius, rad);
     a("elbow_radius", elbow_radius, rad);
     a("wrist_radius", wrist_radius, rad);

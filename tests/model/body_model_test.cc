@@ -36,6 +36,15 @@ TEST_F(BodyModelTest, ZeroPoseHangsArmsUnderShoulders) {
   expect_near(p.joints[kWristR],
               {-s_.shoulder_half_width, sh_y + s_.upper_arm_length + s_.forearm_length, 2});
   expect_near(p.joints[kHeadJoint], {0, -s_.pelvis_to_neck - s_.neck_to_head_centre, 2});
+  // The palm centres hang under the wrists, palm_centre_fraction of the hand down.
+  const double palm = s_.palm_centre_fraction * s_.hand_length;
+  EXPECT_GT(palm, 0.02);
+  expect_near(p.hand_centre_l, p.joints[kWristL] + Eigen::Vector3d(0, palm, 0));
+  expect_near(p.hand_centre_r, p.joints[kWristR] + Eigen::Vector3d(0, palm, 0));
+  BodyModelConfig open_hand;
+  open_hand.shape.palm_centre_fraction = 0.5;
+  expect_near(BodyModel(open_hand).pose(at(2.0)).hand_centre_l,
+              p.joints[kWristL] + Eigen::Vector3d(0, 0.5 * s_.hand_length, 0));
 }
 
 TEST_F(BodyModelTest, FaceSkinSitsBelowAndInFrontOfTheHeadCentreAndTurnsWithTheHead) {
