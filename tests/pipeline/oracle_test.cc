@@ -89,7 +89,7 @@ TEST(Oracle, ReadsTheStatesOfAPoseFile) {
         << R"({"seq":4,"status":"lost","state":[1,1,1,1,1,1,1,1,1,1,1,1,1,1]})"
         << "\n";
   }
-  const std::map<uint64_t, model::State> states = read_pose_states(file);
+  const std::map<uint64_t, model::State> states = read_tracked_poses(file).states;
   ASSERT_EQ(states.size(), 2u);
   EXPECT_EQ(states.at(3)[13], 13.0);
   EXPECT_EQ(states.at(4)[0], 1.0);
@@ -101,7 +101,7 @@ TEST(Oracle, ReadsTheStatesOfAPoseFile) {
     out << R"({"seq":5,"state":[1,2]})"
         << "\n";
   }
-  EXPECT_THROW(read_pose_states(file), std::runtime_error);
+  EXPECT_THROW(read_tracked_poses(file), std::runtime_error);
 }
 
 // With the run's statuses the oracle adapts the skin model as the tracker did: the same skin

@@ -46,12 +46,16 @@ void residual(const model::BodyModel& body, const JointSet& target, const model:
   r.tail<model::kStateDim>() = pull * (x - start);
 }
 
+/// The points the skin cues look for on `pose`: face skin, left and right palm centre, W, m.
+std::array<Eigen::Vector3d, 3> skin_points(const model::Pose& pose) {
+  return {pose.face_skin, pose.hand_centre_l, pose.hand_centre_r};
+}
+
 /// OracleFrame::blob_gap_m and candidate_gap_m for the parts of `pose`. `!(d >= best)` is a
 /// NaN-aware minimum: the first distance replaces the NaN of "none yet".
 void blob_gaps(const model::Pose& pose, const cues::Blobs3DMeasurement& m, OracleFrame& f) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const std::array<Eigen::Vector3d, 3> parts{pose.face_skin, pose.hand_centre_l,
-                                             pose.hand_centre_r};
+  const std::array<Eigen::Vector3d, 3> parts = skin_points(pose);
   for (int p = 0; p < 3; ++p) {
     double any = nan;
     for (int k = 0; k < m.point_count; ++k) {
@@ -88,8 +92,7 @@ std::array<double, 3> skin_distances(const model::Pose& pose, const model::Stere
   std::array<double, 3> out{};
   if (!sd.valid) return out;
   const Eigen::Isometry3d T_C_W = pre.T_W_C.inverse();
-  const std::array<Eigen::Vector3d, 3> parts{pose.face_skin, pose.hand_centre_l,
-                                             pose.hand_centre_r};
+  const std::array<Eigen::Vector3d, 3> parts = skin_points(pose);
   for (int p = 0; p < 3; ++p) {
     const Eigen::Vector3d p_C = T_C_W * parts[p];
     const Eigen::Vector2d uv = rig.project_left(p_C);
@@ -274,9 +277,18 @@ TrackedPoses read_tracked_poses(const std::filesystem::path& file) {
     for (int i = 0; i < model::kStateDim; ++i) x[i] = j["state"][static_cast<std::size_t>(i)];
     const uint64_t seq = j["seq"].get<uint64_t>();
     out.states[seq] = x;
-    const std::string status = j.value("status", "");
-    if (status == "tracking") out.tracking.insert(seq);
-    if (status == "lost") out.lost.insert(seq);
+    // A record without a status (older files) counts as searching.
+    pf::TrackStatus status = pf::TrackStatus::kSearching;
+    try {
+      if (j.contains("status")) {
+        status =
+            config::parse_enum(j["status"].get<std::string>(), pf::kTrackStatusNames, "status");
+      }
+    } catch (const std::exception& e) {
+      throw std::runtime_error(fmt::format("{}:{}: {}", file.string(), line_no, e.what()));
+    }
+    if (status == pf::TrackStatus::kTracking) out.tracking.insert(seq);
+    if (status == pf::TrackStatus::kLost) out.lost.insert(seq);
   }
   return out;
 }
@@ -285,10 +297,6 @@ pf::TrackStatus TrackedPoses::status(uint64_t seq) const {
   if (tracking.count(seq) > 0) return pf::TrackStatus::kTracking;
   if (lost.count(seq) > 0) return pf::TrackStatus::kLost;
   return pf::TrackStatus::kSearching;
-}
-
-std::map<uint64_t, model::State> read_pose_states(const std::filesystem::path& file) {
-  return read_tracked_poses(file).states;
 }
 
 OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path& config_dir,

@@ -158,10 +158,8 @@ struct TrackedPoses {
 };
 
 /// Poses of a tracker run (poses.jsonl). Throws std::runtime_error naming the file and line for
-/// one that cannot be read or parsed.
+/// one that cannot be read or parsed, or whose status is not one of pf::kTrackStatusNames.
 TrackedPoses read_tracked_poses(const std::filesystem::path& poses_jsonl);
-/// The states alone of read_tracked_poses.
-std::map<uint64_t, model::State> read_pose_states(const std::filesystem::path& poses_jsonl);
 
 /// Runs the oracle over a recording with truth.csv: the tracker's cue stages on every frame
 /// (serially, in order, as the tracker sees them), the truth fit, and, for frames in

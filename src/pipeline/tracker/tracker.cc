@@ -112,7 +112,8 @@ struct Tracker::Impl {
   void draw_overlay(FrameSlot& slot);
   void steer_gaze(FrameSlot& slot);
   void finish(FrameSlot& slot);
-  pf::Proposal head_proposal(const Eigen::Vector3d& head_W) const;
+  /// The neutral posture with its face skin at `face_W` (a triangulated head blob), W.
+  pf::Proposal head_proposal(const Eigen::Vector3d& face_W) const;
 
   TrackerConfig config;
   TrackerOptions options;
@@ -379,9 +380,9 @@ void Tracker::Impl::build_graph() {
   nodes.push_back(std::move(finish_node));
 }
 
-pf::Proposal Tracker::Impl::head_proposal(const Eigen::Vector3d& head_W) const {
-  model::State mean = body.neutral_state(std::max(head_W.z(), 0.5));
-  mean.head<3>() = head_W + face_to_pelvis_B;
+pf::Proposal Tracker::Impl::head_proposal(const Eigen::Vector3d& face_W) const {
+  model::State mean = body.neutral_state(std::max(face_W.z(), 0.5));
+  mean.head<3>() = face_W + face_to_pelvis_B;
   const InitConfig& c = config.init;
   model::State spread = model::State::Constant(c.proposal_arm_spread_rad);
   spread.head<3>().setConstant(c.proposal_position_spread_m);
