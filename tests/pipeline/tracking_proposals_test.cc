@@ -165,6 +165,54 @@ TEST_F(TrackingProposerTest, HandProposalsMoveOneArmOntoOneBlob) {
   }
 }
 
+// Lean proposals pitch the torso about the head; with lean_keeps_hands both hands stay on
+// their blobs, or, with no blobs, where the last estimate had them.
+TEST_F(TrackingProposerTest, LeanProposalsKeepTheHeadAndTheHands) {
+  config_.turn_proposals = false;
+  config_.pair_proposal = false;
+  config_.hand_proposals = false;
+  config_.lean_proposals_rad = {0.0, 0.2, 0.4, 0.0};
+  State last = truth_;
+  model::Pose before = body_.pose(last);
+  constexpr std::uint32_t kPitchBit = std::uint32_t{1} << model::kTorsoPitch;
+  const auto leans = [&](const std::vector<pf::Proposal>& all) {
+    std::vector<State> out;
+    for (const pf::Proposal& p : all)
+      if (p.dims_mask & kPitchBit) out.push_back(apply(p, last));
+    return out;
+  };
+  const auto hand_moves = [&](const State& x) {
+    const model::Pose after = body_.pose(x);
+    return std::max((after.hand_centre_l - before.hand_centre_l).norm(),
+                    (after.hand_centre_r - before.hand_centre_r).norm());
+  };
+
+  std::vector<State> found = leans(propose(last));
+  ASSERT_EQ(found.size(), 2u);
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    const State& x = found[i];
+    EXPECT_NEAR(x[model::kTorsoPitch] - last[model::kTorsoPitch], i == 0 ? 0.2 : 0.4, 1e-9);
+    EXPECT_LT((body_.pose(x).joints[model::kHeadJoint] - before.joints[model::kHeadJoint]).norm(),
+              1e-6);
+    EXPECT_TRUE(hands_on_distinct_blobs(x, config_.hand_proposal_max_miss_m));
+  }
+
+  // No blobs: hands hanging at the sides go back where they were, as near as the nearly
+  // straight arms reach from the moved shoulders.
+  detections_.hand_candidate_count = 0;
+  last = body_.neutral_state(2.5);
+  before = body_.pose(last);
+  found = leans(propose(last));
+  ASSERT_EQ(found.size(), 2u);
+  for (const State& x : found) EXPECT_LT(hand_moves(x), 0.04);
+
+  // Without lean_keeps_hands the arms swing with the torso.
+  config_.lean_keeps_hands = false;
+  found = leans(propose(last));
+  ASSERT_EQ(found.size(), 2u);
+  for (const State& x : found) EXPECT_GT(hand_moves(x), 0.1);
+}
+
 TEST_F(TrackingProposerTest, WritesNoMoreThanTheOutputHolds) {
   const State last = body_.turn_keeping_head(truth_, 0.7);
   std::array<pf::Proposal, 3> out{};

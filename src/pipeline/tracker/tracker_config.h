@@ -98,6 +98,11 @@ struct InitConfig {
   std::array<double, 4> lean_proposals_rad{-0.3, 0.3, 0.6, 0.0};
   /// Standard deviation of a lean proposal's pitch, rad.
   double lean_proposal_spread_rad = 0.1;
+  /// A lean proposal also re-reaches both arms: onto the pair of hand blobs they reach best,
+  /// or else back to the last estimate's hands. Arm angles are in the torso's frame, so a lean
+  /// alone swings both arms with the torso, and the partition that weighs the arms threw the
+  /// leaning particles away (object manipulation's bend lagged 40-60 deg behind), true/false.
+  bool lean_keeps_hands = true;
   /// While tracking, also propose the torso turned to the mirror image of its yaw about the
   /// line of sight, and turned to face the camera, the head kept in place and the arms
   /// re-reaching the hand blobs (the pair of blobs that both arms reach best). A body turned
@@ -131,6 +136,7 @@ struct InitConfig {
     a("hand_proposal_max_miss_m", hand_proposal_max_miss_m, config::Range{0.0, 2.0});
     a("lean_proposals_rad", lean_proposals_rad, config::Range{-3.2, 3.2});
     a("lean_proposal_spread_rad", lean_proposal_spread_rad, config::Range{0.0, 3.2});
+    a("lean_keeps_hands", lean_keeps_hands);
     a("turn_proposals", turn_proposals);
     a("turn_proposal_spread_rad", turn_proposal_spread_rad, config::Range{0.0, 3.2});
     a("turn_proposal_min_rad", turn_proposal_min_rad, config::Range{0.0, 3.2});

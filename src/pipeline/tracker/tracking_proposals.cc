@@ -44,7 +44,7 @@ int TrackingProposer::propose(const model::State& last, const cues::Detections& 
                               const Eigen::Vector3d& camera_W, std::span<pf::Proposal> out) const {
   int count = 0;
   if (config_.hand_proposals) count = hand_proposals(last, detections, out, count);
-  count = lean_proposals(last, out, count);
+  count = lean_proposals(last, detections, out, count);
   return pair_and_turn_proposals(last, detections, camera_W, out, count);
 }
 
@@ -64,15 +64,18 @@ int TrackingProposer::hand_proposals(const model::State& last, const cues::Detec
   return count;
 }
 
-int TrackingProposer::lean_proposals(const model::State& last, std::span<pf::Proposal> out,
-                                     int count) const {
+int TrackingProposer::lean_proposals(const model::State& last, const cues::Detections& d,
+                                     std::span<pf::Proposal> out, int count) const {
   constexpr std::array<int, 4> kDims{model::kTorsoX, model::kTorsoY, model::kTorsoZ,
                                      model::kTorsoPitch};
   const model::JointLimits& limits = body_.limits();
+  const std::span<const Eigen::Vector3d> hands(d.hand_candidates_W.data(), d.hand_candidate_count);
+  model::Pose pose;
+  if (config_.lean_keeps_hands) body_.pose(last, pose);
   for (const double lean : config_.lean_proposals_rad) {
     if (lean == 0.0 || count >= static_cast<int>(out.size())) continue;
     // The head is the best-seen part, and a person bending over moves it little at first.
-    const model::State x = body_.lean_keeping_head(last, lean);
+    model::State x = body_.lean_keeping_head(last, lean);
     // Only the pitch is checked: the estimate, a weighted mean, can sit a rounding error past a
     // limit, and the filter constrains the draws anyway.
     if (x[model::kTorsoPitch] < limits.min[model::kTorsoPitch] ||
@@ -82,6 +85,19 @@ int TrackingProposer::lean_proposals(const model::State& last, std::span<pf::Pro
     pf::Proposal& p = out[count++];
     p = partial_proposal(x, kDims, 0.02);  // the pelvis, m
     p.spread[model::kTorsoPitch] = config_.lean_proposal_spread_rad;
+    if (!config_.lean_keeps_hands) continue;
+    // Arms are angles in the torso's frame, so a leaning torso swings them with it; the hands
+    // stay on their blobs, or where the last estimate had them.
+    model::ArmPair arms = model::reach_arm_pair(body_, hands, config_.hand_proposal_max_miss_m, x);
+    if (arms.left < 0) {
+      model::reach(body_, model::Arm::kLeft, pose.hand_centre_l, x);
+      arms.left = 0;
+    }
+    if (arms.right < 0) {
+      model::reach(body_, model::Arm::kRight, pose.hand_centre_r, x);
+      arms.right = 0;
+    }
+    add_arms(x, arms, config_.hand_proposal_spread_rad, p);
   }
   return count;
 }

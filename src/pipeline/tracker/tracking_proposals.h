@@ -43,7 +43,8 @@ class TrackingProposer {
  private:
   int hand_proposals(const model::State& last, const cues::Detections& d,
                      std::span<pf::Proposal> out, int count) const;
-  int lean_proposals(const model::State& last, std::span<pf::Proposal> out, int count) const;
+  int lean_proposals(const model::State& last, const cues::Detections& d,
+                     std::span<pf::Proposal> out, int count) const;
   int pair_and_turn_proposals(const model::State& last, const cues::Detections& d,
                               const Eigen::Vector3d& camera_W, std::span<pf::Proposal> out,
                               int count) const;
