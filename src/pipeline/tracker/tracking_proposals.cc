@@ -85,21 +85,25 @@ int TrackingProposer::lean_proposals(const model::State& last, const cues::Detec
     pf::Proposal& p = out[count++];
     p = partial_proposal(x, kDims, 0.02);  // the pelvis, m
     p.spread[model::kTorsoPitch] = config_.lean_proposal_spread_rad;
-    if (!config_.lean_keeps_hands) continue;
-    // Arms are angles in the torso's frame, so a leaning torso swings them with it; the hands
-    // stay on their blobs, or where the last estimate had them.
-    model::ArmPair arms = model::reach_arm_pair(body_, hands, config_.hand_proposal_max_miss_m, x);
-    if (arms.left < 0) {
-      model::reach(body_, model::Arm::kLeft, pose.hand_centre_l, x);
-      arms.left = 0;
-    }
-    if (arms.right < 0) {
-      model::reach(body_, model::Arm::kRight, pose.hand_centre_r, x);
-      arms.right = 0;
-    }
-    add_arms(x, arms, config_.hand_proposal_spread_rad, p);
+    if (config_.lean_keeps_hands) keep_hands(hands, pose, x, p);
   }
   return count;
+}
+
+void TrackingProposer::keep_hands(std::span<const Eigen::Vector3d> hands, const model::Pose& last,
+                                  model::State& x, pf::Proposal& p) const {
+  // Arms are angles in the torso's frame, so a leaning torso swings them with it; the hands stay
+  // on the blobs they reach best, or where the last estimate had them.
+  model::ArmPair arms = model::reach_arm_pair(body_, hands, config_.hand_proposal_max_miss_m, x);
+  if (arms.left < 0) {
+    model::reach(body_, model::Arm::kLeft, last.hand_centre_l, x);
+    arms.left = 0;
+  }
+  if (arms.right < 0) {
+    model::reach(body_, model::Arm::kRight, last.hand_centre_r, x);
+    arms.right = 0;
+  }
+  add_arms(x, arms, config_.hand_proposal_spread_rad, p);
 }
 
 int TrackingProposer::pair_and_turn_proposals(const model::State& last, const cues::Detections& d,

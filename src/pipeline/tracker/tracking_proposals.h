@@ -45,6 +45,9 @@ class TrackingProposer {
                      std::span<pf::Proposal> out, int count) const;
   int lean_proposals(const model::State& last, const cues::Detections& d,
                      std::span<pf::Proposal> out, int count) const;
+  // Sets both arms of `x` onto the hand blobs, or else back to `last`'s hands, in `p`.
+  void keep_hands(std::span<const Eigen::Vector3d> hands, const model::Pose& last, model::State& x,
+                  pf::Proposal& p) const;
   int pair_and_turn_proposals(const model::State& last, const cues::Detections& d,
                               const Eigen::Vector3d& camera_W, std::span<pf::Proposal> out,
                               int count) const;
