@@ -28,6 +28,10 @@ filter:
   # 0.2 rad while the pitch stopped at 0.6 rad; people bending over to 1.4 rad need a weaker
   # one, and 0.8 rad let the torso fall over on people raising their arms.
   upright_prior_sd_rad: 0.5
+  # People bend forward to pick things up, and rarely lean back or sideways: a forward pitch
+  # has its own, weaker sd. Symmetric at 0.8 rad, upright torsos settled 25 deg sideways (arm
+  # waving 9.8 -> 10.6 cm); forward only, object manipulation's bend 17.5 -> 15.9 cm.
+  upright_prior_forward_sd_rad: 0.8
   # While tracking, this share of the particles tries an arm reaching a detected skin blob
   # (init.hand_proposals).
   tracking_proposal_share: 0.2

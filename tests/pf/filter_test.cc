@@ -499,6 +499,19 @@ TEST(CuesLikelihoodAdapter, AddsTheUprightPriorOnTorsoLean) {
   }
 }
 
+// A forward (positive) pitch takes the prior's own forward sd; a backward pitch and the roll
+// keep sd_rad. 0 for the forward sd is the symmetric prior.
+TEST(UprightPrior, ForwardPitchHasItsOwnSd) {
+  const UprightPrior symmetric{0.5};
+  const UprightPrior forward{0.5, 0.8};
+  EXPECT_NEAR(forward.log_prior(0.4, 0.1),
+              -(0.4 * 0.4 / (2 * 0.8 * 0.8) + 0.1 * 0.1 / (2 * 0.5 * 0.5)), 1e-12);
+  EXPECT_NEAR(forward.log_prior(-0.4, 0.1), symmetric.log_prior(-0.4, 0.1), 1e-12);
+  EXPECT_GT(forward.log_prior(0.4, 0.0), symmetric.log_prior(0.4, 0.0));
+  EXPECT_NEAR(forward.log_prior(0.0, 0.3), symmetric.log_prior(0.0, 0.3), 1e-12);
+  EXPECT_EQ(UprightPrior{}.log_prior(1.0, 1.0), 0.0);
+}
+
 TYPED_TEST(EveryFilter, BodyStatesStayWithinJointLimits) {
   const model::BodyModel body;
   const model::JointLimits& limits = body.limits();

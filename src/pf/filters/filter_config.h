@@ -52,8 +52,13 @@ struct FilterConfig {
   /// Standard deviation of a Gaussian prior on the body's torso pitch and roll around upright,
   /// added to the cue log-likelihood (the cues barely see a still pelvis), rad; 0 = none.
   double upright_prior_sd_rad = 0.0;
-  /// The lean prior upright_prior_sd_rad describes.
-  UprightPrior upright_prior() const { return {upright_prior_sd_rad}; }
+  /// The same prior's standard deviation on a forward pitch (people bend forward to pick
+  /// things up, and rarely lean back or sideways), rad; 0 = upright_prior_sd_rad.
+  double upright_prior_forward_sd_rad = 0.0;
+  /// The lean prior upright_prior_sd_rad and upright_prior_forward_sd_rad describe.
+  UprightPrior upright_prior() const {
+    return {upright_prior_sd_rad, upright_prior_forward_sd_rad};
+  }
   /// Annealing layers of the APF, count.
   int apf_layers = 4;
   /// Target survival rate of each APF layer (Deutscher & Reid's alpha), fraction of N.
@@ -128,6 +133,7 @@ struct FilterConfig {
     a("sigma", sigma, config::Range{0.0, 3.2});
     a("partition_split", partition_split, config::Range{1, 31});
     a("upright_prior_sd_rad", upright_prior_sd_rad, config::Range{0.0, 10.0});
+    a("upright_prior_forward_sd_rad", upright_prior_forward_sd_rad, config::Range{0.0, 10.0});
     a("apf_layers", apf_layers, config::Range{1, 50});
     a("apf_survival_rate", apf_survival_rate, config::Range{0.01, 0.99});
     a("apf_max_beta", apf_max_beta, config::Range{0.001, 1000.0});

@@ -94,7 +94,7 @@ struct OracleFrame {
   double estimate_error_m = 0.0;
   cues::CueTerms fit_terms;
   cues::CueTerms estimate_terms;
-  /// The filter's upright prior (FilterConfig::upright_prior_sd_rad) in log units, <= 0; the
+  /// The filter's upright prior (FilterConfig::upright_prior()) in log units, <= 0; the
   /// filter weights by fit_terms.log_likelihood + fit_prior, and so do the shares below.
   double fit_prior = 0.0;
   double estimate_prior = 0.0;
