@@ -42,20 +42,25 @@ TrackingProposer::TrackingProposer(const model::BodyModel& body, const InitConfi
 
 int TrackingProposer::propose(const model::State& last, const cues::Detections& detections,
                               const Eigen::Vector3d& camera_W, std::span<pf::Proposal> out) const {
+  const std::span<const Eigen::Vector3d> hands(detections.hand_candidates_W.data(),
+                                               detections.hand_candidate_count);
+  model::Pose pose;
+  body_.pose(last, pose);
   int count = 0;
-  if (config_.hand_proposals) count = hand_proposals(last, detections, out, count);
-  count = lean_proposals(last, detections, out, count);
-  return pair_and_turn_proposals(last, detections, camera_W, out, count);
+  if (config_.hand_proposals) count = hand_proposals(last, hands, out, count);
+  count = lean_proposals(last, pose, hands, out, count);
+  return pair_and_turn_proposals(last, pose, hands, camera_W, out, count);
 }
 
-int TrackingProposer::hand_proposals(const model::State& last, const cues::Detections& d,
+int TrackingProposer::hand_proposals(const model::State& last,
+                                     std::span<const Eigen::Vector3d> hands,
                                      std::span<pf::Proposal> out, int count) const {
   for (const model::Arm arm : {model::Arm::kLeft, model::Arm::kRight}) {
     const std::array<int, 4> dims = model::arm_indices(arm);
-    for (int i = 0; i < d.hand_candidate_count; ++i) {
+    for (const Eigen::Vector3d& hand : hands) {
       if (count >= static_cast<int>(out.size())) return count;
       model::State x = last;
-      if (model::reach(body_, arm, d.hand_candidates_W[i], x) > config_.hand_proposal_max_miss_m) {
+      if (model::reach(body_, arm, hand, x) > config_.hand_proposal_max_miss_m) {
         continue;
       }
       out[count++] = partial_proposal(x, dims, config_.hand_proposal_spread_rad);
@@ -64,14 +69,12 @@ int TrackingProposer::hand_proposals(const model::State& last, const cues::Detec
   return count;
 }
 
-int TrackingProposer::lean_proposals(const model::State& last, const cues::Detections& d,
+int TrackingProposer::lean_proposals(const model::State& last, const model::Pose& last_pose,
+                                     std::span<const Eigen::Vector3d> hands,
                                      std::span<pf::Proposal> out, int count) const {
   constexpr std::array<int, 4> kDims{model::kTorsoX, model::kTorsoY, model::kTorsoZ,
                                      model::kTorsoPitch};
   const model::JointLimits& limits = body_.limits();
-  const std::span<const Eigen::Vector3d> hands(d.hand_candidates_W.data(), d.hand_candidate_count);
-  model::Pose pose;
-  if (config_.lean_keeps_hands) body_.pose(last, pose);
   for (const double lean : config_.lean_proposals_rad) {
     if (lean == 0.0 || count >= static_cast<int>(out.size())) continue;
     // The head is the best-seen part, and a person bending over moves it little at first.
@@ -85,7 +88,7 @@ int TrackingProposer::lean_proposals(const model::State& last, const cues::Detec
     pf::Proposal& p = out[count++];
     p = partial_proposal(x, kDims, 0.02);  // the pelvis, m
     p.spread[model::kTorsoPitch] = config_.lean_proposal_spread_rad;
-    if (config_.lean_keeps_hands) keep_hands(hands, pose, x, p);
+    if (config_.lean_keeps_hands) keep_hands(hands, last_pose, x, p);
   }
   return count;
 }
@@ -94,22 +97,20 @@ void TrackingProposer::keep_hands(std::span<const Eigen::Vector3d> hands, const 
                                   model::State& x, pf::Proposal& p) const {
   // Arms are angles in the torso's frame, so a leaning torso swings them with it; the hands stay
   // on the blobs they reach best, or where the last estimate had them.
-  model::ArmPair arms = model::reach_arm_pair(body_, hands, config_.hand_proposal_max_miss_m, x);
-  if (arms.left < 0) {
-    model::reach(body_, model::Arm::kLeft, last.hand_centre_l, x);
-    arms.left = 0;
+  const model::ArmPair arms =
+      model::reach_arm_pair(body_, hands, config_.hand_proposal_max_miss_m, x);
+  if (arms.left < 0) model::reach(body_, model::Arm::kLeft, last.hand_centre_l, x);
+  if (arms.right < 0) model::reach(body_, model::Arm::kRight, last.hand_centre_r, x);
+  for (const model::Arm arm : {model::Arm::kLeft, model::Arm::kRight}) {
+    for (const int k : model::arm_indices(arm)) redraw(x, k, config_.hand_proposal_spread_rad, p);
   }
-  if (arms.right < 0) {
-    model::reach(body_, model::Arm::kRight, last.hand_centre_r, x);
-    arms.right = 0;
-  }
-  add_arms(x, arms, config_.hand_proposal_spread_rad, p);
 }
 
-int TrackingProposer::pair_and_turn_proposals(const model::State& last, const cues::Detections& d,
+int TrackingProposer::pair_and_turn_proposals(const model::State& last,
+                                              const model::Pose& last_pose,
+                                              std::span<const Eigen::Vector3d> hands,
                                               const Eigen::Vector3d& camera_W,
                                               std::span<pf::Proposal> out, int count) const {
-  const std::span<const Eigen::Vector3d> hands(d.hand_candidates_W.data(), d.hand_candidate_count);
   const double max_miss = config_.hand_proposal_max_miss_m;
   const int capacity = static_cast<int>(out.size());
   if (config_.pair_proposal && count < capacity) {
@@ -123,9 +124,7 @@ int TrackingProposer::pair_and_turn_proposals(const model::State& last, const cu
     }
   }
   if (!config_.turn_proposals) return count;
-  model::Pose pose;
-  body_.pose(last, pose);
-  const double facing = model::BodyModel::facing_yaw(pose.joints[model::kHeadJoint], camera_W);
+  const double facing = model::BodyModel::facing_yaw(last_pose.joints[model::kHeadJoint], camera_W);
   const double off = std::remainder(last[model::kTorsoYaw] - facing, 2.0 * M_PI);
   if (std::abs(off) < config_.turn_proposal_min_rad) return count;
   constexpr std::array<int, 4> kTorsoDims{model::kTorsoX, model::kTorsoY, model::kTorsoZ,

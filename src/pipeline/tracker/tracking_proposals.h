@@ -41,14 +41,17 @@ class TrackingProposer {
               const Eigen::Vector3d& camera_W, std::span<pf::Proposal> out) const;
 
  private:
-  int hand_proposals(const model::State& last, const cues::Detections& d,
+  // Each takes the last estimate `last`, its pose `last_pose` and the frame's hand blobs.
+  int hand_proposals(const model::State& last, std::span<const Eigen::Vector3d> hands,
                      std::span<pf::Proposal> out, int count) const;
-  int lean_proposals(const model::State& last, const cues::Detections& d,
-                     std::span<pf::Proposal> out, int count) const;
+  int lean_proposals(const model::State& last, const model::Pose& last_pose,
+                     std::span<const Eigen::Vector3d> hands, std::span<pf::Proposal> out,
+                     int count) const;
   // Sets both arms of `x` onto the hand blobs, or else back to `last`'s hands, in `p`.
   void keep_hands(std::span<const Eigen::Vector3d> hands, const model::Pose& last, model::State& x,
                   pf::Proposal& p) const;
-  int pair_and_turn_proposals(const model::State& last, const cues::Detections& d,
+  int pair_and_turn_proposals(const model::State& last, const model::Pose& last_pose,
+                              std::span<const Eigen::Vector3d> hands,
                               const Eigen::Vector3d& camera_W, std::span<pf::Proposal> out,
                               int count) const;
 
