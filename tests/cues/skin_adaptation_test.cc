@@ -41,7 +41,8 @@ TEST(SkinAdaptation, NarrowsTheModelToTheFaceChromaAndFallsBackWhenNotTracking) 
   ASSERT_GT(generic.probability(kSkin[0], kSkin[1], kSkin[2]), 0.5f);
   ASSERT_GT(generic.probability(kWood[0], kWood[1], kWood[2]), 0.5f);
 
-  const SkinAdaptationConfig config;
+  SkinAdaptationConfig config;
+  config.warmup_frames = 5;  // the default uses the first frame's chroma; test a warm-up too
   SkinChromaLearner learner(generic, config);
   AdaptiveSkinModel adaptive(generic, config);
   EXPECT_FALSE(learner.chroma().valid) << "nothing learnt yet: the generic model";

@@ -38,9 +38,12 @@ struct SkinAdaptationConfig {
   double face_radius_m = 0.06;
   /// Fewest accepted face pixels for a frame to be learnt, count.
   int min_pixels = 15;
-  /// Frames learnt before the chroma is used, count (the first estimate after locking can
-  /// still be off the face).
-  int warmup_frames = 5;
+  /// Frames learnt before the chroma is used, count. The depth gate already keeps the first
+  /// locked frame from learning the wall behind the face; until the chroma is used, the
+  /// generic locus's wood and floor crowd the hands out of the largest skin blobs
+  /// (SkinBlobs::kMaxBlobs). At 5, hands raised in the first frames went unseen for 4 more
+  /// frames (standard set, 48 seeds: 10.65 cm at 5, 10.02 at 1; README).
+  int warmup_frames = 1;
   /// Bounds on the learnt standard deviation along each chroma axis, unitless (normalised
   /// rg). The floor keeps a flat, noiseless face from narrowing the model to a single
   /// colour; the ceiling keeps a face mixed with background from widening it to the locus.
