@@ -16,7 +16,11 @@ init:
 
 filter:
   filter: partitioned-qrs    # the paper's Table I
-  particles: 400             # per layer (2 layers for the partitioned filters)
+  # Per layer (2 layers for the partitioned filters). The paper ran 400; twice that costs
+  # ~4 ms a frame here (every-frame 66 -> 64 fps on object manipulation, realtime p99 28 ->
+  # 29 ms) and finds the likelihood's best mode more often: standard set 10.02 -> 9.53 cm,
+  # the other recordings 16.85 -> 15.65, the demo 6.92 -> 6.56.
+  particles: 800
   seed: 1
   # Random walk per frame in State order (m, rad): torso x y z, yaw pitch roll, then the arms.
   # The torso turns and leans far slower than the arms swing (~1.5 rad/s at most), and a
