@@ -135,6 +135,10 @@ TEST_F(FlirPtuTest, MovesAndReadsBackInRadians) {
 
 TEST_F(FlirPtuTest, PositionHistoryTracksTheMotion) {
   start();
+  // A position measured at home first: on a loaded machine the driver can send the move before
+  // its first poll, and the history would then start on the way.
+  ASSERT_TRUE(ptu_->wait_for(
+      [](const PanTiltState& st, const PanTiltStats&) { return st.measurements > 0; }, 2s));
   ASSERT_EQ(ptu_->move_to(0.5, 0.0), CommandResult::kQueued);
   ASSERT_TRUE(wait_at(0.5, 0.0));
   const PanTiltState s = ptu_->state();
