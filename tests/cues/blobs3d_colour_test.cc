@@ -514,6 +514,45 @@ TEST(Blobs3D, ALongBlobIsExplainedByTheArmAlongBothItsEnds) {
   EXPECT_FLOAT_EQ(*blobs3d_score(together, m, true, true), 0.0f);
 }
 
+// A hand raised in front of or beside the face joins the head's skin blob, and the hand has no
+// blob of its own: a model hand at the blob's end away from the model head scores, one at the
+// face's end does not.
+TEST(Blobs3D, AHandJoiningTheHeadBlobIsAtItsEndAwayFromTheModelHead) {
+  const Eigen::Vector3d face(0.0, -0.45, 2.0), raised(0.1, -0.75, 2.0), hand_l(0.3, 0.0, 2.0);
+  const Eigen::Vector3d centroid(0.0, -0.5, 2.0);
+  Blobs3DMeasurement m = head_and_hand_blobs(centroid, {hand_l});
+  Blob3D& joined = m.points[0];
+  joined.has_ends = true;
+  joined.ends_W = {raised, face};
+  joined.metric_area_m2 = 0.075f;
+  // Cue 3d lists every plausible blob, the head's too, as a hand candidate.
+  m.hand_candidates[m.hand_candidate_count++] = 0;
+  m.head_hand_area_m2 = static_cast<float>(Blobs3DConfig{}.head_hand_area_m2);
+  ASSERT_TRUE(m.holds_hand(joined));
+
+  model::ModelView up;
+  up.mask = model::PartMask::kFullBody;
+  up.head_W = face;
+  up.hand_l_W = hand_l;
+  up.hand_r_W = raised;
+  model::ModelView down = up;
+  down.hand_r_W = Eigen::Vector3d(-0.3, 0.0, 2.0);
+  model::ModelView on_face = up;
+  on_face.hand_r_W = face;
+  // Head 5 cm from the blob's centroid, then the two hands: three terms.
+  EXPECT_NEAR(*blobs3d_score(up, m), 0.05f / 3.0f, 1e-6);
+  EXPECT_NEAR(*blobs3d_score(down, m), (0.05f + 0.5f) / 3.0f, 1e-6);
+  EXPECT_NEAR(*blobs3d_score(on_face, m), (0.05f + (raised - face).norm()) / 3.0f, 1e-6);
+
+  // A face-sized head blob holds no hand: the raised model hand finds only the other blob.
+  joined.metric_area_m2 = 0.035f;
+  EXPECT_FALSE(m.holds_hand(joined));
+  EXPECT_NEAR(*blobs3d_score(up, m), (0.05f + 0.5f) / 3.0f, 1e-6);
+  joined.metric_area_m2 = 0.075f;
+  m.head_hand_area_m2 = 0.0f;
+  EXPECT_FALSE(m.holds_hand(joined)) << "0 turns it off";
+}
+
 // Messi's face in messi5.jpg (548x342), read off the picture by eye: eyes-to-mouth box centred
 // near (244, 112), about 37 px wide. The cascade also fires on the crowd behind him.
 const cv::Point2d kMessiFaceCentre(244.0, 112.0);

@@ -142,6 +142,7 @@ void Blobs3DPrepare::process(const PreprocessedFrame& in, Blobs3DMeasurement& ou
   out.truncate_m = static_cast<float>(config_.truncate_m);
   out.hidden_part_m = static_cast<float>(config_.hidden_part_m);
   out.explain_far_end = config_.explain_far_end;
+  out.head_hand_area_m2 = static_cast<float>(config_.head_hand_area_m2);
   const cv::Mat* colour[2] = {&in.left, &in.right};
   for (int k = 0; k < 2; ++k) {
     skin_.back_project(*colour[k], out.probability[k]);
@@ -571,7 +572,21 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
       const bool moving = i < m.hand_candidate_count;
       const int k =
           moving ? m.hand_candidates[i] : m.static_hand_candidates[i - m.hand_candidate_count];
-      if (k == head_point) continue;
+      if (k == head_point) {
+        // A face joined by a raised hand: the hand may be at the end away from the model head,
+        // never at the face's end, and the blob needs no other explaining.
+        const Blob3D& blob = m.points[k];
+        if (m.holds_hand(blob)) {
+          const int e = (blob.ends_W[0] - view.head_W).squaredNorm() >
+                                (blob.ends_W[1] - view.head_W).squaredNorm()
+                            ? 0
+                            : 1;
+          offer(l, dist(view.hand_l_W, blob.ends_W[e]), 2 * k + e);
+          offer(r, dist(view.hand_r_W, blob.ends_W[e]), 2 * k + e);
+          any = true;
+        }
+        continue;
+      }
       // Resting hands hang below the face (W's y is down); a still face, hair or a poster
       // behind the head is a static blob too.
       if (!moving && m.points[k].p_W.y() < view.head_W.y() + kStaticHandBelowHeadM) continue;

@@ -209,6 +209,12 @@ struct Blobs3DConfig {
   /// 60% of the 18 cm hand from the fingertips; fingers are thin and partly lost to the
   /// opening).
   double hand_inset_m = 0.09;
+  /// A long head blob (hand_at_blob_ends) larger than this is a face joined by a hand raised in
+  /// front of or beside it: its end away from the model head is also a hand point for the
+  /// model hands, and both ends are hand proposals. Otherwise that hand has no blob at all, and
+  /// object manipulation's right wrist, raised by the face, stayed 50-80 cm off, m^2 (0 = never;
+  /// a face with the neck's skin is 0.025-0.045).
+  double head_hand_area_m2 = 0.055;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -219,6 +225,7 @@ struct Blobs3DConfig {
     a("body_depth_block_px", body_depth_block_px, config::Range{5, 51});
     a("hand_at_blob_ends", hand_at_blob_ends);
     a("hand_inset_m", hand_inset_m, config::Range{0.0, 1.0});
+    a("head_hand_area_m2", head_hand_area_m2, config::Range{0.0, 10.0});
     a("sigma", sigma, config::Range{0.001, 10.0});
     a("truncate_m", truncate_m, config::Range{0.01, 10.0});
     a("hidden_part_m", hidden_part_m, config::Range{0.0, 10.0});
@@ -303,8 +310,13 @@ struct Blobs3DMeasurement {
   std::array<int, kMaxPoints> static_hand_candidates{};
   int static_hand_candidate_count = 0;
   float truncate_m = 0.5f;
-  float hidden_part_m = 0.25f;  ///< Blobs3DConfig::hidden_part_m
-  bool explain_far_end = true;  ///< Blobs3DConfig::explain_far_end
+  float hidden_part_m = 0.25f;     ///< Blobs3DConfig::hidden_part_m
+  bool explain_far_end = true;     ///< Blobs3DConfig::explain_far_end
+  float head_hand_area_m2 = 0.0f;  ///< Blobs3DConfig::head_hand_area_m2
+  /// Whether `blob` is a head blob joined by a hand (Blobs3DConfig::head_hand_area_m2).
+  bool holds_hand(const Blob3D& blob) const {
+    return head_hand_area_m2 > 0.0f && blob.has_ends && blob.metric_area_m2 > head_hand_area_m2;
+  }
   /// Block-matching disparity of the left image, CV_16S in 1/16 px (negative: no match); empty
   /// without body_depth.
   cv::Mat disparity;

@@ -156,8 +156,9 @@ Detections CueLikelihood::detections() const {
   }
   for (int i = 0; i < m->hand_candidate_count; ++i) {
     const int k = m->hand_candidates[i];
-    if (k == m->head) continue;
     const Blob3D& blob = m->points[k];
+    // The head blob is a hand candidate only when a hand joins it (either end may hold it).
+    if (k == m->head && !m->holds_hand(blob)) continue;
     for (int e = 0; e < blob.hand_point_count(); ++e)
       out.hand_candidates_W[out.hand_candidate_count++] = blob.hand_point(e);
   }
