@@ -25,7 +25,8 @@
 //    its model hands with them by the cheaper of the two assignments, so crossed arms or a
 //    person turned away cannot swap left and right; with one hand blob, the nearer model hand
 //    takes it. With hand_nearest_candidate (default) each model hand instead takes the nearest
-//    plausible blob other than the one its model head took.
+//    plausible blob other than the one its model head took, or that blob's end away from the
+//    model head when it is a face joined by a raised hand (head_hand_area_m2).
 // Per particle: D = mean over the available terms (head, and hands for the full-body mask) of
 // min(truncate_m, |H_model - H_blob|), m. With explain_blobs, and while the track is locked,
 // the mean also takes one term per hand candidate other than the model head's blob: its
