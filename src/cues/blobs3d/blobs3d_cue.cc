@@ -577,12 +577,10 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
         // never at the face's end, and the blob needs no other explaining.
         const Blob3D& blob = m.points[k];
         if (m.holds_hand(blob)) {
-          const int e = (blob.ends_W[0] - view.head_W).squaredNorm() >
-                                (blob.ends_W[1] - view.head_W).squaredNorm()
-                            ? 0
-                            : 1;
-          offer(l, dist(view.hand_l_W, blob.ends_W[e]), 2 * k + e);
-          offer(r, dist(view.hand_r_W, blob.ends_W[e]), 2 * k + e);
+          const auto to_head = [&](int e) { return (blob.ends_W[e] - view.head_W).squaredNorm(); };
+          const int far = to_head(0) > to_head(1) ? 0 : 1;
+          offer(l, dist(view.hand_l_W, blob.ends_W[far]), 2 * k + far);
+          offer(r, dist(view.hand_r_W, blob.ends_W[far]), 2 * k + far);
           any = true;
         }
         continue;
