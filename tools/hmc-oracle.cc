@@ -52,7 +52,8 @@ void write_json(const OracleReport& r, const fs::path& file) {
 
 void write_frames_csv(const OracleReport& r, const fs::path& file) {
   std::ofstream out(file);
-  out << "seq,fit_rms_m,fit_error_m,estimate_error_m,fit_log_l,estimate_log_l";
+  out << "seq,fit_rms_m,fit_error_m,estimate_error_m,fit_log_l,estimate_log_l,fit_torso_log_l,"
+         "estimate_torso_log_l";
   for (const std::string_view c : hmc::cues::kCueNames) {
     out << ",fit_d_" << c << ",estimate_d_" << c;
   }
@@ -67,6 +68,7 @@ void write_frames_csv(const OracleReport& r, const fs::path& file) {
                        f.fit_error_m, f.has_estimate ? f.estimate_error_m : 0.0,
                        f.fit_terms.log_likelihood,
                        f.has_estimate ? f.estimate_terms.log_likelihood : 0.0);
+    out << fmt::format(",{:.4f},{:.4f}", f.fit_torso_log_l, f.estimate_torso_log_l);
     for (int c = 0; c < hmc::cues::kCueCount; ++c) {
       out << fmt::format(",{:.5f},{:.5f}", f.fit_terms.distance[c],
                          f.has_estimate ? f.estimate_terms.distance[c] : 0.0f);

@@ -539,10 +539,10 @@ TEST(Blobs3D, AHandJoiningTheHeadBlobIsAtItsEndAwayFromTheModelHead) {
   down.hand_r_W = Eigen::Vector3d(-0.3, 0.0, 2.0);
   model::ModelView on_face = up;
   on_face.hand_r_W = face;
-  // Head 5 cm from the blob's centroid, then the two hands: three terms.
-  EXPECT_NEAR(*blobs3d_score(up, m), 0.05f / 3.0f, 1e-6);
-  EXPECT_NEAR(*blobs3d_score(down, m), (0.05f + 0.5f) / 3.0f, 1e-6);
-  EXPECT_NEAR(*blobs3d_score(on_face, m), (0.05f + (raised - face).norm()) / 3.0f, 1e-6);
+  // The head on the blob's face end (5 cm from its centroid), then the two hands: three terms.
+  EXPECT_NEAR(*blobs3d_score(up, m), 0.0f, 1e-6);
+  EXPECT_NEAR(*blobs3d_score(down, m), 0.5f / 3.0f, 1e-6);
+  EXPECT_NEAR(*blobs3d_score(on_face, m), (raised - face).norm() / 3.0f, 1e-6);
 
   // A face-sized head blob holds no hand: the raised model hand finds only the other blob.
   joined.metric_area_m2 = 0.035f;
@@ -551,6 +551,45 @@ TEST(Blobs3D, AHandJoiningTheHeadBlobIsAtItsEndAwayFromTheModelHead) {
   joined.metric_area_m2 = 0.075f;
   m.head_hand_area_m2 = 0.0f;
   EXPECT_FALSE(m.holds_hand(joined)) << "0 turns it off";
+}
+
+// A hand raised in front of the face joins it into one skin blob spanning two depths; the
+// blob's one disparity would put both its ends between them, so each end of a blob that large
+// (head_hand_area_m2) gets its own.
+TEST(Blobs3D, AFaceJoinedByANearerHandHasEachEndAtItsOwnDepth) {
+  const testing::Scene scene;
+  const SkinModel skin = shipped_skin();
+  const Eigen::Vector3d face(0.0, -0.3, 2.4), hand(0.17, -0.3, 2.0);
+  PreprocessedFrame f;
+  // The hand is drawn last, in front of the face.
+  draw_spheres(scene, {face, hand}, {0.11, 0.09}, f);
+  speckle_spheres(scene, {face, hand}, {0.11, 0.09}, f);
+  const Eigen::Isometry3d T_C_W = scene.T_W_C.inverse();
+  std::array<double, 2> depth_gap{};
+  for (const double joined_area : {Blobs3DConfig{}.head_hand_area_m2, 0.0}) {
+    Blobs3DConfig c;
+    c.use_face_detector = false;
+    c.head_hand_area_m2 = joined_area;
+    Blobs3DPrepare prepare(skin, *scene.rig, c);
+    Blobs3DMeasurement m;
+    prepare.process(f, m);
+    ASSERT_EQ(m.point_count, 1) << "face and hand should make one blob";
+    const Blob3D& blob = m.points[0];
+    ASSERT_TRUE(blob.has_ends);
+    ASSERT_GT(blob.metric_area_m2, Blobs3DConfig{}.head_hand_area_m2);
+    // The end on the right of the image (larger x in W) is the hand's.
+    const int hand_end = blob.ends_W[0].x() > blob.ends_W[1].x() ? 0 : 1;
+    const double z_hand = (T_C_W * blob.ends_W[hand_end]).z();
+    const double z_face = (T_C_W * blob.ends_W[1 - hand_end]).z();
+    depth_gap[joined_area > 0.0 ? 0 : 1] = z_face - z_hand;
+    if (joined_area > 0.0) {
+      // Both ends are on the spheres' near surfaces, which are up to a radius in front.
+      EXPECT_NEAR(z_face, face.z() - 0.05, 0.1);
+      EXPECT_NEAR(z_hand, hand.z() - 0.04, 0.1);
+    }
+  }
+  EXPECT_GT(depth_gap[0], 0.25);
+  EXPECT_NEAR(depth_gap[1], 0.0, 1e-9) << "one disparity for the whole blob";
 }
 
 // Messi's face in messi5.jpg (548x342), read off the picture by eye: eyes-to-mouth box centred

@@ -327,23 +327,39 @@ void Blobs3DPrepare::match_and_triangulate(const PreprocessedFrame& in,
     p.p_C = rig_.triangulate({a.centroid.x(), y}, {a.centroid.x() - disparity, y});
     p.p_W = T_W_C * p.p_C;
     const double z = p.p_C.z();
+    p.metric_area_m2 =
+        static_cast<float>(0.5 * (a.area + b.area) * z * z / (rig_.fx() * rig_.fy()));
     p.has_ends = false;
     if (config_.hand_at_blob_ends && z > 0.0) {
       const double offset_px =
           std::max(0.0, a.half_length_px - config_.hand_inset_m * rig_.fx() / z);
+      // A face joined by a hand held in front of it spans two depths (15-45 cm apart); the
+      // blob's one disparity puts both ends between them, so each end gets its own.
+      const bool joined = config_.head_hand_area_m2 > 0.0 &&
+                          p.metric_area_m2 > config_.head_hand_area_m2 &&
+                          mc.refine_disparity_px > 0.0;
       // Ends closer than this to the centroid are the same hand for the cue (2 cm).
       if (offset_px * z / rig_.fx() > 0.02) {
         for (int e = 0; e < 2; ++e) {
           const Eigen::Vector2d end =
               a.centroid.cast<double>() + (e == 0 ? offset_px : -offset_px) * a.axis.cast<double>();
           const double end_y = end.y() + (y - a.centroid.y());
-          p.ends_W[e] = T_W_C * rig_.triangulate({end.x(), end_y}, {end.x() - disparity, end_y});
+          double end_disparity = disparity;
+          if (joined) {
+            const int half = std::max(4, static_cast<int>(std::ceil(a.half_width_px)));
+            const cv::Rect around(static_cast<int>(std::lround(end.x())) - half,
+                                  static_cast<int>(std::lround(end.y())) - half, 2 * half + 1,
+                                  2 * half + 1);
+            end_disparity =
+                refine_disparity(in.grey_left, in.grey_right, out.mask[0], around & a.box,
+                                 disparity, mc.refine_disparity_px, d_min, d_max);
+          }
+          p.ends_W[e] =
+              T_W_C * rig_.triangulate({end.x(), end_y}, {end.x() - end_disparity, end_y});
         }
         p.has_ends = true;
       }
     }
-    p.metric_area_m2 =
-        static_cast<float>(0.5 * (a.area + b.area) * z * z / (rig_.fx() * rig_.fy()));
     p.moving_fraction = 1.0f;  // until measure_motion says otherwise
     p.left = cand.left;
     p.right = cand.right;
@@ -530,8 +546,16 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
   } else if (m.head >= 0) {
     float head = dist(view.head_W, m.head_W);
     head_point = m.head;
+    // A face joined by a raised hand: the face is the blob's end nearer the model head.
+    const auto near_end = [&](int k, float d) {
+      const Blob3D& blob = m.points[k];
+      if (!m.holds_hand(blob)) return d;
+      return std::min({d, dist(view.head_W, blob.ends_W[0]), dist(view.head_W, blob.ends_W[1])});
+    };
+    head = near_end(m.head, head);
     for (int i = 1; i < m.head_scored_candidates; ++i) {
-      const float d = dist(view.head_W, m.head_candidates_W[i]);
+      const float d =
+          near_end(m.head_candidate_points[i], dist(view.head_W, m.head_candidates_W[i]));
       if (d < head) {
         head = d;
         head_point = m.head_candidate_points[i];

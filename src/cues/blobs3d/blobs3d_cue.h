@@ -17,7 +17,8 @@
 //    first, as for the head) is a head candidate and a particle's head is scored against the
 //    nearest of them (head_nearest_candidate), so a skin-coloured object larger than the face
 //    (wooden furniture, a photograph) cannot capture the head term; with a face, only the
-//    face-labelled blob.
+//    face-labelled blob. A face joined by a raised hand (head_hand_area_m2) also offers its
+//    end nearer the model head, each of its ends triangulated at its own disparity.
 //  - hand points: a blob's centroid, or for a long blob (a bare forearm joined to its hand) the
 //    two ends of its long axis moved back to the palm (hand_at_blob_ends); a model hand is
 //    compared with the nearer.
@@ -212,9 +213,11 @@ struct Blobs3DConfig {
   double hand_inset_m = 0.09;
   /// A long head blob (hand_at_blob_ends) larger than this is a face joined by a hand raised in
   /// front of or beside it: its end away from the model head is also a hand point for the
-  /// model hands, and both ends are hand proposals. Otherwise that hand has no blob at all, and
-  /// object manipulation's right wrist, raised by the face, stayed 50-80 cm off, m^2 (0 = never;
-  /// a face with the neck's skin is 0.025-0.045).
+  /// model hands, its end nearer the model head is the face for the model head, and both ends
+  /// are hand proposals. Each end of a blob this large is triangulated at its own disparity
+  /// (refined around the end), since a hand before the face is 15-45 cm nearer. Otherwise that
+  /// hand has no blob at all, and object manipulation's right wrist, raised by the face, stayed
+  /// 50-80 cm off, m^2 (0 = never; a face with the neck's skin is 0.025-0.045).
   double head_hand_area_m2 = 0.055;
 
   template <typename Archive>

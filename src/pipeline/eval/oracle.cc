@@ -420,6 +420,11 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
       }
     }
     stages.likelihood().evaluate(f.truth_fit.state, model::PartMask::kFullBody, &f.fit_terms);
+    {
+      cues::CueTerms torso_terms;
+      stages.likelihood().evaluate(f.truth_fit.state, model::PartMask::kTorsoHead, &torso_terms);
+      f.fit_torso_log_l = torso_terms.log_likelihood;
+    }
     f.fit_prior = upright_prior(f.truth_fit.state);
     ++report.frames;
     const auto e = estimates.states.find(raw.seq);
@@ -437,6 +442,11 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
         }
       }
       stages.likelihood().evaluate(f.estimate, model::PartMask::kFullBody, &f.estimate_terms);
+      {
+        cues::CueTerms torso_terms;
+        stages.likelihood().evaluate(f.estimate, model::PartMask::kTorsoHead, &torso_terms);
+        f.estimate_torso_log_l = torso_terms.log_likelihood;
+      }
       f.estimate_prior = upright_prior(f.estimate);
       ++report.frames_with_estimate;
       const bool higher = f.fit_terms.log_likelihood + f.fit_prior >

@@ -94,6 +94,9 @@ struct OracleFrame {
   double estimate_error_m = 0.0;
   cues::CueTerms fit_terms;
   cues::CueTerms estimate_terms;
+  /// The same under the torso+head part mask (the partitioned filters' first layer).
+  double fit_torso_log_l = 0.0;
+  double estimate_torso_log_l = 0.0;
   /// The filter's upright prior (FilterConfig::upright_prior()) in log units, <= 0; the
   /// filter weights by fit_terms.log_likelihood + fit_prior, and so do the shares below.
   double fit_prior = 0.0;
