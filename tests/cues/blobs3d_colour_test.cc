@@ -553,6 +553,29 @@ TEST(Blobs3D, AHandJoiningTheHeadBlobIsAtItsEndAwayFromTheModelHead) {
   EXPECT_FALSE(m.holds_hand(joined)) << "0 turns it off";
 }
 
+// A blob truncate_m or more from the model head is not the head's: when the face makes
+// no 3D blob (a hand before it in one camera only), the hand left at the waist is the only blob
+// and is labelled the head, and a model hand may still take it, so a body on the true face is
+// not outscored by one slid down with its head on that hand.
+TEST(Blobs3D, ABlobBeyondTheHeadTruncationIsLeftToTheHands) {
+  const Eigen::Vector3d face(0.0, -0.3, 2.6), waist_hand(0.2, 0.3, 2.7);
+  Blobs3DMeasurement m = head_and_hand_blobs(waist_hand, {});
+  m.hand_candidates[m.hand_candidate_count++] = 0;
+  const float t = m.truncate_m;
+  ASSERT_GT((face - waist_hand).norm(), t);
+  model::ModelView view;
+  view.mask = model::PartMask::kFullBody;
+  view.head_W = face;
+  view.hand_l_W = waist_hand;
+  view.hand_r_W = Eigen::Vector3d(-0.5, 0.3, 2.3);  // no blob near it
+  EXPECT_NEAR(*blobs3d_score(view, m), (t + 0.0f + t) / 3.0f, 1e-6);
+  // Within the truncation the head takes the blob, and no model hand may: with no blob left
+  // for them, the hands add no terms.
+  model::ModelView near = view;
+  near.head_W = waist_hand + Eigen::Vector3d(0.0, -0.3, 0.0);
+  EXPECT_NEAR(*blobs3d_score(near, m), 0.3f, 1e-6);
+}
+
 // A hand raised in front of the face joins it into one skin blob spanning two depths; the
 // blob's one disparity would put both its ends between them, so each end of a blob that large
 // (head_hand_area_m2) gets its own.

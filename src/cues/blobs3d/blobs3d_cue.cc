@@ -561,6 +561,9 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
         head_point = m.head_candidate_points[i];
       }
     }
+    // A blob the truncation away is not the head's: when the face makes no 3D blob, the
+    // hand that is then the only head candidate stays free for a model hand.
+    if (head >= t) head_point = -1;
     sum += head;
     ++terms;
   }

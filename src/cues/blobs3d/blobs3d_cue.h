@@ -29,7 +29,8 @@
 //    plausible blob other than the one its model head took, or that blob's end away from the
 //    model head when it is a face joined by a raised hand (head_hand_area_m2).
 // Per particle: D = mean over the available terms (head, and hands for the full-body mask) of
-// min(truncate_m, |H_model - H_blob|), m. With explain_blobs, and while the track is locked,
+// min(truncate_m, |H_model - H_blob|), m; a blob truncate_m or more from the model head is not
+// the head's, so a model hand may take it. With explain_blobs, and while the track is locked,
 // the mean also takes one term per hand candidate other than the model head's blob: its
 // distance to the nearer model hand, so a raised hand that neither model hand reaches costs
 // even when both rest on other skin (for a long blob, with explain_far_end, the mean of a model
