@@ -335,9 +335,7 @@ void Blobs3DPrepare::match_and_triangulate(const PreprocessedFrame& in,
           std::max(0.0, a.half_length_px - config_.hand_inset_m * rig_.fx() / z);
       // A face joined by a hand held in front of it spans two depths (15-45 cm apart); the
       // blob's one disparity puts both ends between them, so each end gets its own.
-      const bool joined = config_.head_hand_area_m2 > 0.0 &&
-                          p.metric_area_m2 > config_.head_hand_area_m2 &&
-                          mc.refine_disparity_px > 0.0;
+      const bool joined = out.may_hold_hand(p.metric_area_m2) && mc.refine_disparity_px > 0.0;
       // Ends closer than this to the centroid are the same hand for the cue (2 cm).
       if (offset_px * z / rig_.fx() > 0.02) {
         for (int e = 0; e < 2; ++e) {
@@ -550,7 +548,7 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
     const auto near_end = [&](int k, float d) {
       const Blob3D& blob = m.points[k];
       if (!m.holds_hand(blob)) return d;
-      return std::min({d, dist(view.head_W, blob.ends_W[0]), dist(view.head_W, blob.ends_W[1])});
+      return std::min(d, dist(view.head_W, blob.ends_W[blob.nearer_end(view.head_W)]));
     };
     head = near_end(m.head, head);
     for (int i = 1; i < m.head_scored_candidates; ++i) {
@@ -604,8 +602,7 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
         // never at the face's end, and the blob needs no other explaining.
         const Blob3D& blob = m.points[k];
         if (m.holds_hand(blob)) {
-          const auto to_head = [&](int e) { return (blob.ends_W[e] - view.head_W).squaredNorm(); };
-          const int far = to_head(0) > to_head(1) ? 0 : 1;
+          const int far = 1 - blob.nearer_end(view.head_W);
           offer(l, dist(view.hand_l_W, blob.ends_W[far]), 2 * k + far);
           offer(r, dist(view.hand_r_W, blob.ends_W[far]), 2 * k + far);
           any = true;

@@ -267,13 +267,18 @@ struct Blob3D {
   Eigen::Vector3d p_C = Eigen::Vector3d::Zero();  ///< centroid in C, m
   Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  ///< centroid in W, m
   /// For a long blob (hand_at_blob_ends, has_ends): the two ends of its long axis, hand_inset_m
-  /// inside, at the blob's depth, W, m. A hand in the blob is at one of them; in any other blob
-  /// it is at the centroid (hand_point()).
+  /// inside, at the blob's depth (each at its own for a face joined by a hand,
+  /// Blobs3DMeasurement::may_hold_hand), W, m. A hand in the blob is at one of them; in any
+  /// other blob it is at the centroid (hand_point()).
   std::array<Eigen::Vector3d, 2> ends_W{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   bool has_ends = false;
 
   int hand_point_count() const { return has_ends ? 2 : 1; }
   const Eigen::Vector3d& hand_point(int i) const { return has_ends ? ends_W[i] : p_W; }
+  /// The index of the end nearer `p_W` (0 on a tie); needs has_ends.
+  int nearer_end(const Eigen::Vector3d& p_W) const {
+    return (ends_W[0] - p_W).squaredNorm() <= (ends_W[1] - p_W).squaredNorm() ? 0 : 1;
+  }
   float metric_area_m2 = 0.0f;   ///< approximate skin area, m^2
   float moving_fraction = 1.0f;  ///< share of its left pixels that moved recently, fraction
   int left = -1;                 ///< index into the left blobs
@@ -318,9 +323,14 @@ struct Blobs3DMeasurement {
   float hidden_part_m = 0.25f;     ///< Blobs3DConfig::hidden_part_m
   bool explain_far_end = true;     ///< Blobs3DConfig::explain_far_end
   float head_hand_area_m2 = 0.0f;  ///< Blobs3DConfig::head_hand_area_m2
-  /// Whether `blob` is a head blob joined by a hand (Blobs3DConfig::head_hand_area_m2).
+  /// Whether a blob of this metric area is large enough to be a face joined by a hand
+  /// (Blobs3DConfig::head_hand_area_m2), m^2.
+  bool may_hold_hand(float metric_area_m2) const {
+    return head_hand_area_m2 > 0.0f && metric_area_m2 > head_hand_area_m2;
+  }
+  /// Whether `blob` is a head blob joined by a hand: that large, and long.
   bool holds_hand(const Blob3D& blob) const {
-    return head_hand_area_m2 > 0.0f && blob.has_ends && blob.metric_area_m2 > head_hand_area_m2;
+    return blob.has_ends && may_hold_hand(blob.metric_area_m2);
   }
   /// Block-matching disparity of the left image, CV_16S in 1/16 px (negative: no match); empty
   /// without body_depth.

@@ -336,6 +336,12 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
   const auto upright_prior = [&prior](const model::State& x) {
     return prior.log_prior(x[model::kTorsoPitch], x[model::kTorsoRoll]);
   };
+  // The cues' log l under the torso+head mask, which the partitioned filters' first layer weighs.
+  const auto torso_head_log_l = [&stages](const model::State& x) {
+    cues::CueTerms terms;
+    stages.likelihood().evaluate(x, model::PartMask::kTorsoHead, &terms);
+    return terms.log_likelihood;
+  };
   StereoFrame raw;
   model::Pose pose;
   for (; source.next(raw); ++ordinal) {
@@ -420,11 +426,7 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
       }
     }
     stages.likelihood().evaluate(f.truth_fit.state, model::PartMask::kFullBody, &f.fit_terms);
-    {
-      cues::CueTerms torso_terms;
-      stages.likelihood().evaluate(f.truth_fit.state, model::PartMask::kTorsoHead, &torso_terms);
-      f.fit_torso_log_l = torso_terms.log_likelihood;
-    }
+    f.fit_torso_log_l = torso_head_log_l(f.truth_fit.state);
     f.fit_prior = upright_prior(f.truth_fit.state);
     ++report.frames;
     const auto e = estimates.states.find(raw.seq);
@@ -442,11 +444,7 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
         }
       }
       stages.likelihood().evaluate(f.estimate, model::PartMask::kFullBody, &f.estimate_terms);
-      {
-        cues::CueTerms torso_terms;
-        stages.likelihood().evaluate(f.estimate, model::PartMask::kTorsoHead, &torso_terms);
-        f.estimate_torso_log_l = torso_terms.log_likelihood;
-      }
+      f.estimate_torso_log_l = torso_head_log_l(f.estimate);
       f.estimate_prior = upright_prior(f.estimate);
       ++report.frames_with_estimate;
       const bool higher = f.fit_terms.log_likelihood + f.fit_prior >
