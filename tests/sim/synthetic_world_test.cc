@@ -1,7 +1,8 @@
 // world.yaml, the synthetic world hmc-synth writes beside a recording, is complete: rendering
 // it again gives the recording's frames bit for bit and its truth exactly, at any frame order,
 // with the subject, scene, placement and PTU overrides the recording was made with. What
-// hmc-fake-rig --ptu serves at the simulated angles is this same world.
+// hmc-fake-rig --ptu serves at the simulated angles is this same world. Bystanders come
+// through world.yaml too, and stay out of the truth.
 #include "sim/synth/synthetic_world.h"
 
 #include <gtest/gtest.h>
@@ -13,6 +14,7 @@
 #include <string>
 
 #include "drivers/recording/replay_source.h"
+#include "sim/render/body.h"
 
 namespace hmc::sim {
 namespace {
@@ -123,6 +125,109 @@ TEST_F(SyntheticWorldTest, BadWorldFileNamesTheFileAndKey) {
   }
   fs::remove_all(bad);
   EXPECT_THROW(load_world(bad), config::ConfigError) << "no world.yaml at all";
+}
+
+const fs::path kConfigDir = fs::path(HMC_SOURCE_DIR) / "config";
+
+WorldConfig world_with_bystanders() {
+  WorldConfig w;
+  w.motion = "procedural:wave";
+  w.seed = 5;
+  w.subject_id = 1;
+  w.subject = load_subject(kConfigDir, 1);
+  w.placement.subject_height_m = w.subject.height_m;
+  w.scene_name = "plain";
+  w.scene = load_scene_config(kConfigDir, "plain");
+  BystanderConfig walker;
+  walker.motion = "procedural:steps";
+  walker.procedural_duration_s = 6;
+  walker.placement.distance_m = 3.4;
+  walker.placement.lateral_m = 0.9;
+  walker.placement.heading_rad = 0.4;
+  walker.subject = load_subject(kConfigDir, 2);
+  w.bystanders.push_back(walker);
+  BystanderConfig waver;
+  waver.motion = "procedural:exercise";
+  waver.placement.distance_m = 3.0;
+  waver.placement.lateral_m = -1.0;
+  waver.subject = load_subject(kConfigDir, 3);
+  w.bystanders.push_back(waver);
+  return w;
+}
+
+int body_pixels(const cv::Mat& labels) {
+  int n = 0;
+  for (int i = 0; i < static_cast<int>(labels.total()); ++i) {
+    n += labels.data[i] >= static_cast<uint8_t>(SurfaceLabel::kSkin);
+  }
+  return n;
+}
+
+TEST(SyntheticWorld, BystandersRoundTripThroughWorldFileAndRenderAgainBitForBit) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("hmc_bystanders_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const WorldConfig written = world_with_bystanders();
+  write_world(dir, written);
+  const WorldConfig loaded = load_world(dir);
+  ASSERT_EQ(loaded.bystanders.size(), 2u);
+  EXPECT_EQ(loaded.bystanders[0].motion, "procedural:steps");
+  EXPECT_DOUBLE_EQ(loaded.bystanders[0].placement.heading_rad, 0.4);
+  EXPECT_DOUBLE_EQ(loaded.bystanders[1].subject.height_m, written.bystanders[1].subject.height_m);
+  EXPECT_EQ(config::dump(loaded), config::dump(written));
+
+  const model::StereoCalibration calib = model::default_stereo_calibration();
+  const fs::path skeletons = kConfigDir / "skeletons";
+  SyntheticWorld a(written, calib, skeletons), b(loaded, calib, skeletons);
+  WorldConfig alone_config = written;
+  alone_config.bystanders.clear();
+  SyntheticWorld alone(alone_config, calib, skeletons);
+  EXPECT_EQ(a.config().bystanders[0].skeleton_map, "procedural") << "the map is recorded";
+  StereoImages ia, ib, ialone;
+  MotionFrame pa, palone;
+  for (int i = 0; i < 3; ++i) {
+    const double t = 0.5 + i / 30.0;
+    a.render(i, t, 0, 0, ia);
+    b.render(i, t, 0, 0, ib);
+    alone.render(i, t, 0, 0, ialone);
+    EXPECT_EQ(cv::norm(ia.left, ib.left, cv::NORM_INF), 0.0) << "frame " << i;
+    EXPECT_EQ(cv::norm(ia.right, ib.right, cv::NORM_INF), 0.0) << "frame " << i;
+    // The bystanders are in both images, and not in the truth.
+    EXPECT_GT(body_pixels(ia.left_labels), body_pixels(ialone.left_labels) + 2000) << i;
+    EXPECT_GT(body_pixels(ia.right_labels), body_pixels(ialone.right_labels) + 2000) << i;
+    a.points(t, pa);
+    alone.points(t, palone);
+    for (int j = 0; j < kPointCount; ++j) EXPECT_EQ((pa.points[j] - palone.points[j]).norm(), 0.0);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(SyntheticWorld, ABystanderWithoutMotionNamesTheKey) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("hmc_bystanders_bad_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / kWorldFileName)
+      << "motion: procedural:wave\nbystanders:\n  - {motion: \"\"}\n";
+  try {
+    load_world(dir);
+    ADD_FAILURE() << "a bystander without motion loaded";
+  } catch (const config::ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("bystanders[0]"), std::string::npos) << what;
+    EXPECT_NE(what.find("motion"), std::string::npos) << what;
+  }
+  WorldConfig w = world_with_bystanders();
+  w.bystanders[1].motion = "procedural:moonwalk";
+  try {
+    SyntheticWorld world(w, model::default_stereo_calibration(), kConfigDir / "skeletons");
+    ADD_FAILURE() << "an unknown bystander motion opened";
+  } catch (const std::exception& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("bystanders[1]"), std::string::npos) << what;
+    EXPECT_NE(what.find("moonwalk"), std::string::npos) << what;
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -19,6 +19,38 @@ uint64_t mix64(uint64_t x) {
 
 constexpr double kTwoPi = 6.283185307179586;
 
+// Linear sRGB (B, G, R) of a blackbody at `kelvin`, luminance Y = 1: the Planckian locus
+// chromaticity by the cubic-spline fit of Kang et al. (2002, J. Korean Phys. Soc. 41, 865;
+// 1667..25000 K), then xyY -> XYZ -> linear sRGB with the IEC 61966-2-1 matrix.
+cv::Vec3d blackbody_bgr(double kelvin) {
+  const double t = kelvin, t2 = t * t, t3 = t2 * t;
+  const double x = t <= 4000.0 ? -0.2661239e9 / t3 - 0.2343589e6 / t2 + 0.8776956e3 / t + 0.179910
+                               : -3.0258469e9 / t3 + 2.1070379e6 / t2 + 0.2226347e3 / t + 0.240390;
+  const double x2 = x * x, x3 = x2 * x;
+  const double y = t <= 2222.0   ? -1.1063814 * x3 - 1.34811020 * x2 + 2.18555832 * x - 0.20219683
+                   : t <= 4000.0 ? -0.9549476 * x3 - 1.37418593 * x2 + 2.09137015 * x - 0.16748867
+                                 : 3.0817580 * x3 - 5.87338670 * x2 + 3.75112997 * x - 0.37001483;
+  const double X = x / y, Y = 1.0, Z = (1.0 - x - y) / y;
+  const double r = 3.2406 * X - 1.5372 * Y - 0.4986 * Z;
+  const double g = -0.9689 * X + 1.8758 * Y + 0.0415 * Z;
+  const double b = 0.0557 * X - 0.2040 * Y + 1.0570 * Z;
+  return {b, g, r};
+}
+
+// The cast of light at `kelvin` on a camera white-balanced for 6500 K, after an auto white
+// balance that removes `correction` of it (in log gain, as AWB gains multiply); scaled to
+// keep the Rec. 709 luminance, since brightness is its own setting.
+cv::Vec3d light_cast_bgr(double kelvin, double correction) {
+  if (kelvin == 6500.0) return {1.0, 1.0, 1.0};  // exactly: default worlds stay byte-identical
+  const cv::Vec3d at = blackbody_bgr(kelvin), ref = blackbody_bgr(6500.0);
+  cv::Vec3d cast;
+  for (int c = 0; c < 3; ++c) {
+    cast[c] = std::pow(std::max(at[c], 1e-3) / ref[c], 1.0 - correction);
+  }
+  const double luminance = 0.0722 * cast[0] + 0.7152 * cast[1] + 0.2126 * cast[2];
+  return cast / luminance;
+}
+
 }  // namespace
 
 CameraEffects::CameraEffects(const model::CameraCalibration& calib, int camera,
@@ -98,19 +130,29 @@ CameraEffects::CameraEffects(const model::CameraCalibration& calib, int camera,
   for (int i = 0; i < 4; ++i) {
     phase_[i] = kTwoPi * static_cast<double>(mix64(seed * 4 + i + 16 * camera) % 100000) / 1e5;
   }
+  flicker_phase_ = kTwoPi * static_cast<double>(mix64(seed ^ 0xF11C3Bull) % 100000) / 1e5;
+  light_cast_ = light_cast_bgr(config.colour_temperature_k, config.white_balance_correction);
+}
+
+double CameraEffects::light_level(double t_s) const {
+  return config_.brightness *
+         (1.0 +
+          config_.flicker_amplitude * std::sin(kTwoPi * config_.flicker_hz * t_s + flicker_phase_));
 }
 
 cv::Vec3f CameraEffects::gains(double t_s) const {
   const double g =
       1.0 + config_.gain_drift * std::sin(kTwoPi * t_s / config_.gain_period_s + phase_[0]);
   const double exposure = camera_ == 1 ? config_.right_exposure : 1.0;
+  const double light = light_level(t_s);
   cv::Vec3f out;
   for (int c = 0; c < 3; ++c) {
     // Blue and red drift in opposite senses, as an auto white balance hunting between casts.
     const double period = config_.white_balance_period_s * (1.0 + 0.37 * c);
     const double cast = (c == 1 ? 0.3 : 1.0) * config_.white_balance_drift *
                         std::sin(kTwoPi * t_s / period + phase_[1 + c]);
-    out[c] = static_cast<float>(g * exposure * (1.0 + cast));
+    // The light's factors are exactly 1 by default: the product, and the images, are unchanged.
+    out[c] = static_cast<float>(g * exposure * (1.0 + cast) * (light * light_cast_[c]));
   }
   return out;
 }

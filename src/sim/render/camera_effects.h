@@ -1,6 +1,8 @@
 // What a real camera does to the ideal rendered image: lens distortion (the rig's K and D, so
 // undistortion matters), vignetting, per-camera gain and white-balance casts that drift slowly,
-// a slight exposure difference between the two cameras, and sensor noise (read + shot).
+// a slight exposure difference between the two cameras, and sensor noise (read + shot); and
+// what the light does: overall brightness, the colour cast of its colour temperature (what the
+// camera's auto white balance leaves of it) and mains flicker, alike in both cameras.
 // Deterministic: the noise of (seed, frame, camera) is always the same.
 // Thread-safety: CameraEffects is immutable after construction; apply() is const and may run
 // for both cameras at once (callers own the output buffers).
@@ -34,6 +36,19 @@ struct CameraEffectsConfig {
   double right_exposure = 0.93;
   /// Darkening at the image corners, relative.
   double vignetting = 0.12;
+  /// Scene brightness multiplier, applied before the noise, unitless.
+  double brightness = 1.0;
+  /// Correlated colour temperature of the light; the image takes the illuminant's RGB cast
+  /// relative to 6500 K (none at exactly 6500), K.
+  double colour_temperature_k = 6500.0;
+  /// Fraction of that cast the camera's auto white balance removes (1 removes it all),
+  /// unitless.
+  double white_balance_correction = 0.7;
+  /// Mains flicker of the lamps: brightness x (1 + amplitude sin(2 pi flicker_hz t + phase)),
+  /// the phase from the seed, relative.
+  double flicker_amplitude = 0.0;
+  /// Frequency of the flicker (twice the mains frequency for most lamps), Hz.
+  double flicker_hz = 100.0;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -46,6 +61,11 @@ struct CameraEffectsConfig {
     a("white_balance_period_s", white_balance_period_s, config::Range{0.1, 1e6});
     a("right_exposure", right_exposure, config::Range{0.5, 2.0});
     a("vignetting", vignetting, config::Range{0.0, 0.8});
+    a("brightness", brightness, config::Range{0.2, 3.0});
+    a("colour_temperature_k", colour_temperature_k, config::Range{2000.0, 12000.0});
+    a("white_balance_correction", white_balance_correction, config::Range{0.0, 1.0});
+    a("flicker_amplitude", flicker_amplitude, config::Range{0.0, 0.5});
+    a("flicker_hz", flicker_hz, config::Range{1.0, 1000.0});
   }
 };
 
@@ -73,8 +93,14 @@ class CameraEffects {
   void apply(const cv::Mat& canvas, const cv::Mat& labels, double t_s, uint64_t frame, cv::Mat& out,
              cv::Mat& labels_out, cv::Mat& scratch) const;
 
-  /// Gain per channel (B, G, R) at time t_s, including the exposure difference.
+  /// Gain per channel (B, G, R) at time t_s, including the exposure difference and the light
+  /// (light_level and light_cast).
   cv::Vec3f gains(double t_s) const;
+
+  /// The light's level at t_s: brightness times the flicker, the same in both cameras.
+  double light_level(double t_s) const;
+  /// The light's colour cast per channel (B, G, R) after white balance; 1 at 6500 K.
+  const cv::Vec3d& light_cast() const { return light_cast_; }
 
  private:
   model::CameraCalibration calib_;
@@ -88,6 +114,8 @@ class CameraEffects {
   cv::Mat vignette_;          ///< CV_32F, output size
   std::vector<float> noise_;  ///< standard normal bank, sampled at a per-frame offset
   double phase_[4] = {0, 0, 0, 0};
+  double flicker_phase_ = 0;  ///< rad; from the seed alone, so both cameras see one lamp
+  cv::Vec3d light_cast_{1.0, 1.0, 1.0};
 };
 
 }  // namespace hmc::sim

@@ -114,6 +114,7 @@ struct StereoRenderer::Camera {
   std::vector<Prepared> prepared;
   V3 light;  // direction the light travels, camera frame
   Palette palette;
+  std::vector<Palette> extra_palettes;  // one per extra body
 };
 
 namespace {
@@ -337,6 +338,28 @@ inline float intersect(const Prepared& pr, const V3& d, V3& point, V3& normal, V
   return point.z;
 }
 
+// Hash of an integer lattice point to [0, 1]: the value noise's random values, a pure function
+// of position so a wall looks the same in every frame, camera and run.
+inline float lattice_value(int x, int y, uint32_t octave) {
+  uint32_t h = static_cast<uint32_t>(x) * 0x8DA6B343u ^ static_cast<uint32_t>(y) * 0xD8163841u ^
+               (octave + 1u) * 0xCB1AB31Fu;
+  h ^= h >> 13;
+  h *= 0x5BD1E995u;
+  h ^= h >> 15;
+  return static_cast<float>(h & 0xFFFFFFu) * (1.0f / 16777215.0f);
+}
+
+// Bilinear value noise with a smoothstep fade, 0..1, one lattice cell per unit.
+float value_noise(float x, float y, uint32_t octave) {
+  const float fx = std::floor(x), fy = std::floor(y);
+  const int ix = static_cast<int>(fx), iy = static_cast<int>(fy);
+  const float tx = x - fx, ty = y - fy;
+  const float sx = tx * tx * (3.0f - 2.0f * tx), sy = ty * ty * (3.0f - 2.0f * ty);
+  const float a = lattice_value(ix, iy, octave), b = lattice_value(ix + 1, iy, octave);
+  const float c = lattice_value(ix, iy + 1, octave), d = lattice_value(ix + 1, iy + 1, octave);
+  return (a + sx * (b - a)) + sy * ((c + sx * (d - c)) - (a + sx * (b - a)));
+}
+
 cv::Vec3f surface_colour(const SceneSurface& s, float x_m, float y_m, float su, float sv) {
   const SurfaceConfig& c = s.config;
   const cv::Vec3f base = colour(c.bgr), accent = colour(c.accent_bgr);
@@ -359,6 +382,33 @@ cv::Vec3f surface_colour(const SceneSurface& s, float x_m, float y_m, float su, 
       const float fibre = 0.5f + 0.5f * std::sin(6.2831853f * (y_m * 9.0f / period + 0.3f * w));
       const float g = 0.5f + 0.5f * std::sin(6.2831853f * w);
       return base + (0.8f * g * g * g + 0.2f * fibre) * (accent - base);
+    }
+    case SurfacePattern::kBricks: {
+      // Running bond: bricks period_m long, courses about a third of that (a 215 x 65 mm
+      // brick with its joint), every other course shifted by half a brick.
+      const float course = 0.32f * period, mortar = 0.045f * period;
+      const float row = std::floor(y_m / course);
+      const float along = x_m / period + 0.5f * (static_cast<int>(row) & 1);
+      const float col = std::floor(along);
+      if ((y_m - row * course) < mortar || (along - col) * period < mortar) return accent;
+      // Each brick a little lighter or darker, as fired bricks are.
+      const float shade =
+          0.88f + 0.24f * lattice_value(static_cast<int>(col), static_cast<int>(row), 7u);
+      return shade * base;
+    }
+    case SurfacePattern::kNoise: {
+      // Five octaves from period_m down to period_m / 16, each 0.7 of the amplitude of the
+      // last: more fine detail than natural 1/f texture, for a wall stereo can match anywhere.
+      // Stretched about the middle so the wall spans most of bgr..accent_bgr.
+      float sum = 0, amplitude = 1, norm = 0, frequency = 1.0f / period;
+      for (uint32_t o = 0; o < 5; ++o) {
+        sum += amplitude * value_noise(x_m * frequency, y_m * frequency, o);
+        norm += amplitude;
+        amplitude *= 0.7f;
+        frequency *= 2.0f;
+      }
+      const float n = std::clamp(0.5f + 2.5f * (sum / norm - 0.5f), 0.0f, 1.0f);
+      return base + n * (accent - base);
     }
     case SurfacePattern::kPhoto: {
       const int px = std::clamp(static_cast<int>((su + 1.0f) * 0.5f * (s.photo.cols - 1) + 0.5f), 0,
@@ -490,10 +540,31 @@ Box render_body(const std::vector<Prepared>& prepared, const BodyGeometry& body,
 
 StereoRenderer::StereoRenderer(const model::StereoCalibration& calib, const RenderConfig& config,
                                const SubjectConfig& subject, std::shared_ptr<const Scene> scene,
-                               uint64_t seed)
-    : calib_(calib), config_(config), subject_(subject), scene_(std::move(scene)) {
+                               uint64_t seed, std::vector<ExtraBody> extra_bodies)
+    : calib_(calib),
+      config_(config),
+      subject_(subject),
+      extra_bodies_(std::move(extra_bodies)),
+      scene_(std::move(scene)) {
   if (!scene_) throw std::invalid_argument("StereoRenderer: no scene");
+  for (std::size_t i = 0; i < extra_bodies_.size(); ++i) {
+    if (!extra_bodies_[i].pose_at) {
+      throw std::invalid_argument("StereoRenderer: extra body " + std::to_string(i) +
+                                  " has no pose_at");
+    }
+  }
+  extra_samples_W_.resize(extra_bodies_.size());
   config_.validate();
+  const Eigen::Vector3d rot(config_.right_camera_rotation_error_rad.data());
+  const Eigen::Vector3d shift(config_.right_camera_translation_error_m.data());
+  right_error_ = rot != Eigen::Vector3d::Zero() || shift != Eigen::Vector3d::Zero();
+  if (right_error_) {
+    // p_calibrated = R p_rendered + t: the rotation vector, then the shift in the calibrated
+    // right camera's frame.
+    if (rot.norm() > 0)
+      T_right_error_.linear() = Eigen::AngleAxisd(rot.norm(), rot.normalized()).toRotationMatrix();
+    T_right_error_.translation() = shift;
+  }
   rig_ = std::make_unique<model::StereoRig>(calib, cv::Size(calib.left.width, calib.left.height));
   const cv::Mat& R1 = rig_->R1();
   Eigen::Matrix3d R;
@@ -501,20 +572,27 @@ StereoRenderer::StereoRenderer(const model::StereoCalibration& calib, const Rend
     for (int c = 0; c < 3; ++c) R(r, c) = R1.at<double>(r, c);
   }
   T_C_cam_.linear() = R;
+  // One place for a subject's albedos, so extra bodies are coloured as the main person is.
+  const auto make_palette = [](const SubjectConfig& subject) {
+    Palette palette;
+    palette.skin = colour(subject.skin_bgr);
+    palette.hair = colour(subject.hair_bgr);
+    palette.feature_dark = cv::Vec3f(35, 30, 35);
+    palette.lips =
+        cv::Vec3f(0.7f * palette.skin[0], 0.7f * palette.skin[1], 0.9f * palette.skin[2]);
+    palette.shirt = colour(subject.shirt.base_bgr);
+    palette.shirt_accent = colour(subject.shirt.accent_bgr);
+    palette.trousers = colour(subject.trousers_bgr);
+    palette.shoes = colour(subject.shoes_bgr);
+    return palette;
+  };
   for (int c = 0; c < 2; ++c) {
     auto cam = std::make_unique<Camera>();
     cam->effects = std::make_unique<CameraEffects>(c == 0 ? calib.left : calib.right, c,
                                                    config_.effects, seed, config_.optics_blur_px);
     cam->canvas = cam->effects->canvas();
-    cam->palette.skin = colour(subject.skin_bgr);
-    cam->palette.hair = colour(subject.hair_bgr);
-    cam->palette.feature_dark = cv::Vec3f(35, 30, 35);
-    cam->palette.lips = cv::Vec3f(0.7f * cam->palette.skin[0], 0.7f * cam->palette.skin[1],
-                                  0.9f * cam->palette.skin[2]);
-    cam->palette.shirt = colour(subject.shirt.base_bgr);
-    cam->palette.shirt_accent = colour(subject.shirt.accent_bgr);
-    cam->palette.trousers = colour(subject.trousers_bgr);
-    cam->palette.shoes = colour(subject.shoes_bgr);
+    cam->palette = make_palette(subject);
+    for (const ExtraBody& e : extra_bodies_) cam->extra_palettes.push_back(make_palette(e.subject));
     cameras_[c] = std::move(cam);
   }
 }
@@ -523,7 +601,9 @@ StereoRenderer::~StereoRenderer() = default;
 
 Eigen::Isometry3d StereoRenderer::T_W_camera(int camera, double pan_rad, double tilt_rad) const {
   const Eigen::Isometry3d T_W_left = rig_->T_W_C(pan_rad, tilt_rad) * T_C_cam_;
-  return camera == 0 ? T_W_left : T_W_left * calib_.T_left_right();
+  if (camera == 0) return T_W_left;
+  const Eigen::Isometry3d T_W_right = T_W_left * calib_.T_left_right();
+  return right_error_ ? T_W_right * T_right_error_ : T_W_right;
 }
 
 void StereoRenderer::render(uint64_t frame, double t_s, double pan_rad, double tilt_rad,
@@ -533,16 +613,20 @@ void StereoRenderer::render(uint64_t frame, double t_s, double pan_rad, double t
   const double half = 0.5 * config_.exposure_s;
   int samples = 1;
   if (config_.exposure_s > 0 && config_.max_exposure_samples > 1) {
-    pose_at(t_s - half, first);
-    pose_at(t_s + half, last);
     const Eigen::Isometry3d T_cam_W = T_W_camera(0, pan_rad, tilt_rad).inverse();
     double motion_px = 0;
-    for (int k = 0; k < kPointCount; ++k) {
-      const Eigen::Vector3d a = T_cam_W * first[k], b = T_cam_W * last[k];
-      if (a.z() < kNear || b.z() < kNear) continue;
-      const double du = calib_.left.K(0, 0) * (a.x() / a.z() - b.x() / b.z());
-      const double dv = calib_.left.K(1, 1) * (a.y() / a.z() - b.y() / b.z());
-      motion_px = std::max(motion_px, std::hypot(du, dv));
+    // The fastest of all bodies sets the samples: every body is drawn at the same instants.
+    for (std::size_t body = 0; body <= extra_bodies_.size(); ++body) {
+      const PoseAt& body_pose = body == 0 ? pose_at : extra_bodies_[body - 1].pose_at;
+      body_pose(t_s - half, first);
+      body_pose(t_s + half, last);
+      for (int k = 0; k < kPointCount; ++k) {
+        const Eigen::Vector3d a = T_cam_W * first[k], b = T_cam_W * last[k];
+        if (a.z() < kNear || b.z() < kNear) continue;
+        const double du = calib_.left.K(0, 0) * (a.x() / a.z() - b.x() / b.z());
+        const double dv = calib_.left.K(1, 1) * (a.y() / a.z() - b.y() / b.z());
+        motion_px = std::max(motion_px, std::hypot(du, dv));
+      }
     }
     samples = static_cast<int>(std::ceil(motion_px / config_.blur_step_px));
     samples = std::clamp(samples | 1, 1, config_.max_exposure_samples);
@@ -554,6 +638,12 @@ void StereoRenderer::render(uint64_t frame, double t_s, double pan_rad, double t
     const double t = samples == 1 ? t_s : t_s - half + config_.exposure_s * (k + 0.5) / samples;
     pose_at(t, points);
     build_body(points, subject_, config_.legs, samples_W_[k]);
+    for (std::size_t e = 0; e < extra_bodies_.size(); ++e) {
+      std::vector<BodyGeometry>& extra = extra_samples_W_[e];
+      if (static_cast<int>(extra.size()) < samples) extra.resize(samples);
+      extra_bodies_[e].pose_at(t, points);
+      build_body(points, extra_bodies_[e].subject, config_.legs, extra[k]);
+    }
   }
   sample_count_ = samples;
   tbb::parallel_for(0, 2, [&](int c) {
@@ -588,22 +678,34 @@ void StereoRenderer::render_camera(int camera, double t_s, uint64_t frame, doubl
   const float ambient = static_cast<float>(scene_->config().light.ambient);
   const float diffuse = static_cast<float>(scene_->config().light.diffuse);
   // Union of the screen boxes of every exposure sample: the only area the body changes.
-  auto prepare_sample = [&](int k) {
-    transform_body(samples_W_[k], T_cam_W, cam.body);
+  // Body 0 is the main person, body e + 1 extra body e.
+  const int bodies = 1 + static_cast<int>(extra_bodies_.size());
+  auto prepare_sample = [&](int k, int body) {
+    transform_body(body == 0 ? samples_W_[k] : extra_samples_W_[body - 1][k], T_cam_W, cam.body);
     cam.prepared.clear();
     for (const BodyPrimitive& b : cam.body.primitives)
       cam.prepared.push_back(prepare(b, cam.canvas));
   };
+  // Draws the prepared body into the z-buffer shared by all bodies; returns its screen box.
+  auto draw = [&](int body, cv::Mat* label) {
+    const SubjectConfig& subject = body == 0 ? subject_ : extra_bodies_[body - 1].subject;
+    const Palette& palette = body == 0 ? cam.palette : cam.extra_palettes[body - 1];
+    return render_body(cam.prepared, cam.body, subject, palette, cam.light, cam.canvas, ambient,
+                       diffuse, cam.colour, cam.depth, label);
+  };
   const int middle = sample_count_ / 2;
   if (sample_count_ == 1) {
-    prepare_sample(0);
-    cam.dirty = render_body(cam.prepared, cam.body, subject_, cam.palette, cam.light, cam.canvas,
-                            ambient, diffuse, cam.colour, cam.depth, &cam.label);
+    for (int body = 0; body < bodies; ++body) {
+      prepare_sample(0, body);
+      cam.dirty.unite(draw(body, &cam.label));
+    }
   } else {
     Box roi;
     for (int k = 0; k < sample_count_; ++k) {
-      prepare_sample(k);
-      for (const Prepared& p : cam.prepared) roi.unite(p.box);
+      for (int body = 0; body < bodies; ++body) {
+        prepare_sample(k, body);
+        for (const Prepared& p : cam.prepared) roi.unite(p.box);
+      }
     }
     if (!roi.empty()) {
       const cv::Rect rect(roi.x0, roi.y0, roi.x1 - roi.x0, roi.y1 - roi.y0);
@@ -611,13 +713,14 @@ void StereoRenderer::render_camera(int camera, double t_s, uint64_t frame, doubl
       cam.accumulator.setTo(cv::Scalar::all(0));
       cam.dirty = roi;
       for (int k = 0; k < sample_count_; ++k) {
-        prepare_sample(k);
         cv::Mat colour_roi = cam.colour(rect);
         cam.bg_colour(rect).copyTo(colour_roi);
         cv::Mat depth_roi = cam.depth(rect);
         cam.bg_depth(rect).copyTo(depth_roi);
-        render_body(cam.prepared, cam.body, subject_, cam.palette, cam.light, cam.canvas, ambient,
-                    diffuse, cam.colour, cam.depth, k == middle ? &cam.label : nullptr);
+        for (int body = 0; body < bodies; ++body) {
+          prepare_sample(k, body);
+          draw(body, k == middle ? &cam.label : nullptr);
+        }
         cam.accumulator += colour_roi;
       }
       cam.accumulator.convertTo(cam.colour(rect), CV_32FC3, 1.0 / sample_count_);

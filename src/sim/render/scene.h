@@ -19,13 +19,17 @@
 
 namespace hmc::sim {
 
-enum class SurfacePattern { kPlain, kWood, kStripes, kChecks, kPhoto };
-inline constexpr std::array<config::EnumName<SurfacePattern>, 5> kSurfacePatternNames{
+/// bricks: running-bond bricks of bgr in mortar of accent_bgr, period_m long; noise:
+/// multi-octave value noise between bgr and accent_bgr at scale period_m (a high-texture wall).
+enum class SurfacePattern { kPlain, kWood, kStripes, kChecks, kPhoto, kBricks, kNoise };
+inline constexpr std::array<config::EnumName<SurfacePattern>, 7> kSurfacePatternNames{
     {{"plain", SurfacePattern::kPlain},
      {"wood", SurfacePattern::kWood},
      {"stripes", SurfacePattern::kStripes},
      {"checks", SurfacePattern::kChecks},
-     {"photo", SurfacePattern::kPhoto}}};
+     {"photo", SurfacePattern::kPhoto},
+     {"bricks", SurfacePattern::kBricks},
+     {"noise", SurfacePattern::kNoise}}};
 
 enum class SceneObjectKind { kQuad, kBox };
 inline constexpr std::array<config::EnumName<SceneObjectKind>, 2> kSceneObjectKindNames{
@@ -36,9 +40,10 @@ struct SurfaceConfig {
   SurfacePattern pattern = SurfacePattern::kPlain;
   /// Main colour (multiplies a photo), BGR 0..255.
   std::array<double, 3> bgr{200.0, 200.0, 200.0};
-  /// Second colour of wood grain, stripes and checks, BGR 0..255.
+  /// Second colour of wood grain, stripes, checks and noise, and the mortar of bricks, BGR
+  /// 0..255.
   std::array<double, 3> accent_bgr{120.0, 120.0, 120.0};
-  /// Period of stripes, checks and wood grain, m.
+  /// Period of stripes, checks and wood grain, a brick's length, the noise's coarsest scale, m.
   double period_m = 0.2;
   /// Photo file for pattern photo, relative to SceneConfig::photo_dir (or absolute).
   std::string photo;

@@ -4,7 +4,8 @@
 // again on the fly from whatever angles the simulated pan-tilt unit has reached, so a head that
 // turns sees what a real one would (the rest of the room, the person from the new viewpoint).
 // Rendering frame i at the recorded angles with the recorded cameras gives the recording's own
-// frame i, bit for bit (the noise depends only on seed, frame and camera).
+// frame i, bit for bit (the noise depends only on seed, frame and camera). Bystanders are
+// other people in the room: drawn in both images, never in the truth.
 // Frames and units as in sim/world/motion.h and sim/render/renderer.h: W, metres, radians, s.
 // Thread-safety: SyntheticWorld is thread-compatible (one thread renders at a time); truth()
 // is const and reentrant.
@@ -14,6 +15,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "core/config.h"
 #include "model/calibration.h"
@@ -23,6 +25,30 @@
 #include "sim/world/motion.h"
 
 namespace hmc::sim {
+
+/// Another person in the room.
+struct BystanderConfig {
+  /// What moves: "procedural:NAME" (sim/world/procedural.h) or the path of a BVH file.
+  std::string motion;
+  /// Skeleton map (config/skeletons/NAME.yaml); empty picks one from the BVH joint names.
+  std::string skeleton_map;
+  /// Length of a procedural motion, s.
+  double procedural_duration_s = 20.0;
+  /// Where they stand and how they are sized; camera_height_m is the world's (one floor for
+  /// everybody), and subject_height_m 0 takes subject.height_m.
+  PlacementConfig placement;
+  SubjectConfig subject;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("motion", motion);
+    a("skeleton_map", skeleton_map);
+    a("procedural_duration_s", procedural_duration_s, config::Range{0.5, 3600.0});
+    a("placement", placement);
+    a("subject", subject);
+  }
+  void validate() const;
+};
 
 struct WorldConfig {
   /// What moves: "procedural:NAME" (sim/world/procedural.h) or the path of a BVH file.
@@ -38,6 +64,8 @@ struct WorldConfig {
   /// The subject's profile number (config/subjects/subjectN.yaml) and the profile itself.
   int subject_id = 1;
   SubjectConfig subject;
+  /// Other people in the room, drawn in both images but not in the truth.
+  std::vector<BystanderConfig> bystanders;
   /// The scene's name (config/scenes/NAME.yaml) and the scene itself.
   std::string scene_name = "plain";
   SceneConfig scene;
@@ -52,6 +80,7 @@ struct WorldConfig {
     a("render", render);
     a("subject_id", subject_id, config::Range{1, 1000});
     a("subject", subject);
+    a("bystanders", bystanders);
     a("scene_name", scene_name);
     a("scene", scene);
   }
@@ -90,6 +119,10 @@ class SyntheticWorld {
  private:
   WorldConfig config_;
   std::unique_ptr<Motion> motion_;
+  /// The bystanders' motions and scratch frames; declared before renderer_, whose ExtraBody
+  /// pose_at uses them, so they outlive it.
+  std::vector<std::unique_ptr<Motion>> bystander_motions_;
+  std::vector<MotionFrame> bystander_frames_;
   std::unique_ptr<StereoRenderer> renderer_;
   MotionFrame frame_;  ///< render()'s scratch for the exposure samples
 };
