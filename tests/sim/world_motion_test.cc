@@ -296,6 +296,264 @@ TEST_F(World, ResamplingHitsSourceFramesAndPingPongs) {
   for (int j = 0; j < model::kJointCount; ++j) EXPECT_EQ(joints[j], f.points[j]);
 }
 
+// Standing height in W: the floor (camera_height_m below W's origin) to the highest head top
+// over every source frame (sampled at clip time k / fps, less the motion's start offset).
+double stature_m(const Motion& m, double camera_height_m, double start_s = 0.0) {
+  MotionFrame f;
+  double top = 1e9;
+  for (int k = 0; k < m.source_frame_count(); ++k) {
+    m.sample(k * m.source_frame_time_s() - start_s, f);
+    top = std::min(top, f.points[kPHeadTop].y());
+  }
+  return camera_height_m - top;
+}
+
+TEST_F(World, SegmentScalesLengthenOnlyTheirBonesAndKeepTheStature) {
+  const Bvh b = make_procedural_motion("exercise", 4.0);
+  const SkeletonMap& map = pick_skeleton_map(b, maps_);
+  PlacementConfig pc;
+  pc.subject_height_m = 1.62;
+  const Motion base(b, map, pc);
+  pc.segments.upper_arm = 1.2;
+  const Motion longer(b, map, pc);
+  // Arms hang below the head top: the stature scale is unchanged, so lengths compare directly.
+  EXPECT_NEAR(longer.scale(), base.scale(), 1e-12);
+  MotionFrame f0, f1;
+  for (const double t : {0.0, 0.8, 1.5}) {
+    base.sample(t, f0);
+    longer.sample(t, f1);
+    const Bones b0 = bones(f0.points), b1 = bones(f1.points);
+    EXPECT_NEAR(b1.upper_arm_l, 1.2 * b0.upper_arm_l, 1e-9) << t;
+    EXPECT_NEAR(b1.upper_arm_r, 1.2 * b0.upper_arm_r, 1e-9) << t;
+    EXPECT_NEAR(b1.forearm_l, b0.forearm_l, 1e-9) << t;
+    EXPECT_NEAR(b1.forearm_r, b0.forearm_r, 1e-9) << t;
+    EXPECT_NEAR(b1.hips, b0.hips, 1e-9) << t;
+    EXPECT_NEAR((f1.points[kPShoulderL] - f1.points[kPShoulderR]).norm(),
+                (f0.points[kPShoulderL] - f0.points[kPShoulderR]).norm(), 1e-9);
+    EXPECT_NEAR((f1.points[kPHandTipL] - f1.points[kPWristL]).norm(),
+                (f0.points[kPHandTipL] - f0.points[kPWristL]).norm(), 1e-9);
+    // The BVH joint frames agree with the points.
+    const int elbow = longer.find_joint("hmc_forearm_l");
+    EXPECT_LT((f1.T_W_joint[elbow].translation() - f1.points[kPElbowL]).norm(), 1e-9);
+  }
+  // Every segment at once: each named length changes by its factor relative to the torso's
+  // own scale, the standing height is still the subject's, and bones stay rigid over time.
+  PlacementConfig all;
+  all.subject_height_m = 1.62;
+  all.segments.torso = 1.15;
+  all.segments.neck = 1.3;
+  all.segments.shoulder_breadth = 1.25;
+  all.segments.upper_arm = 0.9;
+  all.segments.forearm = 1.1;
+  all.segments.hand = 1.4;
+  all.segments.leg = 0.8;
+  const Motion m(b, map, all);
+  EXPECT_NEAR(stature_m(m, all.camera_height_m), 1.62, 1e-9);
+  EXPECT_NEAR(stature_m(base, pc.camera_height_m), 1.62, 1e-9);
+  base.sample(0.0, f0);
+  m.sample(0.0, f1);
+  const double k = m.scale() / base.scale();  // the uniform part between the two
+  auto ratio = [&](Point a, Point c) {
+    return (f1.points[a] - f1.points[c]).norm() / (k * (f0.points[a] - f0.points[c]).norm());
+  };
+  EXPECT_NEAR(ratio(kPWaist, kPChest), 1.15, 1e-9);
+  EXPECT_NEAR(ratio(kPNeck, kPHeadBase), 1.3, 1e-9);
+  EXPECT_NEAR(ratio(kPNeck, kPChest), 1.0, 1e-9);  // the upper chest moves rigidly
+  EXPECT_NEAR(ratio(kPShoulderL, kPShoulderR), 1.25, 1e-9);
+  // Wider, not higher: the clavicles keep their height above the chest joint (-y is up).
+  EXPECT_NEAR((f1.points[kPClavicleL] - f1.points[kPChest]).y() /
+                  (k * (f0.points[kPClavicleL] - f0.points[kPChest]).y()),
+              1.0, 1e-9);
+  EXPECT_NEAR(ratio(kPShoulderL, kPElbowL), 0.9, 1e-9);
+  EXPECT_NEAR(ratio(kPElbowR, kPWristR), 1.1, 1e-9);
+  EXPECT_NEAR(ratio(kPWristL, kPHandTipL), 1.4, 1e-9);
+  EXPECT_NEAR(ratio(kPHipL, kPKneeL), 0.8, 1e-9);
+  EXPECT_NEAR(ratio(kPKneeR, kPAnkleR), 0.8, 1e-9);
+  EXPECT_NEAR(ratio(kPHipL, kPHipR), 1.0, 1e-9);
+  EXPECT_NEAR(ratio(kPHeadBase, kPHeadTop), 1.0, 1e-9);  // head size is the renderer's
+  std::vector<Points> frames;
+  for (int i = 0; i < m.frame_count_at(10.0); ++i) {
+    m.sample(i / 10.0, f1);
+    frames.push_back(f1.points);
+  }
+  EXPECT_LT(bone_drift(frames), 1e-9);
+  // A scale out of range is refused by name.
+  try {
+    config::load_string<PlacementConfig>("segments: {leg: 2.5}\n", "placement.yaml");
+    FAIL() << "expected a throw";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("segments.leg"), std::string::npos) << e.what();
+  }
+  const PlacementConfig read = config::load_string<PlacementConfig>(
+      "mirror: true\nstart_s: 2.5\nsegments: {upper_arm: 1.2, shoulder_breadth: 0.9}\n", "p.yaml");
+  EXPECT_TRUE(read.mirror);
+  EXPECT_EQ(read.start_s, 2.5);
+  EXPECT_EQ(read.segments.upper_arm, 1.2);
+  EXPECT_EQ(read.segments.shoulder_breadth, 0.9);
+  EXPECT_EQ(read.segments.forearm, 1.0);
+}
+
+TEST_F(World, MirrorSwapsTheSidesAndKeepsTheBones) {
+  const Bvh b = make_procedural_motion("wave", 4.0);  // the right hand waves
+  const SkeletonMap& map = pick_skeleton_map(b, maps_);
+  PlacementConfig pc;
+  pc.lateral_m = 0.3;
+  pc.heading_rad = 0.4;
+  pc.subject_height_m = 1.7;
+  const Motion plain(b, map, pc);
+  pc.mirror = true;
+  const Motion mirrored(b, map, pc);
+  // The person's sagittal plane in W: through the mean pelvis (lateral, -, distance), its
+  // normal the person's left.
+  const Eigen::Vector3d forward(-std::sin(pc.heading_rad), 0.0, -std::cos(pc.heading_rad));
+  const Eigen::Vector3d left = Eigen::Vector3d(0, -1, 0).cross(forward);
+  const Eigen::Vector3d c(pc.lateral_m, 0.0, pc.distance_m);
+  auto reflect = [&](const Eigen::Vector3d& p) -> Eigen::Vector3d {
+    return p - 2.0 * (p - c).dot(left) * left;
+  };
+  auto other = [](int p) {
+    for (const auto& [l, r] : {std::pair{kPShoulderL, kPShoulderR}, std::pair{kPElbowL, kPElbowR},
+                               std::pair{kPWristL, kPWristR}, std::pair{kPClavicleL, kPClavicleR},
+                               std::pair{kPHandTipL, kPHandTipR}, std::pair{kPThumbL, kPThumbR},
+                               std::pair{kPHipL, kPHipR}, std::pair{kPKneeL, kPKneeR},
+                               std::pair{kPAnkleL, kPAnkleR}, std::pair{kPToeL, kPToeR}}) {
+      if (p == l) return static_cast<int>(r);
+      if (p == r) return static_cast<int>(l);
+    }
+    return p;
+  };
+  MotionFrame f0, f1;
+  std::vector<Points> frames;
+  for (const double t : {0.0, 1.2, 2.1, 3.3}) {
+    SCOPED_TRACE(t);
+    plain.sample(t, f0);
+    mirrored.sample(t, f1);
+    frames.push_back(f1.points);
+    for (int p = 0; p < kPointCount; ++p) {
+      EXPECT_LT((f1.points[p] - reflect(f0.points[other(p)])).norm(), 1e-9) << kPointNames[p];
+    }
+    // Left is still the person's left; the waving hand is the left one now.
+    EXPECT_GT((f1.points[kPShoulderL] - f1.points[kPShoulderR]).dot(left), 0.3);
+    EXPECT_GT((f1.points[kPHipL] - f1.points[kPHipR]).dot(left), 0.1);
+    EXPECT_GT((f1.points[kPNose] - f1.points[kPHeadBase]).dot(forward), 0.05);  // still facing
+    const Bones b0 = bones(f0.points), b1 = bones(f1.points);
+    EXPECT_NEAR(b1.upper_arm_l, b0.upper_arm_r, 1e-9);
+    EXPECT_NEAR(b1.forearm_r, b0.forearm_l, 1e-9);
+    // The BVH joints are the file's joints reflected: the file's right hand is the left wrist.
+    const int hand_r = mirrored.find_joint("hmc_hand_r");
+    EXPECT_LT((f1.T_W_joint[hand_r].translation() - f1.points[kPWristL]).norm(), 1e-9);
+    EXPECT_LT((f1.end_site_W[hand_r] - reflect(f0.end_site_W[hand_r])).norm(), 1e-9);
+    EXPECT_NEAR(f1.T_W_joint[hand_r].linear().determinant(), -1.0, 1e-9);
+    for (std::size_t j = 0; j < mirrored.joints().size(); ++j) {
+      const int parent = mirrored.joints()[j].parent;
+      if (parent < 0) continue;
+      EXPECT_NEAR((f1.T_W_joint[j].translation() - f1.T_W_joint[parent].translation()).norm(),
+                  (f0.T_W_joint[j].translation() - f0.T_W_joint[parent].translation()).norm(),
+                  1e-9);
+    }
+  }
+  EXPECT_LT(bone_drift(frames), 1e-9);
+  // After the first second the unmirrored right forearm stands up; mirrored, the left one.
+  plain.sample(2.1, f0);
+  mirrored.sample(2.1, f1);
+  EXPECT_LT(f0.points[kPWristR].y(), f0.points[kPElbowR].y() - 0.1);
+  EXPECT_LT(f1.points[kPWristL].y(), f1.points[kPElbowL].y() - 0.1);
+  EXPECT_GT(f1.points[kPWristR].y(), f1.points[kPElbowR].y() + 0.1);
+}
+
+TEST_F(World, StartOffsetShiftsTheClip) {
+  const Bvh b = make_procedural_motion("reach", 4.0);
+  const SkeletonMap& map = pick_skeleton_map(b, maps_);
+  PlacementConfig pc;
+  const Motion plain(b, map, pc);
+  pc.start_s = 0.7;
+  const Motion shifted(b, map, pc);
+  MotionFrame f0, f1;
+  double moved = 0;
+  // 3.8 + 0.7 lies past the 4 s end: the ping-pong shows 3.5 s.
+  for (const auto& [t, shown] : {std::pair{0.0, 0.7}, std::pair{1.25, 1.95}, std::pair{3.8, 3.5}}) {
+    SCOPED_TRACE(t);
+    shifted.sample(t, f1);
+    plain.sample(shown, f0);
+    EXPECT_EQ(f1.t_s, t);
+    for (int p = 0; p < kPointCount; ++p) EXPECT_LT((f1.points[p] - f0.points[p]).norm(), 1e-9);
+    plain.sample(t, f0);
+    for (int p = 0; p < kPointCount; ++p)
+      moved = std::max(moved, (f1.points[p] - f0.points[p]).norm());
+  }
+  EXPECT_GT(moved, 0.05) << "the offset shows other poses";
+  // Placement comes from the whole clip, whatever the offset.
+  EXPECT_LT((shifted.T_W_F().matrix() - plain.T_W_F().matrix()).norm(), 1e-12);
+}
+
+// The shared files' skeletons (twist bones, fingers, face joints): segment scales and mirroring
+// keep every bone rigid, lengthen what they name, and keep the stature.
+TEST_F(World, SegmentScalesAndMirrorOnSharedSkeletons) {
+  std::vector<fs::path> picked;
+  for (const fs::path& f : motion_files()) {
+    const std::string name = f.filename().string();
+    const bool cmu = name.rfind("cmu_", 0) == 0, bn = name.rfind("bn_", 0) == 0;
+    const bool have_cmu = std::any_of(picked.begin(), picked.end(), [](const fs::path& p) {
+      return p.filename().string().rfind("cmu_", 0) == 0;
+    });
+    const bool have_bn = std::any_of(picked.begin(), picked.end(), [](const fs::path& p) {
+      return p.filename().string().rfind("bn_", 0) == 0;
+    });
+    if ((cmu && !have_cmu) || (bn && !have_bn)) picked.push_back(f);
+  }
+  if (picked.empty()) GTEST_SKIP() << "no shared motion files in " << (data_dir() / "motions");
+  for (const fs::path& file : picked) {
+    SCOPED_TRACE(file.filename().string());
+    const Bvh b = load_bvh(file);
+    const SkeletonMap& map = pick_skeleton_map(b, maps_);
+    PlacementConfig pc;
+    pc.subject_height_m = 1.1;  // a child
+    const Motion base(b, map, pc);
+    pc.mirror = true;
+    pc.start_s = 0.5;
+    pc.segments.torso = 0.9;
+    pc.segments.neck = 0.8;
+    pc.segments.shoulder_breadth = 0.85;
+    pc.segments.upper_arm = 1.2;
+    pc.segments.hand = 0.8;
+    pc.segments.leg = 0.75;
+    const Motion m(b, map, pc);
+    EXPECT_NEAR(stature_m(m, pc.camera_height_m, pc.start_s), 1.1, 1e-9);
+    MotionFrame f0, f1, first;
+    m.sample(0.0, first);
+    std::vector<Points> frames;
+    double left_on_plus_x = 0;
+    const int n = std::min(m.frame_count_at(5.0), 40);
+    for (int k = 0; k < n; ++k) {
+      m.sample(k / 5.0, f1);
+      frames.push_back(f1.points);
+      left_on_plus_x += (f1.points[kPShoulderL] - f1.points[kPShoulderR]).x() / n;
+      for (std::size_t j = 0; j < m.joints().size(); ++j) {
+        const int parent = m.joints()[j].parent;
+        if (parent < 0 || m.joints()[parent].parent < 0) continue;  // root-carried translations
+        const double l0 =
+            (first.T_W_joint[j].translation() - first.T_W_joint[parent].translation()).norm();
+        const double l1 =
+            (f1.T_W_joint[j].translation() - f1.T_W_joint[parent].translation()).norm();
+        ASSERT_NEAR(l0, l1, 1e-6) << m.joints()[j].name;
+      }
+    }
+    EXPECT_LT(bone_drift(frames), 1e-6);
+    // Mirrored, the left upper arm is the file's right one; forearms only follow the stature.
+    base.sample(0.5, f0);
+    m.sample(0.0, f1);
+    const double k = m.scale() / base.scale();
+    const Bones b0 = bones(f0.points), b1 = bones(f1.points);
+    EXPECT_NEAR(b1.upper_arm_l / (k * b0.upper_arm_r), 1.2, 1e-6);
+    EXPECT_NEAR(b1.forearm_l / (k * b0.forearm_r), 1.0, 1e-6);
+    EXPECT_NEAR(b1.forearm_r / (k * b0.forearm_l), 1.0, 1e-6);
+    const double thigh0 = (f0.points[kPHipR] - f0.points[kPKneeR]).norm();
+    const double thigh1 = (f1.points[kPHipL] - f1.points[kPKneeL]).norm();
+    EXPECT_NEAR(thigh1 / (k * thigh0), 0.75, 1e-6);
+    EXPECT_GT(left_on_plus_x, 0.05);  // facing the camera, the person's left is +x
+  }
+}
+
 TEST_F(World, TruthFromAMotionReplaysThroughARecording) {
   const Motion m = open_motion("reach", skeleton_dir(), {}, "", 1.0);
   const fs::path dir =

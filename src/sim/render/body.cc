@@ -35,6 +35,16 @@ BodyPrimitive ellipsoid(BodyPart part, const Vector3d& centre, const Matrix3d& R
   return p;
 }
 
+BodyPrimitive box(BodyPart part, const Vector3d& centre, const Matrix3d& R, const Vector3d& half) {
+  BodyPrimitive p;
+  p.kind = BodyPrimitive::Kind::kBox;
+  p.part = part;
+  p.a = centre;
+  p.R = R;
+  p.semi = half;
+  return p;
+}
+
 BodyPrimitive capsule(BodyPart part, const Vector3d& a, const Vector3d& b, double radius) {
   BodyPrimitive p;
   p.kind = BodyPrimitive::Kind::kCapsule;
@@ -55,10 +65,39 @@ BodyPrimitive limb_ellipsoid(BodyPart part, const Vector3d& from, const Vector3d
                    Vector3d(half_width, 0.5 * axis.norm() + extra_length, half_depth));
 }
 
+// Spectacle frames on a head at `centre` with axes R (left, up, forward), for the head
+// ellipsoid of build_body at size `s`: an oval rim of thin capsules about a centimetre in
+// front of each eye (the eyes the renderer paints at unit-sphere (+-0.36, 0.14, 0.92)), a
+// bridge between the rims and temple arms back to the ears.
+void add_glasses(const Vector3d& centre, const Matrix3d& R, double s,
+                 std::vector<BodyPrimitive>& prims) {
+  auto at = [&](double x, double y, double z) -> Vector3d {
+    return centre + R * (Vector3d(x, y, z) * s);
+  };
+  constexpr double kRadius = 0.0025, kRimX = 0.021, kRimY = 0.015, kEyeX = 0.028, kEyeY = 0.016;
+  constexpr double kZ = 0.097;
+  constexpr int kSegments = 10;
+  for (const double side : {1.0, -1.0}) {
+    for (int k = 0; k < kSegments; ++k) {
+      const double a0 = 2.0 * M_PI * k / kSegments, a1 = 2.0 * M_PI * (k + 1) / kSegments;
+      prims.push_back(
+          capsule(BodyPart::kGlasses,
+                  at(side * (kEyeX + kRimX * std::cos(a0)), kEyeY + kRimY * std::sin(a0), kZ),
+                  at(side * (kEyeX + kRimX * std::cos(a1)), kEyeY + kRimY * std::sin(a1), kZ),
+                  kRadius * s));
+    }
+    prims.push_back(capsule(BodyPart::kGlasses, at(side * (kEyeX + kRimX), kEyeY, kZ - 0.002),
+                            at(side * 0.081, kEyeY + 0.002, -0.01), kRadius * s));
+  }
+  prims.push_back(capsule(BodyPart::kGlasses, at(kEyeX - kRimX, kEyeY + 0.004, kZ + 0.002),
+                          at(kRimX - kEyeX, kEyeY + 0.004, kZ + 0.002), kRadius * s));
+}
+
 }  // namespace
 
 double BodyPrimitive::bound_radius() const {
   if (kind == Kind::kEllipsoid) return semi.maxCoeff();
+  if (kind == Kind::kBox) return semi.norm();
   return 0.5 * (b - a).norm() + semi.x();
 }
 
@@ -70,6 +109,8 @@ void build_body(const std::array<Vector3d, kPointCount>& p, const SubjectConfig&
   // Head and hands scale with height only, weakly; trunk and limbs also with build.
   const double size = subject.height_m / 1.75;
   const double head_size = std::sqrt(size);
+  // Head, face and hair also follow head_scale (children); hands keep head_size.
+  const double face_size = head_size * subject.head_scale;
 
   const Vector3d shoulder_mid = 0.5 * (p[kPShoulderL] + p[kPShoulderR]);
   const Vector3d torso_up = shoulder_mid - p[kPTorso];
@@ -80,6 +121,8 @@ void build_body(const std::array<Vector3d, kPointCount>& p, const SubjectConfig&
   out.frame.R = R_torso;
   out.frame.chest_height_m = 0.72 * torso_up.norm();
   out.frame.belt_height_m = 0.06 * size;
+  const double chest_half_width = std::max(0.12, shoulder_half - 0.02) * girth;
+  out.frame.chest_half_width_m = chest_half_width;
 
   // Pelvis: across the hips, up along the lower spine.
   const Matrix3d R_pelvis = frame_from(p[kPWaist] - p[kPTorso], p[kPHipL] - p[kPHipR]);
@@ -94,9 +137,9 @@ void build_body(const std::array<Vector3d, kPointCount>& p, const SubjectConfig&
   // Chest: from the chest joint up to just under the shoulder line.
   const Matrix3d R_chest = frame_from(shoulder_mid - p[kPChest], p[kPShoulderL] - p[kPShoulderR]);
   const double chest_half_height = 0.5 * (shoulder_mid - p[kPChest]).norm() + 0.05 * size;
-  prims.push_back(ellipsoid(
-      BodyPart::kChest, 0.5 * (p[kPChest] + shoulder_mid) - 0.02 * size * R_chest.col(1), R_chest,
-      Vector3d(std::max(0.12, shoulder_half - 0.02) * girth, chest_half_height, 0.115 * girth)));
+  prims.push_back(ellipsoid(BodyPart::kChest,
+                            0.5 * (p[kPChest] + shoulder_mid) - 0.02 * size * R_chest.col(1),
+                            R_chest, Vector3d(chest_half_width, chest_half_height, 0.115 * girth)));
   // Clavicles and shoulders (deltoids).
   for (const auto& [clavicle, shoulder] :
        {std::pair{kPClavicleL, kPShoulderL}, std::pair{kPClavicleR, kPShoulderR}}) {
@@ -108,6 +151,7 @@ void build_body(const std::array<Vector3d, kPointCount>& p, const SubjectConfig&
   for (const auto& [shoulder, elbow, wrist, tip, thumb] :
        {std::array{kPShoulderL, kPElbowL, kPWristL, kPHandTipL, kPThumbL},
         std::array{kPShoulderR, kPElbowR, kPWristR, kPHandTipR, kPThumbR}}) {
+    const HeldHand this_hand = wrist == kPWristL ? HeldHand::kLeft : HeldHand::kRight;
     prims.push_back(capsule(BodyPart::kUpperArm, p[shoulder], p[elbow], 0.05 * girth));
     prims.push_back(capsule(BodyPart::kForearm, p[elbow], p[wrist], 0.04 * girth));
     // The palm runs from the wrist to two thirds of the way to the finger tip.
@@ -120,6 +164,14 @@ void build_body(const std::array<Vector3d, kPointCount>& p, const SubjectConfig&
         p[wrist] + 0.25 * to_tip + 0.6 * (p[thumb] - p[wrist] - 0.25 * to_tip);
     prims.push_back(capsule(BodyPart::kThumb, 0.5 * (p[wrist] + thumb_base),
                             p[thumb] + 0.3 * (p[thumb] - thumb_base), 0.011 * head_size));
+    const HeldObjectConfig& held = subject.held_object;
+    if (held.hand == this_hand) {
+      // Gripped at the fingers: centred at the palm's far end, its second extent along the
+      // forearm, its first towards the thumb.
+      const Matrix3d R_held = frame_from(p[wrist] - p[elbow], p[thumb] - p[wrist]);
+      prims.push_back(box(BodyPart::kHeldObject, palm_end, R_held,
+                          0.5 * Vector3d(held.size[0], held.size[1], held.size[2])));
+    }
   }
   // Neck and head.
   prims.push_back(capsule(BodyPart::kNeck, p[kPNeck], p[kPHeadBase], 0.05 * girth));
@@ -129,16 +181,17 @@ void build_body(const std::array<Vector3d, kPointCount>& p, const SubjectConfig&
   if (face.norm() < 1e-9) face = R_torso.col(2);
   // left = up x forward keeps the frame right-handed.
   const Matrix3d R_head = frame_from(R_head0.col(1), R_head0.col(1).cross(face.normalized()));
-  const Vector3d head_semi = Vector3d(0.077, 0.112, 0.095) * head_size;
+  const Vector3d head_semi = Vector3d(0.077, 0.112, 0.095) * face_size;
   prims.push_back(ellipsoid(BodyPart::kHead, p[kPHead], R_head, head_semi));
   prims.push_back(ellipsoid(BodyPart::kNose,
-                            p[kPHead] + R_head * Vector3d(0, -0.012, 0.088) * head_size, R_head,
-                            Vector3d(0.013, 0.024, 0.02) * head_size));
+                            p[kPHead] + R_head * Vector3d(0, -0.012, 0.088) * face_size, R_head,
+                            Vector3d(0.013, 0.024, 0.02) * face_size));
   if (subject.hair == HairStyle::kLong) {
     prims.push_back(ellipsoid(BodyPart::kLongHair,
-                              p[kPHead] + R_head * Vector3d(0, -0.07, -0.045) * head_size, R_head,
-                              Vector3d(0.085, 0.14, 0.065) * head_size));
+                              p[kPHead] + R_head * Vector3d(0, -0.07, -0.045) * face_size, R_head,
+                              Vector3d(0.085, 0.14, 0.065) * face_size));
   }
+  if (subject.glasses) add_glasses(p[kPHead], R_head, face_size, prims);
   if (!with_legs) return;
   for (const auto& [hip, knee, ankle, toe] : {std::array{kPHipL, kPKneeL, kPAnkleL, kPToeL},
                                               std::array{kPHipR, kPKneeR, kPAnkleR, kPToeR}}) {

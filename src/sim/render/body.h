@@ -1,8 +1,9 @@
 // The rendered person: smooth primitives (ellipsoids and capsules, deliberately not the
 // tracker's truncated cones) hung on the skeleton map's points, so every BVH joint the map
 // covers moves something: pelvis, spine, chest, clavicles, neck, head with hair and nose,
-// upper arms, forearms, hands with thumbs, legs and feet. Units: metres; frame: whatever frame
-// the points are in (W for build, a camera frame after transform). Thread-safety: plain values.
+// upper arms, forearms, hands with thumbs, legs and feet; spectacle frames and a held box
+// when the subject has them. Units: metres; frame: whatever frame the points are in (W for
+// build, a camera frame after transform). Thread-safety: plain values.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -43,12 +44,15 @@ enum class BodyPart : uint8_t {
   kThigh,
   kShin,
   kFoot,
+  kGlasses,     ///< spectacle frames (SubjectConfig::glasses)
+  kHeldObject,  ///< a box in one hand (SubjectConfig::held_object); not the person
 };
 
 /// One primitive. Ellipsoid: centre `a`, axes = columns of `R` (person's left, up, forward),
-/// semi-axes `semi`. Capsule: segment a -> b, radius semi.x().
+/// semi-axes `semi`. Capsule: segment a -> b, radius semi.x(). Box: centre `a`, axes = columns
+/// of `R`, half extents `semi`.
 struct BodyPrimitive {
-  enum class Kind : uint8_t { kEllipsoid, kCapsule };
+  enum class Kind : uint8_t { kEllipsoid, kCapsule, kBox };
   Kind kind = Kind::kEllipsoid;
   BodyPart part = BodyPart::kPelvis;
   Eigen::Vector3d a = Eigen::Vector3d::Zero();
@@ -57,7 +61,7 @@ struct BodyPrimitive {
   Eigen::Vector3d semi = Eigen::Vector3d::Constant(0.05);
   /// Radius of a sphere around the primitive (culling and screen bounds), m.
   double bound_radius() const;
-  Eigen::Vector3d bound_centre() const { return kind == Kind::kEllipsoid ? a : 0.5 * (a + b); }
+  Eigen::Vector3d bound_centre() const { return kind == Kind::kCapsule ? 0.5 * (a + b) : a; }
 };
 
 /// The torso's axes, for clothing textures: origin at the pelvis centre, columns of R are the
@@ -65,8 +69,9 @@ struct BodyPrimitive {
 struct BodyFrame {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-  double chest_height_m = 0.35;  ///< chest print centre above the origin along up, m
-  double belt_height_m = 0.05;   ///< shirt above, trousers below, m
+  double chest_height_m = 0.35;      ///< chest print centre above the origin along up, m
+  double belt_height_m = 0.05;       ///< shirt above, trousers below, m
+  double chest_half_width_m = 0.15;  ///< half the chest's width along left, m
 };
 
 struct BodyGeometry {

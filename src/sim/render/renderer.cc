@@ -73,10 +73,12 @@ struct Prepared {
   BodyPart part;
   Box box;
   // Ellipsoid: M = diag(1/semi) R^T maps camera directions to the unit sphere; o = -M c.
+  // Box: M = R^T into the box's axes, o = -M c, half extents `half`.
   float M[9];
   V3 o;
   float c0 = 0;
   float semi_inv[3];
+  float half[3];
   V3 axes[3];  // R's columns
   V3 centre;
   // Capsule.
@@ -87,6 +89,7 @@ struct Prepared {
 // Albedos of the subject's materials, BGR levels.
 struct Palette {
   cv::Vec3f skin, hair, feature_dark, lips, shirt, shirt_accent, trousers, shoes;
+  cv::Vec3f glasses, jacket, held;
 };
 
 }  // namespace
@@ -176,7 +179,37 @@ void body_material(const Prepared& pr, const BodyFrame& frame, const SubjectConf
     albedo = cam.skin;
     label = SurfaceLabel::kSkin;
   };
+  // An open jacket leaves the shirt showing in a front strip a third of the chest wide.
+  auto jacket_torso = [&]() {
+    const V3 d = p_cam - frame_origin;
+    const float x = dot(d, frame_axes[0]), h = dot(d, frame_axes[1]), f = dot(d, frame_axes[2]);
+    const float strip_half = static_cast<float>(frame.chest_half_width_m) / 3.0f;
+    if (h >= frame.belt_height_m && !(f > 0 && std::abs(x) < strip_half)) {
+      albedo = cam.jacket;
+      label = SurfaceLabel::kCloth;
+    } else {
+      cloth_torso();
+    }
+  };
   const bool long_sleeves = shirt.sleeves == SleeveLength::kLong;
+  if (subject.jacket) {
+    switch (pr.part) {
+      case BodyPart::kPelvis:
+      case BodyPart::kAbdomen:
+      case BodyPart::kChest:
+      case BodyPart::kClavicle:
+      case BodyPart::kShoulder:
+        jacket_torso();
+        return;
+      case BodyPart::kUpperArm:
+      case BodyPart::kForearm:
+        albedo = cam.jacket;  // long sleeves to the wrist
+        label = SurfaceLabel::kCloth;
+        return;
+      default:
+        break;
+    }
+  }
   switch (pr.part) {
     case BodyPart::kPelvis:
     case BodyPart::kAbdomen:
@@ -213,8 +246,9 @@ void body_material(const Prepared& pr, const BodyFrame& frame, const SubjectConf
     case BodyPart::kHead: {
       // q: left, up, forward on the unit sphere.
       const bool long_hair = subject.hair == HairStyle::kLong;
-      const bool hair = q.y > 0.5f || (q.z < -0.3f && q.y > -0.55f) ||
-                        (q.z < 0.15f && q.y > 0.22f) || (long_hair && q.z < 0.05f);
+      const bool hair = subject.hair != HairStyle::kBald &&
+                        (q.y > 0.5f || (q.z < -0.3f && q.y > -0.55f) ||
+                         (q.z < 0.15f && q.y > 0.22f) || (long_hair && q.z < 0.05f));
       if (hair) {
         albedo = cam.hair;
         label = SurfaceLabel::kHair;
@@ -245,6 +279,14 @@ void body_material(const Prepared& pr, const BodyFrame& frame, const SubjectConf
       albedo = cam.shoes;
       label = SurfaceLabel::kShoes;
       break;
+    case BodyPart::kGlasses:
+      albedo = cam.glasses;
+      label = SurfaceLabel::kFaceFeature;
+      break;
+    case BodyPart::kHeldObject:
+      albedo = cam.held;
+      label = SurfaceLabel::kScene;  // not the person
+      break;
   }
 }
 
@@ -265,7 +307,17 @@ Prepared prepare(const BodyPrimitive& b, const PinholeCanvas& canvas) {
   } else {
     p.box = sphere_box(b.bound_centre(), b.bound_radius(), canvas);
   }
-  if (b.kind == BodyPrimitive::Kind::kEllipsoid) {
+  if (b.kind == BodyPrimitive::Kind::kBox) {
+    const Eigen::Matrix3d M = b.R.transpose();
+    for (int i = 0; i < 9; ++i) p.M[i] = static_cast<float>(M(i / 3, i % 3));
+    p.o = v3(-(M * b.a));
+    for (int i = 0; i < 3; ++i) {
+      p.half[i] = static_cast<float>(b.semi[i]);
+      p.semi_inv[i] = static_cast<float>(1.0 / b.semi[i]);
+      p.axes[i] = v3(b.R.col(i));
+    }
+    p.centre = v3(b.a);
+  } else if (b.kind == BodyPrimitive::Kind::kEllipsoid) {
     const Eigen::Matrix3d M = b.semi.cwiseInverse().asDiagonal() * b.R.transpose();
     for (int i = 0; i < 9; ++i) p.M[i] = static_cast<float>(M(i / 3, i % 3));
     const Eigen::Vector3d o = -(M * b.a);
@@ -306,6 +358,31 @@ inline float intersect(const Prepared& pr, const V3& d, V3& point, V3& normal, V
     // Gradient of the quadric: R diag(1/semi) q.
     normal = (q.x * pr.semi_inv[0]) * pr.axes[0] + (q.y * pr.semi_inv[1]) * pr.axes[1] +
              (q.z * pr.semi_inv[2]) * pr.axes[2];
+    return point.z;
+  }
+  if (pr.kind == BodyPrimitive::Kind::kBox) {
+    // Slabs in the box's axes; the entry face is the one whose slab is entered last.
+    const float dl[3] = {pr.M[0] * d.x + pr.M[1] * d.y + pr.M[2] * d.z,
+                         pr.M[3] * d.x + pr.M[4] * d.y + pr.M[5] * d.z,
+                         pr.M[6] * d.x + pr.M[7] * d.y + pr.M[8] * d.z};
+    const float ol[3] = {pr.o.x, pr.o.y, pr.o.z};
+    float t_in = -kFar, t_out = kFar;
+    int face = 0;
+    for (int i = 0; i < 3; ++i) {
+      const float inv = 1.0f / dl[i];
+      float t0 = (-pr.half[i] - ol[i]) * inv, t1 = (pr.half[i] - ol[i]) * inv;
+      if (t0 > t1) std::swap(t0, t1);
+      if (t0 > t_in) {
+        t_in = t0;
+        face = i;
+      }
+      t_out = std::min(t_out, t1);
+    }
+    if (!(t_in <= t_out) || !(t_in >= kNear)) return -1.0f;
+    point = t_in * d;
+    normal = (dl[face] > 0 ? -1.0f : 1.0f) * pr.axes[face];
+    q = {(ol[0] + t_in * dl[0]) * pr.semi_inv[0], (ol[1] + t_in * dl[1]) * pr.semi_inv[1],
+         (ol[2] + t_in * dl[2]) * pr.semi_inv[2]};
     return point.z;
   }
   const float inv = 1.0f / std::sqrt(dot(d, d));
@@ -584,6 +661,9 @@ StereoRenderer::StereoRenderer(const model::StereoCalibration& calib, const Rend
     palette.shirt_accent = colour(subject.shirt.accent_bgr);
     palette.trousers = colour(subject.trousers_bgr);
     palette.shoes = colour(subject.shoes_bgr);
+    palette.glasses = colour(subject.glasses_bgr);
+    palette.jacket = colour(subject.jacket_bgr);
+    palette.held = colour(subject.held_object.bgr);
     return palette;
   };
   for (int c = 0; c < 2; ++c) {

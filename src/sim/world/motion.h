@@ -12,7 +12,12 @@
 // Time. sample(t) interpolates the BVH frames (slerp of each joint's local rotation, lerp of
 // local translations, then forward kinematics), so bone lengths stay exact at any output
 // rate. Beyond the end the clip plays backwards and forwards again (ping-pong), so any
-// output length is continuous.
+// output length is continuous. PlacementConfig::start_s shifts the clip: sample(t) shows
+// clip time t + start_s.
+//
+// Variety (PlacementConfig): segment scales change the skeleton's proportions before the
+// stature scale (bone lengths stay constant over time); mirror reflects the whole motion
+// across the person's mean sagittal plane and swaps the map's left/right points.
 //
 // Built-in procedural motions (sim/world/procedural.h) are Bvh values too, so one Motion
 // serves both. Thread-safety: Motion is immutable after construction; sample() is const and
@@ -33,6 +38,46 @@
 
 namespace hmc::sim {
 
+/// Lengths of the body's segments relative to the BVH file's own skeleton (1 keeps it), found
+/// through the skeleton map's joints: each scales the local offsets of the BVH joints of that
+/// segment, before the uniform stature scale of PlacementConfig::subject_height_m.
+struct SegmentScales {
+  /// Spine from the pelvis joint up to the chest joint (the shoulder girdle moves with it),
+  /// unitless.
+  double torso = 1.0;
+  /// Neck joint up to the head joint, unitless.
+  double neck = 1.0;
+  /// Spine to shoulder joints (clavicles; on the first bone only its sideways part, so the
+  /// shoulders widen without rising), unitless.
+  double shoulder_breadth = 1.0;
+  /// Shoulder to elbow joint, unitless.
+  double upper_arm = 1.0;
+  /// Elbow to wrist joint, unitless.
+  double forearm = 1.0;
+  /// Everything below the wrist joint (fingers, hand tip and thumb points), unitless.
+  double hand = 1.0;
+  /// Hip joint down to the toes (thigh, shin, foot); the hip joints stay where they are,
+  /// unitless.
+  double leg = 1.0;
+
+  bool is_identity() const {
+    return torso == 1.0 && neck == 1.0 && shoulder_breadth == 1.0 && upper_arm == 1.0 &&
+           forearm == 1.0 && hand == 1.0 && leg == 1.0;
+  }
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    const config::Range r{0.5, 1.8};
+    a("torso", torso, r);
+    a("neck", neck, r);
+    a("shoulder_breadth", shoulder_breadth, r);
+    a("upper_arm", upper_arm, r);
+    a("forearm", forearm, r);
+    a("hand", hand, r);
+    a("leg", leg, r);
+  }
+};
+
 struct PlacementConfig {
   /// Distance along W's z (forward from the rig) of the mean pelvis centre, m.
   double distance_m = 2.5;
@@ -45,6 +90,13 @@ struct PlacementConfig {
   double camera_height_m = 1.3;
   /// Standing height the skeleton is scaled to; 0 keeps the file's own size, m.
   double subject_height_m = 0.0;
+  /// Mirror the motion left-right (reflect it across the person's mean sagittal plane) and swap
+  /// the map's left and right points, so `left` still names the person's own left.
+  bool mirror = false;
+  /// Time into the clip shown at t = 0: sample(t) shows the clip at t + start_s, s.
+  double start_s = 0.0;
+  /// Body proportions, applied before the stature scale.
+  SegmentScales segments;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -53,6 +105,9 @@ struct PlacementConfig {
     a("heading_rad", heading_rad, config::Range{-3.2, 3.2});
     a("camera_height_m", camera_height_m, config::Range{0.2, 2.5});
     a("subject_height_m", subject_height_m, config::Range{0.0, 2.5});
+    a("mirror", mirror);
+    a("start_s", start_s, config::Range{0.0, 3600.0});
+    a("segments", segments);
   }
 };
 
@@ -73,6 +128,9 @@ struct MotionFrame {
   /// Per BVH joint (Motion::joints() order): rotation = the joint's local axes in W,
   /// translation = the joint's position in W, m. Local axes differ between skeleton families
   /// (x along the bone for Bandai Namco, y for CC_Base_*); use positions where you can.
+  /// Mirrored, joint j is the file's joint j reflected (so the file's right hand joint is the
+  /// person's left hand) and the rotation part is a reflection (determinant -1), so that
+  /// T * offset still maps the joint's local offsets to their mirrored positions.
   std::vector<Eigen::Isometry3d> T_W_joint;
   /// Per BVH joint: its End Site position in W, m (equal to the joint position without one).
   std::vector<Eigen::Vector3d> end_site_W;
@@ -111,7 +169,7 @@ class Motion {
   void sample(double t_s, MotionFrame& out) const;
 
   /// Standing height of the file's skeleton (highest head top above the floor over the clip,
-  /// before scaling), m.
+  /// after the segment scales, before the uniform scale), m.
   double natural_height_m() const { return natural_height_; }
   /// The uniform scale applied to the skeleton (subject height / natural height, or 1).
   double scale() const { return scale_; }
@@ -136,6 +194,13 @@ class Motion {
   double natural_height_ = 0.0;
   double scale_ = 1.0;
   Eigen::Isometry3d T_W_F_ = Eigen::Isometry3d::Identity();
+  double start_s_ = 0.0;
+  /// Mirroring: the reflection p -> p - 2 n (n.p - d) in F (n the person's mean left, d = n.c
+  /// for the mean pelvis centre c), and its linear part M = I - 2 n n^T.
+  bool mirror_ = false;
+  Eigen::Vector3d mirror_n_F_ = Eigen::Vector3d::UnitX();
+  double mirror_d_F_ = 0.0;
+  Eigen::Matrix3d mirror_M_F_ = Eigen::Matrix3d::Identity();
 };
 
 /// Opens the motion a tool names: a BVH file when `source` ends in ".bvh" (any case), else a
