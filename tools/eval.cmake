@@ -2,7 +2,7 @@
 # truth.csv; runs the tracker engine in-process and writes the report (src/pipeline/eval/).
 hmc_tool(hmc-eval
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/hmc-eval.cc
-  DEPS hmc_pipeline_eval hmc_pipeline_tracker hmc_drivers_recording CLI11::CLI11 fmt::fmt
+  DEPS hmc_pipeline_eval hmc_pipeline_tracker hmc_drivers_recording hmc_sim_synth CLI11::CLI11 fmt::fmt
        spdlog::spdlog nlohmann_json::nlohmann_json)
 if(TARGET hmc-synth)
   add_dependencies(hmc-eval hmc-synth)

@@ -1,6 +1,13 @@
 // hmc-eval: the comparative study of the paper's section V-A (Fig. 3) on recordings with
 // ground truth (issue 7): cue sets, filters at equal likelihood budget, and particle budgets.
 //
+//   hmc-eval --benchmark dev|test --out DIR [--clips N] [--frames N] [--runs R] [--seed S]
+//            [--jobs J] [--plot PNG] [--config FILE] [--set key.path=value]...
+//     the randomised benchmark (issue 25): the split's random worlds rendered once into
+//     DIR/recordings/ (again when the sampler draws another world for a seed), each tracked
+//     with the config and R tracker seeds (cached in DIR/cache/ by config, world, frames and
+//     seed), per-clip figures, the breakdown by factor and the closing summary line, also in
+//     DIR/benchmark-SPLIT.txt and .csv.
 //   hmc-eval (--standard | RECORDING...) --out DIR [--runs R] [--shard i/n] [--full]
 //            [--config FILE] [--set key.path=value]... [--jobs J] [--frames N]
 //            [--cue-set CUES]... [--filters LIST] [--budgets LIST] [--budget-filters LIST]
@@ -31,6 +38,7 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -47,11 +55,14 @@
 #include "cues/combined/cues_config.h"
 #include "drivers/recording/replay_source.h"
 #include "pf/filters/filter_config.h"
+#include "pipeline/eval/benchmark.h"
 #include "pipeline/eval/grid.h"
 #include "pipeline/eval/metrics.h"
 #include "pipeline/eval/report.h"
 #include "pipeline/tracker/tracker.h"
 #include "pipeline/tracker/tracker_config.h"
+#include "sim/synth/random_world.h"
+#include "sim/synth/synthetic_world.h"
 
 namespace {
 
@@ -259,6 +270,292 @@ std::string fmt_duration(double s) {
   return s < 120 ? fmt::format("{:.1f} s", s) : fmt::format("{:.1f} min", s / 60.0);
 }
 
+// ---- The randomised benchmark (issue 25): hmc-eval --benchmark dev|test ----
+
+struct BenchmarkRequest {
+  std::string split_name;
+  int clips = 0;   // 0: the split's
+  int frames = 0;  // 0: the split's
+  int runs = 1;
+  uint64_t base_seed = 1;
+  fs::path data_dir;
+  fs::path config_dir_for_splits = HMC_SOURCE_CONFIG_DIR;
+  std::string plot;
+  std::string config_file;
+};
+
+/// 64-bit FNV-1a of `text` as 16 hex digits.
+std::string fnv_hex(const std::string& text) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return fmt::format("{:016x}", h);
+}
+
+std::string read_text(const fs::path& file) {
+  std::ifstream in(file);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+eval::ClipFactors factors_of(const hmc::sim::WorldConfig& w) {
+  eval::ClipFactors f;
+  f.skin_type = w.tags.skin_type;
+  f.room = w.tags.room;
+  f.occlusion = w.tags.occlusion;
+  f.bystander = w.tags.bystander;
+  f.person = w.tags.person;
+  f.distance_m = w.placement.distance_m;
+  return f;
+}
+
+nlohmann::json clip_to_json(const eval::ClipScore& c) {
+  return {{"name", c.name},
+          {"frames", c.frames},
+          {"estimated_frames", c.estimated_frames},
+          {"rms_m", c.rms_m},
+          {"median_m", c.median_m},
+          {"p90_m", c.p90_m},
+          {"gross_frames", c.gross_frames},
+          {"false_confident_frames", c.false_confident_frames},
+          {"tracking_frames", c.tracking_frames},
+          {"frames_to_lock", c.frames_to_lock}};
+}
+
+eval::ClipScore clip_from_json(const nlohmann::json& j, const eval::ClipFactors& factors) {
+  eval::ClipScore c;
+  c.name = j.at("name").get<std::string>();
+  c.factors = factors;
+  c.frames = j.at("frames").get<int>();
+  c.estimated_frames = j.at("estimated_frames").get<int>();
+  c.rms_m = number_or_nan(j.at("rms_m"));
+  c.median_m = number_or_nan(j.at("median_m"));
+  c.p90_m = number_or_nan(j.at("p90_m"));
+  c.gross_frames = j.at("gross_frames").get<int>();
+  c.false_confident_frames = j.at("false_confident_frames").get<int>();
+  c.tracking_frames = j.at("tracking_frames").get<int>();
+  c.frames_to_lock = j.at("frames_to_lock").get<int>();
+  return c;
+}
+
+/// Runs the tracker once on `rec` with the base config and `seed`, and scores the run.
+eval::ClipScore run_clip(const EvalContext& ctx, const LoadedRecording& rec, uint64_t seed,
+                         const std::string& name, const eval::ClipFactors& factors) {
+  const fs::path out = ctx.work_dir / fmt::format("{}-seed{}", name, seed);
+  fs::remove_all(out);
+  fs::create_directories(out);
+  hmc::pipeline::TrackerConfig config = ctx.base;
+  config.filter.seed = seed;
+  hmc::pipeline::TrackerOptions options;
+  options.out_dir = out;
+  options.config_dir = ctx.config_dir;
+  options.input_name = rec.name;
+  options.mode_name = "every-frame";
+  {
+    hmc::pipeline::Tracker tracker(config, std::make_unique<MemorySource>(rec), options,
+                                   &rec.truth);
+    tracker.run();
+    if (!tracker.source_error().empty()) throw std::runtime_error(tracker.source_error());
+  }
+  const eval::RunResult run = read_run(out / "poses.jsonl", rec.truth);
+  fs::remove_all(out);
+  return eval::score_clip(run, name, factors);
+}
+
+int run_benchmark(EvalContext& ctx, const BenchmarkRequest& req, const fs::path& out_dir) {
+  namespace sim = hmc::sim;
+  const sim::BenchmarkSplitConfig split =
+      sim::load_benchmark_split(req.config_dir_for_splits, req.split_name);
+  const fs::path split_file = sim::benchmark_split_file(req.config_dir_for_splits, req.split_name);
+  const std::string split_label = fs::path(req.split_name).stem().string();
+  const fs::path motions = req.data_dir / "motions";
+  if (!fs::is_directory(motions)) {
+    std::fprintf(stderr,
+                 "hmc-eval: %s does not exist; set HMC_DATA_DIR or --data-dir to the shared data "
+                 "directory (with motions/*.bvh)\n",
+                 motions.c_str());
+    return kExitInput;
+  }
+  const sim::WorldPool pool = sim::make_pool(split, motions, req.config_dir_for_splits);
+  const int clips = req.clips > 0 ? std::min(req.clips, split.clips) : split.clips;
+  const int frames = req.frames > 0 ? req.frames : split.frames;
+  ctx.base.run.max_frames = frames;
+
+  // The clips' worlds, drawn here as hmc-synth draws them: a recording whose world.yaml is not
+  // the one the sampler draws now (an older sampler) is rendered again.
+  struct Clip {
+    std::string name;
+    fs::path dir;
+    sim::WorldConfig world;
+    std::string world_text;
+  };
+  std::vector<Clip> list;
+  const sim::RandomWorldSampler sampler(pool);
+  for (int k = 0; k < clips; ++k) {
+    Clip c;
+    const uint64_t seed = split.first_seed + static_cast<uint64_t>(k);
+    c.name = fmt::format("{}-{}", split_label, seed);
+    c.dir = out_dir / "recordings" / fmt::format("{}-f{}", c.name, frames);
+    c.world = sampler.sample(seed);
+    c.world_text = hmc::config::dump(c.world);
+    list.push_back(std::move(c));
+  }
+  const fs::path synth = self_dir() / "hmc-synth";
+  const std::string config_text = hmc::config::dump(ctx.base);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto elapsed = [&] {
+    return fmt_duration(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  };
+  std::mutex print_mutex;
+  std::atomic<int> failures{0};
+  const auto parallel = [&](int tasks, const std::function<void(int)>& task) {
+    std::atomic<int> next{0};
+    const auto worker = [&] {
+      for (int i = next++; i < tasks; i = next++) task(i);
+    };
+    std::vector<std::thread> threads;
+    for (int w = 1; w < std::min(ctx.jobs, tasks); ++w) threads.emplace_back(worker);
+    worker();
+    for (std::thread& t : threads) t.join();
+  };
+
+  // 1. Render the clips that are missing or stale.
+  std::atomic<int> rendered{0};
+  parallel(clips, [&](int k) {
+    const Clip& c = list[static_cast<std::size_t>(k)];
+    // .complete holds the hash of the world the sampler drew for this recording.
+    const std::string world_hash = fnv_hex(c.world_text);
+    const bool fresh = read_text(c.dir / ".complete") == world_hash + "\n";
+    if (fresh) return;
+    fs::remove_all(c.dir);
+    fs::create_directories(c.dir.parent_path());
+    const std::string cmd = fmt::format(
+        "'{}' --random-world {} --split '{}' --frames {} --data-dir '{}' --out '{}' > '{}.log' "
+        "2>&1",
+        synth.string(), split.first_seed + static_cast<uint64_t>(k), split_file.string(), frames,
+        req.data_dir.string(), c.dir.string(), c.dir.string());
+    if (std::system(cmd.c_str()) != 0) {
+      std::lock_guard lock(print_mutex);
+      std::fprintf(stderr, "hmc-eval: hmc-synth failed rendering %s; see %s.log\n", c.name.c_str(),
+                   c.dir.c_str());
+      ++failures;
+      return;
+    }
+    std::ofstream(c.dir / ".complete") << world_hash << "\n";
+    std::lock_guard lock(print_mutex);
+    fmt::print("hmc-eval: benchmark {}: rendered {} ({} of {} to render, {})\n", split_label,
+               c.name, ++rendered, clips, elapsed());
+    std::fflush(stdout);
+  });
+  if (failures > 0) return kExitInput;
+
+  // 2. Track every clip with every seed, from the cache where the same run was done before.
+  fs::create_directories(out_dir / "cache");
+  const int tasks = clips * req.runs;
+  std::vector<eval::ClipScore> scores(static_cast<std::size_t>(tasks));
+  std::atomic<int> finished{0};
+  parallel(tasks, [&](int t) {
+    const Clip& c = list[static_cast<std::size_t>(t / req.runs)];
+    const uint64_t seed = req.base_seed + static_cast<uint64_t>(t % req.runs);
+    const eval::ClipFactors factors = factors_of(c.world);
+    const std::string key = fnv_hex(fmt::format("benchmark v1\n{}\n{}\nframes {}\nseed {}\n",
+                                                config_text, c.world_text, frames, seed));
+    const fs::path cached = out_dir / "cache" / fmt::format("bench-{}-{}.json", c.name, key);
+    try {
+      eval::ClipScore score;
+      bool from_cache = false;
+      if (fs::exists(cached)) {
+        try {
+          score = clip_from_json(nlohmann::json::parse(read_text(cached)), factors);
+          from_cache = true;
+        } catch (const std::exception&) {
+          from_cache = false;  // unreadable: run it again
+        }
+      }
+      if (!from_cache) {
+        const LoadedRecording rec = load_recording(c.dir.string(), ctx.base.replay);
+        score = run_clip(ctx, rec, seed, c.name, factors);
+        const fs::path tmp = cached.string() + ".tmp";
+        std::ofstream(tmp) << clip_to_json(score).dump() << "\n";
+        fs::rename(tmp, cached);
+      }
+      scores[static_cast<std::size_t>(t)] = score;
+      std::lock_guard lock(print_mutex);
+      fmt::print(
+          "hmc-eval: benchmark {}: {} seed {}: RMS {:.1f} cm, gross {:.0f} %{} ({} of {}, "
+          "{})\n",
+          split_label, c.name, seed, score.rms_m * 100, score.gross_share() * 100,
+          from_cache ? ", cached" : "", ++finished, tasks, elapsed());
+      std::fflush(stdout);
+    } catch (const std::exception& e) {
+      std::lock_guard lock(print_mutex);
+      std::fprintf(stderr, "hmc-eval: benchmark %s: %s seed %llu failed: %s\n", split_label.c_str(),
+                   c.name.c_str(), static_cast<unsigned long long>(seed), e.what());
+      ++failures;
+    }
+  });
+  std::error_code ignored;
+  fs::remove_all(ctx.work_dir, ignored);
+  if (failures > 0) {
+    std::fprintf(stderr, "hmc-eval: benchmark %s: %d run(s) failed (above); no figure printed\n",
+                 split_label.c_str(), failures.load());
+    return kExitRuntime;
+  }
+
+  // 3. The figures: seeds of a clip merged, then the split.
+  std::vector<eval::ClipScore> merged;
+  for (int k = 0; k < clips; ++k) {
+    const auto first = scores.begin() + k * req.runs;
+    merged.push_back(eval::merge_runs(std::vector<eval::ClipScore>(first, first + req.runs)));
+  }
+  const eval::BenchmarkSummary summary = eval::summarize(merged);
+  std::string report = eval::format_benchmark(split_label, merged, summary);
+  if (req.runs > 1) {
+    // Seed noise: the spread of the split's mean RMS between tracker seeds.
+    std::vector<double> means;
+    for (int r = 0; r < req.runs; ++r) {
+      double sum = 0;
+      int n = 0;
+      for (int k = 0; k < clips; ++k) {
+        const double v = scores[static_cast<std::size_t>(k * req.runs + r)].rms_m;
+        if (std::isfinite(v)) sum += v, ++n;
+      }
+      means.push_back(n > 0 ? sum / n : std::nan(""));
+    }
+    double mean = 0, var = 0;
+    for (double m : means) mean += m / req.runs;
+    for (double m : means) var += (m - mean) * (m - mean) / (req.runs - 1);
+    const std::string noise = fmt::format(
+        "seed noise: the split's mean RMS over {} tracker seeds spreads by {:.2f} cm (sd), so "
+        "its standard error is {:.2f} cm\n",
+        req.runs, std::sqrt(var) * 100, std::sqrt(var / req.runs) * 100);
+    report.insert(report.rfind("benchmark "), noise);
+  }
+  const std::string head =
+      fmt::format("# benchmark {} ({}): {} clips of {} frames, tracker seeds {}..{}, config {}\n",
+                  split_label, split.description, clips, frames, req.base_seed,
+                  req.base_seed + req.runs - 1, req.config_file);
+  std::ofstream(out_dir / fmt::format("benchmark-{}.txt", split_label)) << head << report;
+  const fs::path csv = out_dir / fmt::format("benchmark-{}.csv", split_label);
+  std::ofstream(csv) << eval::benchmark_csv(merged);
+  fmt::print("{}\n{}", head, report);
+  if (!req.plot.empty()) {
+    const fs::path script =
+        fs::path(HMC_SOURCE_CONFIG_DIR).parent_path() / "tools" / "plot-benchmark.py";
+    const std::string cmd = fmt::format("/usr/bin/python3 '{}' '{}' '{}' --title 'benchmark {}'",
+                                        script.string(), csv.string(), req.plot, split_label);
+    if (std::system(cmd.c_str()) != 0) {
+      std::fprintf(stderr, "hmc-eval: the plot failed (command: %s); the figures above stand\n",
+                   cmd.c_str());
+    }
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -287,6 +584,21 @@ int main(int argc, char** argv) {
                   "the standard synthetic set (DIR/recordings/, generated with hmc-synth if "
                   "missing)");
   input->add_option("recordings", recordings, "recording directories with truth.csv");
+  BenchmarkRequest bench;
+  input->add_option("--benchmark", bench.split_name,
+                    "the randomised benchmark: dev or test (config/benchmark/), or a split YAML; "
+                    "renders its clips into DIR/recordings/ with hmc-synth --random-world, tracks "
+                    "each with the config, prints the figures and the breakdown");
+  app.add_option("--clips", bench.clips, "with --benchmark: only the split's first N clips")
+      ->check(CLI::PositiveNumber);
+  std::string data_dir;
+  app.add_option("--data-dir", data_dir,
+                 "with --benchmark: the shared data with motions/*.bvh (default $HMC_DATA_DIR or "
+                 "../shared/data)");
+  app.add_option(
+      "--plot", bench.plot,
+      "with --benchmark: also draw RMS by factor into this PNG (tools/plot-benchmark.py, "
+      "python3-matplotlib)");
   input->require_option(1);
   app.add_option("--out", out, "output directory: report, cache/, recordings/")->required();
   app.add_option("--runs", runs, "seeded runs per cell (default 5, --full 30)")
@@ -395,6 +707,27 @@ int main(int argc, char** argv) {
   hmc::LogConfig log = ctx.base.log;
   log.file = (out_dir / "hmc-eval.log").string();
   hmc::LoggingSession logging(log, "hmc-eval");
+
+  if (!bench.split_name.empty()) {
+    bench.runs = runs > 0 ? runs : 1;
+    bench.base_seed = seed >= 0 ? static_cast<uint64_t>(seed) : 1;
+    bench.frames = frames > 0 ? frames : 0;
+    bench.config_file = config_file;
+    if (!sets.empty()) bench.config_file += fmt::format(" with {} --set override(s)", sets.size());
+    const char* env = std::getenv("HMC_DATA_DIR");
+    bench.data_dir = !data_dir.empty() ? fs::path(data_dir)
+                     : env != nullptr  ? fs::path(env)
+                                       : fs::path(HMC_DEFAULT_DATA_DIR);
+    try {
+      return run_benchmark(ctx, bench, out_dir);
+    } catch (const hmc::config::ConfigError& e) {
+      std::fprintf(stderr, "hmc-eval: %s\n", e.what());
+      return kExitUsage;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "hmc-eval: benchmark %s: %s\n", bench.split_name.c_str(), e.what());
+      return kExitInput;
+    }
+  }
 
   // The recordings.
   if (standard) {

@@ -6,6 +6,11 @@
 //   hmc-synth --standard --out dir/   the four evaluation sequences (kStandard below) from
 //             $HMC_DATA_DIR/motions (default ../shared/data beside the checkout), cluttered
 //             scene, subjects 1-3, 10 to 20 s each (--standard-frames caps the length)
+//   hmc-synth --random-world SEED --out rec/ [--split dev|test|FILE.yaml] [--frames N]
+//             a whole world drawn from SEED (sim/synth/random_world.h): the person, the room,
+//             the light, the camera and the motion, from the split's motions and photographs
+//             (config/benchmark/) or from all of them; 150 frames unless the split or
+//             --frames says otherwise. world.yaml records what was drawn, tags included.
 //   --overlay also writes overlay/NNNNNN.png: left images with the ground-truth joints drawn.
 //
 // --set keys: placement.* (sim/world/motion.h), render.* (sim/render/renderer.h), ptu.*,
@@ -15,6 +20,7 @@
 #include <fmt/core.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -34,9 +40,11 @@
 #include "sim/render/renderer.h"
 #include "sim/render/scene.h"
 #include "sim/render/subject.h"
+#include "sim/synth/random_world.h"
 #include "sim/synth/synthetic_world.h"
 #include "sim/world/bvh.h"
 #include "sim/world/motion.h"
+#include "sim/world/procedural.h"
 
 namespace {
 
@@ -159,6 +167,28 @@ void draw_overlay(const cv::Mat& left, const hmc::model::CameraCalibration& cali
   }
 }
 
+int render_recording(const Request& req, const SynthConfig& cfg,
+                     const hmc::sim::WorldConfig& world_config,
+                     const hmc::model::StereoCalibration& calib);
+
+// The rig a recording is rendered through: the given rig.yaml or the default head, with a PTU
+// mount when the script moves one, and the floor where the world puts it.
+hmc::model::StereoCalibration recording_rig(const Request& req, const SynthConfig& cfg,
+                                            double camera_height_m) {
+  hmc::model::StereoCalibration calib = req.rig.empty()
+                                            ? hmc::model::default_stereo_calibration()
+                                            : hmc::model::load_stereo_calibration(req.rig);
+  if (!cfg.ptu.keyframes.empty() && !calib.ptu) {
+    // A scripted PTU needs a mount; put the cameras on the pan/tilt axes, W = the base frame.
+    calib.ptu = hmc::model::PtuMount{};
+  }
+  // The rendered floor lies camera_height_m below W's origin; the rig says so, as a robot's
+  // calibration of its mount would.
+  calib.floor = hmc::model::FloorPlane{Eigen::Vector3d(0.0, camera_height_m, 0.0),
+                                       Eigen::Vector3d(0.0, -1.0, 0.0)};
+  return calib;
+}
+
 // Renders one sequence into req.out; returns the frames written.
 int synthesize(const Request& req) {
   using namespace hmc;
@@ -172,16 +202,7 @@ int synthesize(const Request& req) {
   if (req.distance_m > 0) cfg.placement.distance_m = req.distance_m;
   if (cfg.placement.subject_height_m == 0) cfg.placement.subject_height_m = subject.height_m;
 
-  model::StereoCalibration calib = req.rig.empty() ? model::default_stereo_calibration()
-                                                   : model::load_stereo_calibration(req.rig);
-  if (!cfg.ptu.keyframes.empty() && !calib.ptu) {
-    // A scripted PTU needs a mount; put the cameras on the pan/tilt axes, W = the base frame.
-    calib.ptu = model::PtuMount{};
-  }
-  // The rendered floor lies camera_height_m below W's origin; the rig says so, as a robot's
-  // calibration of its mount would.
-  calib.floor = model::FloorPlane{Eigen::Vector3d(0.0, cfg.placement.camera_height_m, 0.0),
-                                  Eigen::Vector3d(0.0, -1.0, 0.0)};
+  const model::StereoCalibration calib = recording_rig(req, cfg, cfg.placement.camera_height_m);
 
   sim::WorldConfig world_config;
   world_config.motion = !req.procedural.empty()
@@ -196,20 +217,28 @@ int synthesize(const Request& req) {
   world_config.subject = subject;
   world_config.scene_name = req.scene;
   world_config.scene = scene_config;
+  return render_recording(req, cfg, world_config, calib);
+}
+
+// Renders `world_config` through `calib` into req.out (req.frames frames, or the clip once);
+// returns the frames written.
+int render_recording(const Request& req, const SynthConfig& cfg,
+                     const hmc::sim::WorldConfig& world_config,
+                     const hmc::model::StereoCalibration& calib) {
+  using namespace hmc;
   sim::SyntheticWorld world(world_config, calib, req.config_dir / "skeletons");
-  const std::string motion_name =
-      !req.procedural.empty() ? "procedural:" + req.procedural : req.motion_file;
+  const std::string& motion_name = world_config.motion;
   const int frames = req.frames > 0 ? req.frames : world.motion().frame_count_at(req.fps);
 
   drivers::Recorder recorder(req.out, calib, cfg.recorder);
   recorder.write_meta({{"generator", "hmc-synth"},
                        {"motion", motion_name},
                        {"skeleton_map", world.config().skeleton_map},
-                       {"subject", std::to_string(req.subject)},
-                       {"subject_description", subject.description},
-                       {"scene", req.scene},
-                       {"seed", std::to_string(req.seed)},
-                       {"distance_m", fmt::format("{}", cfg.placement.distance_m)},
+                       {"subject", std::to_string(world_config.subject_id)},
+                       {"subject_description", world_config.subject.description},
+                       {"scene", world_config.scene_name},
+                       {"seed", std::to_string(world_config.seed)},
+                       {"distance_m", fmt::format("{}", world_config.placement.distance_m)},
                        {"fps", fmt::format("{}", req.fps)},
                        {"frames", std::to_string(frames)}});
   sim::write_world(req.out, world.config());
@@ -265,8 +294,19 @@ int synthesize(const Request& req) {
       "{}: {} frames ({:.1f} s at {} fps) of {} on map {}, subject {}, scene {}: {:.1f} s, "
       "{:.1f} stereo frames/s\n",
       req.out.string(), frames, frames / req.fps, req.fps, motion_name, world.config().skeleton_map,
-      req.subject, req.scene, seconds, frames / std::max(seconds, 1e-9));
+      world_config.subject.description.empty() ? std::to_string(world_config.subject_id)
+                                               : world_config.subject.description,
+      world_config.scene_name, seconds, frames / std::max(seconds, 1e-9));
   return frames;
+}
+
+// Renders the random world of `seed` drawn from `pool` (issue 25) into req.out.
+int synthesize_random(const Request& req, uint64_t seed, const hmc::sim::WorldPool& pool) {
+  using namespace hmc;
+  SynthConfig cfg = config::load<SynthConfig>(req.config_file, req.sets);
+  const sim::WorldConfig world = sim::sample_random_world(seed, pool);
+  const model::StereoCalibration calib = recording_rig(req, cfg, world.placement.camera_height_m);
+  return render_recording(req, cfg, world, calib);
 }
 
 // The standard set, modelled on the paper's evaluation sequences.
@@ -303,6 +343,14 @@ int main(int argc, char** argv) {
   source->add_option("--procedural", req.procedural,
                      "a built-in motion: wave, reach, exercise, steps, crossing");
   source->add_flag("--standard", standard, "the four standard evaluation sequences");
+  uint64_t random_seed = 0;
+  source->add_option("--random-world", random_seed,
+                     "a whole world drawn from SEED (people, room, light, camera, motion); "
+                     "world.yaml says what was drawn");
+  std::string split;
+  app.add_option("--split", split,
+                 "with --random-world: draw only from this benchmark split's motions and "
+                 "photographs (dev, test, or a split YAML; default: every motion and photograph)");
   source->require_option(1);
   app.add_option("--out", out, "output recording directory (or parent, with --standard)")
       ->required();
@@ -334,17 +382,45 @@ int main(int argc, char** argv) {
   req.config_dir = config_dir;
   req.config_file = config_file;
   try {
+    const auto motions_dir = [&] {
+      const fs::path data = data_dir.empty() ? default_data_dir() : fs::path(data_dir);
+      const fs::path motions = data / "motions";
+      if (!fs::is_directory(motions)) {
+        throw std::runtime_error(motions.string() +
+                                 " does not exist; set HMC_DATA_DIR or --data-dir to the shared "
+                                 "data directory (with motions/*.bvh)");
+      }
+      return motions;
+    };
+    if (app.count("--random-world") > 0) {
+      hmc::sim::WorldPool pool;
+      if (!split.empty()) {
+        const hmc::sim::BenchmarkSplitConfig s = hmc::sim::load_benchmark_split(config_dir, split);
+        pool = hmc::sim::make_pool(s, motions_dir(), config_dir);
+        if (req.frames == 0) req.frames = s.frames;
+      } else {
+        pool.motions_dir = motions_dir();
+        pool.skeletons_dir = fs::path(config_dir) / "skeletons";
+        std::vector<std::string> files;
+        for (const auto& e : fs::directory_iterator(pool.motions_dir)) {
+          if (e.path().extension() == ".bvh") files.push_back(e.path().filename().string());
+        }
+        std::sort(files.begin(), files.end());
+        pool.motions = files;
+        for (const std::string& name : hmc::sim::procedural_motion_names()) {
+          pool.motions.push_back("procedural:" + name);
+        }
+        pool.photos = hmc::sim::real_photographs();
+      }
+      if (req.frames == 0) req.frames = 150;
+      synthesize_random(req, random_seed, pool);
+      return 0;
+    }
     if (!standard) {
       synthesize(req);
       return 0;
     }
-    const fs::path data = data_dir.empty() ? default_data_dir() : fs::path(data_dir);
-    const fs::path motions = data / "motions";
-    if (!fs::is_directory(motions)) {
-      throw std::runtime_error(motions.string() +
-                               " does not exist; set HMC_DATA_DIR or --data-dir to the shared "
-                               "data directory (with motions/*.bvh)");
-    }
+    const fs::path motions = motions_dir();
     uint64_t index = 0;
     for (const StandardSequence& s : kStandard) {
       Request r = req;

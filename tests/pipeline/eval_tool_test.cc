@@ -42,6 +42,7 @@ std::string slurp(const fs::path& file) {
 }
 
 Result run_eval(const std::vector<std::string>& args) {
+  fs::create_directories(kRoot);
   const fs::path out_file = kRoot / ("stdout" + std::to_string(::getpid()) + ".txt");
   const fs::path err_file = kRoot / ("stderr" + std::to_string(::getpid()) + ".txt");
   std::string cmd = kEval;
@@ -206,6 +207,46 @@ TEST(EvalTool, BadShardIsAUsageError) {
       run_eval({"/nonexistent", "--out", (kRoot / "o_shard").string(), "--shard", "2/2"});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--shard"), std::string::npos) << r.err;
+}
+
+// The CI smoke of the randomised benchmark (issue 25): two dev clips of 20 frames rendered with
+// hmc-synth --random-world, tracked, scored and summarised; a second invocation takes every run
+// from the cache and prints the same figures.
+TEST(EvalTool, BenchmarkSmokeOfTwoClips) {
+  const fs::path out = kRoot / "o_bench";
+  fs::remove_all(out);
+  const std::vector<std::string> args = {"--benchmark", "dev",    "--clips", "2",     "--frames",
+                                         "20",          "--jobs", "2",       "--out", out.string()};
+  const Result r = run_eval(args);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const std::regex last(
+      "benchmark dev: mean RMS [0-9.]+ cm, median [0-9.]+ cm, p90 [0-9.]+ cm, gross [0-9.]+ %, "
+      "false-confident [0-9.]+ % over 2 clips\n$");
+  EXPECT_TRUE(std::regex_search(r.out, last)) << r.out;
+  for (const std::string clip : {"dev-1001", "dev-1002"}) {
+    EXPECT_TRUE(fs::exists(out / "recordings" / (clip + "-f20") / "truth.csv")) << clip;
+    EXPECT_NE(r.out.find(clip), std::string::npos) << r.out;
+  }
+  for (const std::string factor : {"skin type", "distance", "room", "occlusion", "bystander"}) {
+    EXPECT_NE(r.out.find(factor), std::string::npos) << factor;
+  }
+  std::ifstream csv(out / "benchmark-dev.csv");
+  std::string line;
+  int lines = 0;
+  while (std::getline(csv, line)) ++lines;
+  EXPECT_EQ(lines, 3);
+  const Result again = run_eval(args);
+  ASSERT_EQ(again.exit_code, 0) << again.out << again.err;
+  EXPECT_NE(again.out.find("cached"), std::string::npos) << again.out;
+  EXPECT_EQ(again.out.find("rendered"), std::string::npos) << again.out;
+  EXPECT_EQ(r.out.substr(r.out.rfind("benchmark dev:")),
+            again.out.substr(again.out.rfind("benchmark dev:")));
+}
+
+TEST(EvalTool, UnknownBenchmarkSplitIsAUsageError) {
+  const Result r = run_eval({"--benchmark", "nosuch", "--out", (kRoot / "o_nosuch").string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("dev, test"), std::string::npos) << r.err;
 }
 
 }  // namespace

@@ -26,6 +26,30 @@
 
 namespace hmc::sim {
 
+/// What a random world drew (sim/synth/random_world.h), for the benchmark's breakdown by
+/// factor; left empty for worlds made by hand.
+struct WorldTags {
+  /// Fitzpatrick phototype of the person's skin, 1..6 (0: not drawn).
+  int skin_type = 0;
+  /// The wall behind the person: photo, plain, high_texture or skin_like (empty: not drawn).
+  std::string room;
+  /// What hides part of the person: none, table, chair or held_object.
+  std::string occlusion;
+  /// A second person in view: none, standing or walking.
+  std::string bystander;
+  /// adult or child.
+  std::string person;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("skin_type", skin_type, config::Range{0, 6});
+    a("room", room);
+    a("occlusion", occlusion);
+    a("bystander", bystander);
+    a("person", person);
+  }
+};
+
 /// Another person in the room.
 struct BystanderConfig {
   /// What moves: "procedural:NAME" (sim/world/procedural.h) or the path of a BVH file.
@@ -69,6 +93,7 @@ struct WorldConfig {
   /// The scene's name (config/scenes/NAME.yaml) and the scene itself.
   std::string scene_name = "plain";
   SceneConfig scene;
+  WorldTags tags;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -83,6 +108,7 @@ struct WorldConfig {
     a("bystanders", bystanders);
     a("scene_name", scene_name);
     a("scene", scene);
+    a("tags", tags);
   }
   void validate() const;
 };
