@@ -5,6 +5,10 @@
 //   hmc-calib --list stereo_calib.xml --board 9x6 --square 0.025 --out rig.yaml
 //   hmc-calib --dir cal/ ...                      (left*/right* files of a directory)
 //   hmc-calib --left 'cal/left*.png' --intrinsics-only --out left.yaml   (one camera)
+//   hmc-calib --from-ros left.yaml right.yaml --out rig.yaml   (from ROS camera_info files)
+//
+// A stereo calibration also writes ROS's camera_info files beside rig.yaml
+// (left_camera_info.yaml, right_camera_info.yaml; model/ros_camera_info.h).
 #include <fmt/core.h>
 #include <yaml-cpp/yaml.h>
 
@@ -16,6 +20,7 @@
 
 #include "drivers/calib/stereo_calibrator.h"
 #include "model/calibration.h"
+#include "model/ros_camera_info.h"
 
 namespace {
 
@@ -90,6 +95,31 @@ int run_intrinsics(const std::vector<std::pair<std::string, std::string>>& sides
   return 0;
 }
 
+/// ROS's camera_info pair of `rig`, beside `rig_yaml`, so ROS nodes can use the same calibration.
+void write_ros_camera_info(const hmc::model::StereoCalibration& rig,
+                           const std::filesystem::path& rig_yaml) {
+  const auto ros = hmc::model::ros_camera_info_from_rig(rig);
+  const auto dir = rig_yaml.parent_path();
+  for (const auto& [info, name] :
+       {std::pair{&ros.left, "left_camera_info.yaml"}, {&ros.right, "right_camera_info.yaml"}}) {
+    hmc::model::save_ros_camera_info(*info, dir / name);
+    fmt::print("wrote {} (ROS camera_info)\n", (dir / name).string());
+  }
+}
+
+int run_from_ros(const std::vector<std::string>& files, const std::string& out) {
+  const auto left = hmc::model::load_ros_camera_info(files[0]);
+  const auto right = hmc::model::load_ros_camera_info(files[1]);
+  const auto rig = hmc::model::rig_from_ros_camera_info(left, right);
+  print_camera("left", rig.left);
+  print_camera("right", rig.right);
+  fmt::print("T [{:.5f}, {:.5f}, {:.5f}], baseline {:.5f} (the unit of the ROS calibration)\n",
+             rig.T.x(), rig.T.y(), rig.T.z(), rig.baseline());
+  hmc::model::save_stereo_calibration(rig, out);
+  fmt::print("wrote {}\n", out);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -101,6 +131,7 @@ int main(int argc, char** argv) {
   bool intrinsics_only = false;
   int rectified_pair = 0;
   std::vector<std::string> sets;
+  std::vector<std::string> from_ros;
   auto* list_opt = app.add_option("--list", list_file, "OpenCV image list (stereo_calib.xml)");
   auto* dir_opt = app.add_option("--dir", directory, "directory of left*/right* pictures");
   auto* left_opt = app.add_option("--left", left_glob, "glob of left pictures (quote it)");
@@ -116,11 +147,16 @@ int main(int argc, char** argv) {
   app.add_option("--rectified-pair", rectified_pair, "which pair --rectified shows (index)");
   app.add_option("--config", config_file, "calibration config YAML (drivers/calib/calib_config.h)");
   app.add_option("--set", sets, "override a config key, key=value");
-  list_opt->excludes(dir_opt, left_opt);
-  dir_opt->excludes(left_opt);
+  auto* ros_opt = app.add_option("--from-ros", from_ros,
+                                 "build rig.yaml from ROS camera_info files: LEFT.yaml RIGHT.yaml")
+                      ->expected(2);
+  list_opt->excludes(dir_opt, left_opt, ros_opt);
+  dir_opt->excludes(left_opt, ros_opt);
+  left_opt->excludes(ros_opt);
   CLI11_PARSE(app, argc, argv);
 
   try {
+    if (!from_ros.empty()) return run_from_ros(from_ros, out);
     if (!board.empty()) {
       std::smatch m;
       if (!std::regex_match(board, m, std::regex(R"((\d+)[xX](\d+))"))) {
@@ -174,6 +210,7 @@ int main(int argc, char** argv) {
     }
     hmc::model::save_stereo_calibration(result.rig, out);
     fmt::print("wrote {}\n", out);
+    write_ros_camera_info(result.rig, out);
     if (!rectified.empty()) {
       if (rectified_pair < 0 || rectified_pair >= static_cast<int>(pairs.size())) {
         throw CalibrationError(
