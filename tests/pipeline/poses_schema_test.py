@@ -9,6 +9,7 @@ Usage: poses_schema_test.py HMC_SYNTH HMC_TRACK SOURCE_DIR (Debian's python3-jso
 import copy
 import json
 import os
+import shutil
 import socket
 import subprocess
 import sys
@@ -148,6 +149,7 @@ def main():
         fail(f"the {len(datagrams)} datagrams are not the {len(lines)} lines of poses.jsonl")
     check_schema_rejects_damage(validator, records[-1])
     check_example(source_dir, records)
+    shutil.rmtree(tmp)  # kept when a check fails, to look at
     print(f"ok: {len(lines)} poses.jsonl lines and {len(datagrams)} datagrams validate "
           f"(last status {records[-1]['status']}); damaged records are rejected")
 
