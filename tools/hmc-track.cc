@@ -4,7 +4,8 @@
 //   hmc-track --config FILE (--replay DIR | --live --rig FILE) --out DIR
 //             [--filter NAME] [--particles N] [--cues ed,sd,3d,c] [--threads N] [--seed S]
 //             [--every-frame | --realtime] [--max-frames N] [--trace FILE] [--overlay FILE]
-//             [--publish udp://H:P] [--record DIR] [--no-ptu] [--set key.path=value]...
+//             [--publish udp://H:P] [--http ADDR] [--record DIR] [--no-ptu]
+//             [--set key.path=value]...
 //
 // Live (--live --rig FILE): the rig's cameras through Aravis; when the rig's `ptu:` section
 // names a `port`, the pan-tilt unit is opened too (drivers/ptu/ptu_rig.h): each frame carries
@@ -12,6 +13,8 @@
 // runs without it (a warning). --record DIR writes every frame the source delivers, with its
 // timestamps and pan/tilt, in the recording format (drivers/recording/recording_source.h).
 // summary.json gains "source" (the source's counters and per-camera statistics) and "ptu".
+// --http ADDR serves a read-only live view (overlay stream, status, /status.json) on ADDR; a
+// bare port binds 127.0.0.1, another interface must be named (pipeline/live_view/live_view.h).
 //
 // Exit codes: 0 done (also after SIGINT/SIGTERM, which end the run cleanly and still write
 // summary.json); 1 run-time failure; 2 bad command line or config; 3 unreadable input or a
@@ -43,6 +46,7 @@
 #include "drivers/recording/recording_source.h"
 #include "drivers/recording/replay_source.h"
 #include "pf/filters/filter_config.h"
+#include "pipeline/live_view/live_view.h"
 #include "pipeline/tracker/tracker.h"
 #include "pipeline/tracker/tracker_config.h"
 
@@ -122,6 +126,7 @@ struct Args {
   std::string trace;
   std::string overlay;
   std::string publish;
+  std::string http;
   std::string record;
   bool no_ptu = false;
   std::vector<std::string> sets;
@@ -224,6 +229,9 @@ int main(int argc, char** argv) {
   app.add_option("--trace", a.trace, "write a Chrome trace / Perfetto JSON file");
   app.add_option("--overlay", a.overlay, "overlay video (.avi/.mp4) or PNG directory");
   app.add_option("--publish", a.publish, "send each pose as a UDP datagram to udp://HOST:PORT");
+  app.add_option(
+      "--http", a.http,
+      "serve a read-only live view on PORT (127.0.0.1) or HOST:PORT (e.g. 0.0.0.0:8080)");
   app.add_option("--record", a.record,
                  "write every frame the source delivers to this recording directory (new)");
   app.add_flag("--no-ptu", a.no_ptu, "--live: do not open the rig's pan-tilt unit (no gaze)");
@@ -233,6 +241,14 @@ int main(int argc, char** argv) {
   if (a.live && a.rig.empty()) {
     std::fprintf(stderr, "hmc-track: --live needs --rig FILE naming the cameras\n");
     return kExitUsage;
+  }
+  if (!a.http.empty()) {
+    try {
+      hmc::pipeline::LiveViewAddress::parse(a.http);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "hmc-track: %s\n", e.what());
+      return kExitUsage;
+    }
   }
 
   hmc::pipeline::TrackerConfig config;
@@ -337,6 +353,7 @@ int main(int argc, char** argv) {
   options.trace_file = a.trace;
   options.overlay = a.overlay;
   options.publish_url = a.publish;
+  options.http_address = a.http;
   options.input_name = a.live ? a.rig : a.replay;
   options.pan_tilt = ptu.get();
   options.mode_name = a.live                                                 ? "live"

@@ -9,6 +9,8 @@ packages=(
   # libraries
   libopencv-dev libeigen3-dev libtbb-dev libspdlog-dev libfmt-dev libyaml-cpp-dev
   libcli11-dev nlohmann-json3-dev libaravis-dev aravis-tools libusb-1.0-0-dev
+  # the --http live view's server, and the browser its test drives
+  libcpp-httplib-dev chromium curl
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev liborocos-bfl-dev
   umockdev libumockdev-dev iproute2 util-linux procps python3 python3-scipy python3-numpy

@@ -1,12 +1,13 @@
 // The per-frame work of the tracker's own pieces allocates nothing once warmed up: profiler,
-// histograms, RMS, the frame gate and the pose JSON formatter (DESIGN.md: real-time code
-// allocates nothing per frame). Counts every operator new in this process.
+// histograms, RMS, the frame gate, the pose JSON formatter and the live view's push (DESIGN.md:
+// real-time code allocates nothing per frame). Counts every operator new in this process.
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <cstdlib>
 #include <new>
 
+#include "pipeline/live_view/live_view.h"
 #include "pipeline/runtime/frame_gate.h"
 #include "pipeline/runtime/joint_rms.h"
 #include "pipeline/runtime/profiler.h"
@@ -57,6 +58,24 @@ TEST(NoAllocationPerFrame, ProfilerGateRmsAndPoseJson) {
   EXPECT_EQ(allocations.load() - before, 0);
   EXPECT_EQ(profiler.latency().count(), kFrames + 1);  // the work did happen
   EXPECT_GT(json.size(), 100u);
+}
+
+// The tracker's side of --http: handing status and a same-sized frame to the view's slot.
+TEST(NoAllocationPerFrame, LiveViewPush) {
+  LiveView view(LiveViewAddress::parse("127.0.0.1:0"));
+  cv::Mat frame(240, 320, CV_8UC3, cv::Scalar(10, 20, 30));
+  LiveStatus status;
+  status.status = "tracking";
+  view.push(status, &frame);  // warm-up: the slot's image is allocated once
+  const long before = allocations.load();
+  for (int i = 1; i <= 200; ++i) {
+    status.seq = static_cast<uint64_t>(i);
+    frame.at<cv::Vec3b>(0, 0)[0] = static_cast<uchar>(i);
+    view.push(status, &frame);
+    view.push(status, nullptr);
+  }
+  EXPECT_EQ(allocations.load() - before, 0);
+  EXPECT_EQ(view.stats().frames_pushed, 201u);
 }
 
 }  // namespace

@@ -25,11 +25,7 @@ const std::array<cv::Scalar, model::kSegmentCount> kSegmentColours{
 
 OverlayWriter::OverlayWriter(const std::filesystem::path& path, const model::Projector& projector,
                              double fps)
-    : path_(path),
-      projector_(projector),
-      fps_(fps > 0 ? fps : 30.0),
-      video_(is_video(path)),
-      view_(std::make_unique<model::ModelView>()) {
+    : path_(path), painter_(projector), fps_(fps > 0 ? fps : 30.0), video_(is_video(path)) {
   if (!video_) {
     std::error_code ec;
     std::filesystem::create_directories(path_, ec);
@@ -43,9 +39,16 @@ OverlayWriter::OverlayWriter(const std::filesystem::path& path, const model::Pro
   }
 }
 
-void OverlayWriter::write(uint64_t seq, const cv::Mat& left, const model::Pose& pose,
-                          const Eigen::Isometry3d& T_W_C, std::string_view status, double fps) {
-  if (left.empty()) return;
+OverlayPainter::OverlayPainter(const model::Projector& projector)
+    : projector_(projector), view_(std::make_unique<model::ModelView>()) {}
+
+const cv::Mat& OverlayPainter::draw(uint64_t seq, const cv::Mat& left, const model::Pose& pose,
+                                    const Eigen::Isometry3d& T_W_C, std::string_view status,
+                                    double fps) {
+  if (left.empty()) {
+    canvas_.release();
+    return canvas_;
+  }
   if (left.channels() == 3) {
     left.copyTo(canvas_);
   } else {
@@ -74,20 +77,27 @@ void OverlayWriter::write(uint64_t seq, const cv::Mat& left, const model::Pose& 
   cv::putText(canvas_, label, cv::Point(4, 14), cv::FONT_HERSHEY_SIMPLEX, scale,
               status == "tracking" ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 200, 255), 1,
               cv::LINE_AA);
+  return canvas_;
+}
+
+void OverlayWriter::write(uint64_t seq, const cv::Mat& left, const model::Pose& pose,
+                          const Eigen::Isometry3d& T_W_C, std::string_view status, double fps) {
+  if (left.empty()) return;
+  const cv::Mat& canvas = painter_.draw(seq, left, pose, T_W_C, status, fps);
   if (video_) {
     if (!writer_.isOpened()) {
       const std::string ext = path_.extension().string();
       const int fourcc = ext == ".avi" ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G')
                                        : cv::VideoWriter::fourcc('m', 'p', '4', 'v');
-      if (!writer_.open(path_.string(), fourcc, fps_, canvas_.size(), true)) {
+      if (!writer_.open(path_.string(), fourcc, fps_, canvas.size(), true)) {
         throw std::runtime_error("--overlay: cannot open the video " + path_.string() +
                                  " (no encoder for this extension? try .avi or a directory)");
       }
     }
-    writer_.write(canvas_);
+    writer_.write(canvas);
   } else {
     const std::string file = (path_ / fmt::format("{:06d}.png", seq)).string();
-    if (!cv::imwrite(file, canvas_)) {
+    if (!cv::imwrite(file, canvas)) {
       throw std::runtime_error("--overlay: cannot write " + file);
     }
   }

@@ -2,9 +2,11 @@
 // contours per segment, head and hands), status and fps in the top-left corner, like the
 // paper's Fig. 1. A path ending in .avi, .mp4 or .mkv is written as a video through
 // cv::VideoWriter; any other path is a directory of PNGs named by seq (000123.png).
+// OverlayPainter draws the same picture into its own canvas, for --overlay and the live view.
 // Units: pixels of the processed image.
-// Thread-safety: thread-compatible (the tracker's overlay stage). The canvas and the model
-// view are allocated once; the PNG/video encoders allocate inside OpenCV.
+// Thread-safety: thread-compatible (the tracker's overlay stage; the view stage has its own
+// painter). The canvas and the model view are allocated once; the PNG/video encoders allocate
+// inside OpenCV.
 #pragma once
 
 #include <filesystem>
@@ -17,6 +19,23 @@
 #include "model/projector.h"
 
 namespace hmc::pipeline {
+
+/// Draws the estimated model, status and fps over a copy of the processed left image.
+class OverlayPainter {
+ public:
+  /// `projector` must outlive the painter.
+  explicit OverlayPainter(const model::Projector& projector);
+
+  /// Draws `pose` (seen with the head at T_W_C) over `left` (BGR or grey); returns the canvas,
+  /// valid until the next call. An empty `left` gives an empty canvas.
+  const cv::Mat& draw(uint64_t seq, const cv::Mat& left, const model::Pose& pose,
+                      const Eigen::Isometry3d& T_W_C, std::string_view status, double fps);
+
+ private:
+  const model::Projector& projector_;
+  cv::Mat canvas_;
+  std::unique_ptr<model::ModelView> view_;  ///< ~10 kB, kept off the stack
+};
 
 class OverlayWriter {
  public:
@@ -31,12 +50,10 @@ class OverlayWriter {
 
  private:
   std::filesystem::path path_;
-  const model::Projector& projector_;
+  OverlayPainter painter_;
   double fps_;
   bool video_ = false;
   cv::VideoWriter writer_;
-  cv::Mat canvas_;
-  std::unique_ptr<model::ModelView> view_;  ///< ~10 kB, kept off the stack
 };
 
 }  // namespace hmc::pipeline

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <tuple>
@@ -20,6 +21,7 @@
 #include "pf/core/estimate.h"
 #include "pf/filters/filter.h"
 #include "pipeline/gaze/gaze_controller.h"
+#include "pipeline/live_view/live_view.h"
 #include "pipeline/runtime/frame_gate.h"
 #include "pipeline/runtime/joint_rms.h"
 #include "pipeline/runtime/profiler.h"
@@ -111,6 +113,7 @@ struct Tracker::Impl {
   void write_pose(FrameSlot& slot);
   void draw_overlay(FrameSlot& slot);
   void steer_gaze(FrameSlot& slot);
+  void publish_view(FrameSlot& slot);
   void finish(FrameSlot& slot);
   /// The neutral posture with its face skin at `face_W` (a triangulated head blob), W.
   pf::Proposal head_proposal(const Eigen::Vector3d& face_W) const;
@@ -146,6 +149,14 @@ struct Tracker::Impl {
   std::unique_ptr<OverlayWriter> overlay;
   std::unique_ptr<GazeController> gaze;
   std::atomic<uint64_t> gaze_commands{0};
+  // --http: the view stage draws with its own painter and pose (the overlay stage runs beside
+  // it on the same slot); finish() leaves the run's counters in view_status for it.
+  std::unique_ptr<LiveView> live_view;
+  std::unique_ptr<OverlayPainter> view_painter;
+  model::Pose view_pose;
+  std::mutex view_status_mutex;
+  LiveStatus view_status;
+  uint64_t view_errors = 0;
   fmt::memory_buffer pose_json;
   Profiler profiler;
   JointRmsAccumulator rms;
@@ -166,6 +177,8 @@ struct Tracker::Impl {
   uint64_t window_dropped = 0;
   double last_ess = 0.0;
   std::string_view last_status = "searching";
+  uint64_t last_seq = 0;
+  std::array<double, model::kJointCount> last_spread{};
 
   // TBB: the thread limit, the arena the graph runs in, and the graph.
   int threads = 1;
@@ -209,6 +222,10 @@ Tracker::Impl::Impl(const TrackerConfig& cfg, std::unique_ptr<drivers::StereoSou
   if (!options.publish_url.empty()) publisher = std::make_unique<UdpPublisher>(options.publish_url);
   if (!options.overlay.empty())
     overlay = std::make_unique<OverlayWriter>(options.overlay, projector, 30.0);
+  if (!options.http_address.empty()) {
+    live_view = std::make_unique<LiveView>(LiveViewAddress::parse(options.http_address));
+    view_painter = std::make_unique<OverlayPainter>(projector);
+  }
 
   if (options.pan_tilt != nullptr) {
     const std::optional<model::PtuMount>& mount = source->calibration().ptu;
@@ -249,6 +266,7 @@ void Tracker::Impl::build_graph() {
   const auto tag_of = [](Slot s) -> flow::tag_value { return s->ordinal; };
   using Pair = std::tuple<Slot, Slot>;
   using Triple = std::tuple<Slot, Slot, Slot>;
+  using Quad = std::tuple<Slot, Slot, Slot, Slot>;
   const auto first_of = [](const auto& t) -> std::size_t { return std::get<0>(t)->ordinal; };
 
   entry = std::make_unique<flow::sequencer_node<Slot>>(g, ordinal_of);
@@ -303,9 +321,9 @@ void Tracker::Impl::build_graph() {
         return s;
       });
   // A serial function_node may hand two finished messages on in either order: the sinks
-  // (poses.jsonl, the overlay video, the gaze) get them back in frame order.
+  // (poses.jsonl, the overlay video, the gaze, the live view) get them back in frame order.
   auto filter_order = std::make_unique<flow::sequencer_node<Slot>>(g, ordinal_of);
-  // A sequencer hands each message to one successor; all three sinks need every frame.
+  // A sequencer hands each message to one successor; all four sinks need every frame.
   auto filter_done = std::make_unique<flow::broadcast_node<Slot>>(g);
   auto pose_sink =
       std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
@@ -322,11 +340,16 @@ void Tracker::Impl::build_graph() {
         if (gaze) run_stage(*s, kStageGaze, [&] { steer_gaze(*s); });
         return s;
       });
-  auto sink_join =
-      std::make_unique<flow::join_node<Triple, flow::tag_matching>>(g, tag_of, tag_of, tag_of);
-  auto sink_order = std::make_unique<flow::sequencer_node<Triple>>(g, first_of);
-  auto finish_node = std::make_unique<flow::function_node<Triple, flow::continue_msg>>(
-      g, flow::serial, [this](const Triple& t) {
+  auto view_sink =
+      std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
+        if (live_view) publish_view(*s);
+        return s;
+      });
+  auto sink_join = std::make_unique<flow::join_node<Quad, flow::tag_matching>>(g, tag_of, tag_of,
+                                                                               tag_of, tag_of);
+  auto sink_order = std::make_unique<flow::sequencer_node<Quad>>(g, first_of);
+  auto finish_node = std::make_unique<flow::function_node<Quad, flow::continue_msg>>(
+      g, flow::serial, [this](const Quad& t) {
         finish(*std::get<0>(t));
         return flow::continue_msg();
       });
@@ -352,9 +375,11 @@ void Tracker::Impl::build_graph() {
   flow::make_edge(*filter_done, *pose_sink);
   flow::make_edge(*filter_done, *overlay_sink);
   flow::make_edge(*filter_done, *gaze_sink);
+  flow::make_edge(*filter_done, *view_sink);
   flow::make_edge(*pose_sink, flow::input_port<0>(*sink_join));
   flow::make_edge(*overlay_sink, flow::input_port<1>(*sink_join));
   flow::make_edge(*gaze_sink, flow::input_port<2>(*sink_join));
+  flow::make_edge(*view_sink, flow::input_port<3>(*sink_join));
   flow::make_edge(*sink_join, *sink_order);
   flow::make_edge(*sink_order, *finish_node);
 
@@ -375,6 +400,7 @@ void Tracker::Impl::build_graph() {
   nodes.push_back(std::move(pose_sink));
   nodes.push_back(std::move(overlay_sink));
   nodes.push_back(std::move(gaze_sink));
+  nodes.push_back(std::move(view_sink));
   nodes.push_back(std::move(sink_join));
   nodes.push_back(std::move(sink_order));
   nodes.push_back(std::move(finish_node));
@@ -494,6 +520,34 @@ void Tracker::Impl::steer_gaze(FrameSlot& s) {
   }
 }
 
+void Tracker::Impl::publish_view(FrameSlot& s) {
+  // The view is a side output: its failures are logged, never fail the frame.
+  try {
+    LiveStatus status;
+    {
+      std::lock_guard<std::mutex> lock(view_status_mutex);
+      status = view_status;
+    }
+    const bool ok = !s.failed.load(std::memory_order_acquire);
+    if (ok) {
+      status.seq = s.pose.seq;
+      status.status = s.pose.status;
+      status.ess = s.pose.ess;
+      status.spread_m = s.pose.spread;
+    }
+    const cv::Mat* frame = nullptr;
+    // Drawn only while someone watches; the copy into the view's slot is the only other cost.
+    if (ok && live_view->wants_frames()) {
+      body.pose(s.pose.state, view_pose);
+      frame = &view_painter->draw(s.pose.seq, s.pre.left, view_pose, s.pre.T_W_C, s.pose.status,
+                                  current_fps.load(std::memory_order_relaxed));
+    }
+    live_view->push(status, frame);
+  } catch (const std::exception& e) {
+    if (view_errors++ == 0) spdlog::warn("live view: frame {} not shown: {}", s.raw.seq, e.what());
+  }
+}
+
 void Tracker::Impl::finish(FrameSlot& s) {
   if (s.failed.load(std::memory_order_acquire)) {
     ++frames_failed;
@@ -512,10 +566,24 @@ void Tracker::Impl::finish(FrameSlot& s) {
     last_estimate_ns = s.pose.t_estimate_ns;
     last_ess = s.pose.ess;
     last_status = s.pose.status;
+    last_seq = s.pose.seq;
+    last_spread = s.pose.spread;
     if (truth != nullptr) {
       const std::ptrdiff_t row = drivers::find_truth(*truth, s.raw.seq);
       if (row >= 0) rms.add(s.pose.joints, (*truth)[static_cast<std::size_t>(row)].joints_W);
     }
+  }
+  if (live_view) {
+    std::lock_guard<std::mutex> lock(view_status_mutex);
+    LiveStatus& v = view_status;
+    v.fps = current_fps.load(std::memory_order_relaxed);
+    v.latency_p50_ms = profiler.latency().percentile_ms(50);
+    v.latency_p95_ms = profiler.latency().percentile_ms(95);
+    v.latency_p99_ms = profiler.latency().percentile_ms(99);
+    v.frames_in = frames_in.load(std::memory_order_relaxed);
+    v.frames_processed = frames_processed;
+    v.frames_dropped = gate->stats().dropped;
+    v.frames_failed = frames_failed;
   }
   const int64_t now = monotonic_now_ns();
   if (window_start_ns == 0) window_start_ns = now;
@@ -614,6 +682,24 @@ RunSummary Tracker::run() {
 
   m.pose_file->close();
   if (m.overlay) m.overlay->close();
+  if (m.live_view) {
+    // The last frame's counters, which its own view stage ran too early to see.
+    LiveStatus last;
+    {
+      std::lock_guard<std::mutex> lock(m.view_status_mutex);
+      last = m.view_status;
+    }
+    if (m.frames_processed > 0) {
+      last.seq = m.last_seq;
+      last.status = m.last_status;
+      last.ess = m.last_ess;
+      last.spread_m = m.last_spread;
+    }
+    m.live_view->push(last, nullptr);
+    const LiveViewStats v = m.live_view->stats();
+    spdlog::info("live view: {} frames drawn, {} sent to clients, {} dropped", v.frames_pushed,
+                 v.frames_sent, v.frames_dropped);
+  }
   if (!m.options.trace_file.empty()) {
     m.profiler.write_trace(m.options.trace_file);
     if (m.profiler.trace_overflow() > 0) {

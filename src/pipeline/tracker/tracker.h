@@ -4,8 +4,8 @@
 //     -> [sequencer] -> preprocess L || preprocess R -> join by ordinal -> [sequencer]
 //     -> cue ed || cue sd || cue 3d -> join by ordinal -> [sequencer]
 //     -> filter step (parallel likelihood inside; colour cue prepared here, see below)
-//     -> pose writer || overlay || gaze -> join by ordinal -> [sequencer] -> finish (profiler,
-//        RMS, status line, slot back to the gate)
+//     -> pose writer || overlay || gaze || live view -> join by ordinal -> [sequencer]
+//     -> finish (profiler, RMS, status line, slot back to the gate)
 // All edges are declared in Tracker::build_graph(). Messages are pointers to FrameSlots, a
 // fixed ring sized at start-up (FrameGate::slots_needed), so no stage allocates frame buffers
 // per frame. Every stateful stage is a serial node fed in admission order (the sequencers),
@@ -49,6 +49,9 @@ struct TrackerOptions {
   std::filesystem::path overlay;
   /// udp://HOST:PORT, or empty.
   std::string publish_url;
+  /// --http: the live view's address (pipeline/live_view/live_view.h: PORT means
+  /// 127.0.0.1:PORT), or empty for none.
+  std::string http_address;
   /// Names the input in the summary.
   std::string input_name;
   /// "every-frame", "realtime" or "live" for the summary.
