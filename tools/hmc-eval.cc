@@ -427,9 +427,23 @@ int run_benchmark(EvalContext& ctx, const BenchmarkRequest& req, const fs::path&
   std::atomic<int> rendered{0};
   parallel(clips, [&](int k) {
     const Clip& c = list[static_cast<std::size_t>(k)];
-    // .complete holds the hash of the world the sampler drew for this recording.
-    const std::string world_hash = fnv_hex(c.world_text);
-    const bool fresh = read_text(c.dir / ".complete") == world_hash + "\n";
+    // Fresh when rendered to the end from the world the sampler draws now (hmc-synth writes
+    // the skeleton maps it resolved, which the sampler leaves to it).
+    bool fresh = false;
+    if (fs::exists(c.dir / ".complete") && fs::exists(c.dir / "world.yaml")) {
+      try {
+        sim::WorldConfig rendered = sim::load_world(c.dir);
+        if (c.world.skeleton_map.empty()) rendered.skeleton_map.clear();
+        for (std::size_t i = 0; i < rendered.bystanders.size() && i < c.world.bystanders.size();
+             ++i) {
+          if (c.world.bystanders[i].skeleton_map.empty())
+            rendered.bystanders[i].skeleton_map.clear();
+        }
+        fresh = hmc::config::dump(rendered) == c.world_text;
+      } catch (const std::exception&) {
+        fresh = false;  // unreadable: render it again
+      }
+    }
     if (fresh) return;
     fs::remove_all(c.dir);
     fs::create_directories(c.dir.parent_path());
@@ -445,7 +459,7 @@ int run_benchmark(EvalContext& ctx, const BenchmarkRequest& req, const fs::path&
       ++failures;
       return;
     }
-    std::ofstream(c.dir / ".complete") << world_hash << "\n";
+    std::ofstream(c.dir / ".complete") << "rendered\n";
     std::lock_guard lock(print_mutex);
     fmt::print("hmc-eval: benchmark {}: rendered {} ({} of {} to render, {})\n", split_label,
                c.name, ++rendered, clips, elapsed());
