@@ -31,3 +31,8 @@ hmc_test(pipeline_tracking_proposals_test
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/tracking_proposals_test.cc
   DEPS hmc_pipeline_tracker
   TIMEOUT 30)
+# The track monitor: the estimate on a person region of the depth map, or lost.
+hmc_test(pipeline_track_monitor_test
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/track_monitor_test.cc
+  DEPS hmc_pipeline_tracker
+  TIMEOUT 30)

@@ -91,6 +91,10 @@ class Filter {
   virtual std::int64_t total_evaluations() const = 0;
   /// Status after the last step (searching after initialize()).
   virtual TrackStatus status() const = 0;
+  /// Evidence from outside the filter (the pipeline's track monitor: the estimate is not on a
+  /// person) says a tracking filter follows something else: its status becomes lost, so the next
+  /// steps re-seed particles from the proposals. No effect unless tracking.
+  virtual void declare_lost() = 0;
   /// The normalised weights, one per particle, the last step's mean was taken under: the set's
   /// weights restricted to its likeliest mode (FilterConfig::estimate_mode_radius) and tempered
   /// (FilterConfig::estimate_weight_power). Valid until the next step or initialize().

@@ -42,6 +42,9 @@ class FilterBase : public Filter {
   int layers() const override { return layers_; }
   std::int64_t total_evaluations() const override { return total_evaluations_; }
   TrackStatus status() const override { return status_; }
+  void declare_lost() override {
+    if (status_ == TrackStatus::kTracking) enter_status(TrackStatus::kLost);
+  }
   std::span<const double> estimate_weights() const override { return estimate_weights_; }
 
  protected:

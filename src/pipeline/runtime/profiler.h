@@ -27,6 +27,7 @@ enum StageId : int {
   kStageEdges,
   kStageSkin,
   kStageBlobs3D,
+  kStagePerson,
   kStageFilter,
   kStagePoseWriter,
   kStageOverlay,
@@ -34,8 +35,8 @@ enum StageId : int {
   kStageCount
 };
 inline constexpr std::array<const char*, kStageCount> kStageNames{
-    "source", "preprocess_l", "preprocess_r", "cue_ed",  "cue_sd",
-    "cue_3d", "filter",       "pose_writer",  "overlay", "gaze"};
+    "source", "preprocess_l", "preprocess_r", "cue_ed",  "cue_sd", "cue_3d",
+    "person", "filter",       "pose_writer",  "overlay", "gaze"};
 static_assert(kStageCount <= StageTimes::kCapacity);
 
 /// Thread id used in spans for threads outside the TBB arena (the capture thread).

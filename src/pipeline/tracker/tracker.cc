@@ -29,6 +29,7 @@
 #include "pipeline/tracker/overlay_writer.h"
 #include "pipeline/tracker/pose_output.h"
 #include "pipeline/tracker/skin_adaptation_loop.h"
+#include "pipeline/tracker/track_monitor.h"
 #include "pipeline/tracker/tracking_proposals.h"
 
 namespace hmc::pipeline {
@@ -47,6 +48,7 @@ struct FrameSlot {
   cues::SkinMeasurement sd;
   cues::Blobs3DMeasurement blobs3d;
   cues::ColourMeasurement colour;
+  cues::PersonMeasurement person;
   model::Pose body_pose;
   PoseRecord pose;
   StageTimes stages;
@@ -137,6 +139,10 @@ struct Tracker::Impl {
   std::array<pf::Proposal, cues::Blobs3DMeasurement::kMaxPoints> proposals{};
   TrackingProposer proposer;
   std::array<pf::Proposal, TrackingProposer::kMaxProposals> tracking_proposals{};
+  // The colour-free person regions (run with cue 3d, on its disparity map) and the monitor
+  // that checks the estimate stands on one.
+  cues::PersonDetector person_detector;
+  TrackMonitor monitor;
   model::State last_state = model::State::Zero();
   bool filter_initialised = false;
   std::unique_ptr<model::ModelView> colour_view;
@@ -200,6 +206,8 @@ Tracker::Impl::Impl(const TrackerConfig& cfg, std::unique_ptr<drivers::StereoSou
       projector(body, rig, cfg.projector),
       stages(cfg, body, rig, projector, opts.config_dir),
       proposer(body, config.init),
+      person_detector(cfg.person),
+      monitor(cfg.monitor),
       profiler(options.trace_file.empty() ? 0 : cfg.run.trace_max_frames) {
   if (stages.colour()) colour_view = std::make_unique<model::ModelView>();
   if (cfg.cues.skin_adapt.enabled && stages.skin_model() != nullptr) {
@@ -308,6 +316,17 @@ void Tracker::Impl::build_graph() {
         if (skin_adaptation) blobs3d->set_skin_chroma(skin_adaptation->for_frame(s->ordinal));
         blobs3d->process(s->pre, s->blobs3d);
       });
+      if (config.monitor.enabled && !s->blobs3d.disparity.empty()) {
+        run_stage(*s, kStagePerson, [&] {
+          person_detector.process(
+              cues::person_input(s->blobs3d, rig.fx(), rig.fy(), rig.cx(), rig.cy(),
+                                 source->calibration().floor, s->pre.T_W_C),
+              s->person);
+        });
+      } else {
+        s->person.candidates.clear();
+        s->person.depth.release();
+      }
     }
     return s;
   });
@@ -437,6 +456,18 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
       if (proposal_count == 0) proposals[proposal_count++] = head_proposal(*d.head_W);
     }
   }
+  if (config.monitor.enabled && filter->status() != pf::TrackStatus::kTracking) {
+    // The body under each person region's head, whatever the skin model saw.
+    int added = 0;
+    for (const cues::PersonCandidate& c : s.person.candidates) {
+      if (added >= config.monitor.max_person_proposals ||
+          proposal_count >= static_cast<int>(proposals.size()))
+        break;
+      if (c.score < config.monitor.min_person_score) continue;
+      proposals[proposal_count++] = head_proposal(monitor.head_of(c, s.pre.T_W_C));
+      ++added;
+    }
+  }
   if (!filter_initialised) {
     filter->initialize(*particles, prior, s.raw.seq);
     filter_initialised = true;
@@ -451,7 +482,7 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   }
   context.tracking_proposals =
       std::span<const pf::Proposal>(tracking_proposals.data(), tracking_proposal_count);
-  const pf::Estimate e = filter->step(*particles, likelihood, context);
+  pf::Estimate e = filter->step(*particles, likelihood, context);
   last_state = e.state();
   spdlog::debug(
       "frame {}: {} mean log-l {:.2f} max {:.2f}, position spread {:.3f} m, ESS {:.0f}, "
@@ -467,6 +498,15 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   r.status = status_name(e.status);
   r.state = e.state();
   pf::joint_estimate(*particles, filter->estimate_weights(), body, r.joints, r.spread);
+  // A track whose upper body is on no person region for several frames follows something else.
+  const PersonVerdict verdict = monitor.judge(s.person, r.joints, s.pre.T_W_C.inverse());
+  if (monitor.update(e.status == pf::TrackStatus::kTracking, verdict)) {
+    filter->declare_lost();
+    e.status = filter->status();
+    r.status = status_name(e.status);
+    spdlog::info("frame {}: the estimate has been off every person region for {} frames: lost",
+                 s.raw.seq, config.monitor.off_person_frames);
+  }
   r.ess = e.ess;
   r.pan_rad = s.raw.pan_rad;
   r.tilt_rad = s.raw.tilt_rad;

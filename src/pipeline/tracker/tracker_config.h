@@ -11,11 +11,13 @@
 #include "core/config.h"
 #include "core/logging.h"
 #include "cues/combined/cues_config.h"
+#include "cues/person/person_detector.h"
 #include "drivers/recording/replay_source.h"
 #include "model/body_model.h"
 #include "model/projector.h"
 #include "pf/filters/filter_config.h"
 #include "pipeline/gaze/gaze_controller.h"
+#include "pipeline/tracker/track_monitor.h"
 
 namespace hmc::pipeline {
 
@@ -154,6 +156,10 @@ struct TrackerConfig {
   pf::FilterConfig filter;
   drivers::ReplayConfig replay;
   GazeConfig gaze;
+  /// The colour-free person detector on cue 3d's disparity map (cues/person).
+  cues::PersonDetectorConfig person;
+  /// Whether the estimate stands on a person (track_monitor.h).
+  TrackMonitorConfig monitor;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -166,6 +172,8 @@ struct TrackerConfig {
     a("filter", filter);
     a("replay", replay);
     a("gaze", gaze);
+    a("person", person);
+    a("monitor", monitor);
   }
 };
 

@@ -1,0 +1,83 @@
+// The track monitor (issue 26, item 5): whether the filter's estimate stands on a person. The
+// filter locks and loses by its own likelihood, and a likelihood fed by skin colour can be
+// confident about a skin-coloured wall. The colour-free person detector (cues/person) says where
+// person-sized foreground regions are in depth; an estimate whose upper body (head, shoulders,
+// chest) is not on one of them for `off_person_frames` consecutive frames is declared lost, so
+// the filter searches again, and a searching filter is offered the body under each region's
+// head. Frames: C is the rectified left camera of the frame, W the robot frame; metres.
+// Thread-safety: thread-compatible (the filter node calls it, one frame at a time).
+#pragma once
+
+#include <array>
+#include <optional>
+
+#include "core/config.h"
+#include "cues/person/person_detector.h"
+#include "model/body_model.h"
+
+namespace hmc::pipeline {
+
+struct TrackMonitorConfig {
+  /// Judge the estimate against the person regions of the depth map; off leaves the status to
+  /// the filter alone.
+  bool enabled = true;
+  /// Consecutive tracking frames whose upper body is on no person region before the track is
+  /// declared lost, frames.
+  int off_person_frames = 5;
+  /// Depth tolerance of a body point against a region's depth, m.
+  double depth_tolerance_m = 0.3;
+  /// Least detector score for a region to count as a person (0..1 without the face bonus).
+  double min_person_score = 0.4;
+  /// Share of the upper-body points in view that must lie on one region, fraction.
+  double min_on_share = 0.5;
+  /// While searching or lost, propose the body under the best regions' heads, count (0: none).
+  int max_person_proposals = 2;
+  /// How far the head centre lies below the region's top, m.
+  double head_below_top_m = 0.12;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("enabled", enabled);
+    a("off_person_frames", off_person_frames, config::Range{1, 1000});
+    a("depth_tolerance_m", depth_tolerance_m, config::Range{0.01, 5.0});
+    a("min_person_score", min_person_score, config::Range{0.0, 2.0});
+    a("min_on_share", min_on_share, config::Range{0.0, 1.0});
+    a("max_person_proposals", max_person_proposals, config::Range{0, 8});
+    a("head_below_top_m", head_below_top_m, config::Range{0.0, 0.5});
+  }
+};
+
+/// What the monitor made of one frame.
+enum class PersonVerdict {
+  kUnknown,    ///< too few body points in view, or no depth map
+  kOnPerson,   ///< the upper body lies on a person region
+  kOffPerson,  ///< it does not
+};
+
+class TrackMonitor {
+ public:
+  explicit TrackMonitor(const TrackMonitorConfig& config) : config_(config) {}
+
+  /// Judges the estimate's joints (W) against `person`, with T_C_W the frame's camera pose.
+  PersonVerdict judge(const cues::PersonMeasurement& person,
+                      const std::array<Eigen::Vector3d, model::kJointCount>& joints_W,
+                      const Eigen::Isometry3d& T_C_W) const;
+
+  /// Counts the verdicts of a tracking filter; true when the track should be declared lost
+  /// (then the count starts again). Frames not tracking reset the count.
+  bool update(bool tracking, PersonVerdict verdict);
+
+  /// Consecutive off-person tracking frames so far.
+  int off_frames() const { return off_frames_; }
+  const TrackMonitorConfig& config() const { return config_; }
+
+  /// The head centre of the person region `candidate`, W: below the region's top.
+  Eigen::Vector3d head_of(const cues::PersonCandidate& candidate,
+                          const Eigen::Isometry3d& T_W_C) const;
+
+ private:
+  TrackMonitorConfig config_;
+  int off_frames_ = 0;
+};
+
+}  // namespace hmc::pipeline
