@@ -405,6 +405,15 @@ int run_benchmark(EvalContext& ctx, const BenchmarkRequest& req, const fs::path&
   }
   const fs::path synth = self_dir() / "hmc-synth";
   const std::string config_text = hmc::config::dump(ctx.base);
+  // The tracker's code is part of a run as much as its config: a rebuilt hmc-eval runs again.
+  std::string build_id = "unknown build";
+  {
+    std::error_code ec;
+    const fs::path exe = self_dir() / "hmc-eval";
+    const auto size = fs::file_size(exe, ec);
+    const auto time = fs::last_write_time(exe, ec);
+    if (!ec) build_id = fmt::format("{} {}", size, time.time_since_epoch().count());
+  }
   const auto t0 = std::chrono::steady_clock::now();
   const auto elapsed = [&] {
     return fmt_duration(
@@ -476,8 +485,8 @@ int run_benchmark(EvalContext& ctx, const BenchmarkRequest& req, const fs::path&
     const Clip& c = list[static_cast<std::size_t>(t / req.runs)];
     const uint64_t seed = req.base_seed + static_cast<uint64_t>(t % req.runs);
     const eval::ClipFactors factors = factors_of(c.world);
-    const std::string key = fnv_hex(fmt::format("benchmark v1\n{}\n{}\nframes {}\nseed {}\n",
-                                                config_text, c.world_text, frames, seed));
+    const std::string key = fnv_hex(fmt::format("benchmark v2\n{}\n{}\n{}\nframes {}\nseed {}\n",
+                                                build_id, config_text, c.world_text, frames, seed));
     const fs::path cached = out_dir / "cache" / fmt::format("bench-{}-{}.json", c.name, key);
     try {
       eval::ClipScore score;

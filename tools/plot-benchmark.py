@@ -69,9 +69,10 @@ def main():
         ax.grid(axis="y", alpha=0.3)
     for ax in axes[:, 0]:
         ax.set_ylabel("RMS error per joint (cm)")
-    axes.flat[0].legend(fontsize=8, loc="upper left")
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=9, frameon=False)
     fig.suptitle(f"{args.title}: RMS per joint by factor, {len(rows)} clips", fontsize=12)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     fig.savefig(args.png, dpi=110)
     print(f"plot-benchmark.py: wrote {args.png}")
 

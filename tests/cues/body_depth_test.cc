@@ -182,12 +182,13 @@ TEST(BodyDepth, LikelihoodSeesATurnedTorsoThatTheSkinBlobsCannot) {
   EXPECT_GT(ll_truth, ll_turned + 0.05);
   EXPECT_FALSE(at_truth.present[static_cast<int>(Cue::kBlobs3D)]) << "no skin blob was given";
 
-  // Off for the frame (the tracker does this while searching): the term is gone.
+  // While searching (not locked) the term is scored all the same: it needs no skin colour.
   frame.locked = false;
   with.set_frame(frame);
-  CueTerms off;
-  EXPECT_EQ(with.evaluate(turned, model::PartMask::kFullBody, &off), 0.0);
-  EXPECT_FALSE(off.body_depth_present);
+  CueTerms searching;
+  EXPECT_EQ(with.evaluate(turned, model::PartMask::kFullBody, &searching), ll_turned);
+  EXPECT_TRUE(searching.body_depth_present);
+  EXPECT_EQ(searching.body_depth_m, turned_terms.body_depth_m);
 }
 
 TEST(BodyDepth, BehindSceneNeedsASurfaceNearerThanThePalmAndThePersonsFront) {
@@ -286,8 +287,8 @@ TEST(BodyDepth, APalmBehindANearerSurfaceCostsTheOccludedConstantInTheSkinCue) {
   };
   const float t = sd.truncate_px;
   EXPECT_NEAR(skin_distance(config, true), (2.0f * t + sd.occluded_hand_px) / 3.0f, 1e-4);
-  // Not while searching, nor with the option off.
-  EXPECT_NEAR(skin_distance(config, false), t, 1e-4);
+  // While searching as well, but not with the option off.
+  EXPECT_NEAR(skin_distance(config, false), (2.0f * t + sd.occluded_hand_px) / 3.0f, 1e-4);
   CuesConfig off = config;
   off.blobs3d.scene_occlusion = false;
   EXPECT_NEAR(skin_distance(off, true), t, 1e-4);

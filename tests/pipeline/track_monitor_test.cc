@@ -59,10 +59,14 @@ TEST(TrackMonitor, AnEstimateOnThePersonIsOnAndOneOnTheWallIsOff) {
   // No depth map: nothing to judge.
   EXPECT_EQ(monitor.judge(cues::PersonMeasurement{}, body_at({0.0, 0.3, 2.6}), I),
             PersonVerdict::kUnknown);
-  // A region scoring under min_person_score is no person.
+  // A region scoring under min_person_score is no person, and where the detector sees no person
+  // the monitor has no evidence either way.
   cues::PersonMeasurement weak = scene();
   weak.candidates[0].score = 0.1;
-  EXPECT_EQ(monitor.judge(weak, body_at({0.0, 0.3, 2.6}), I), PersonVerdict::kOffPerson);
+  EXPECT_EQ(monitor.judge(weak, body_at({1.2, 0.3, 4.4}), I), PersonVerdict::kUnknown);
+  cues::PersonMeasurement none = scene();
+  none.candidates.clear();
+  EXPECT_EQ(monitor.judge(none, body_at({1.2, 0.3, 4.4}), I), PersonVerdict::kUnknown);
 }
 
 TEST(TrackMonitor, TheCameraPoseTakesTheJointsIntoTheCameraFrame) {

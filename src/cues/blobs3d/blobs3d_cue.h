@@ -125,7 +125,7 @@ struct Blobs3DConfig {
   /// make no blob. Half the truncation, so that tucking a badly placed hand behind the torso
   /// is no escape.
   double hidden_part_m = 0.25;
-  /// While the track is locked (body_depth), a visible model palm whose projection is not on
+  /// With the body depth scored (body_depth), a visible model palm whose projection is not on
   /// skin and whose surroundings the block-matching map sees more than occlusion_margin_m
   /// nearer than both the palm and the person's front is behind the scene (a table, a counter,
   /// a box held up): it costs hidden_part_m here and SkinConfig::occluded_hand_px in cue sd

@@ -57,8 +57,10 @@ double CueLikelihood::evaluate(const model::State& x, model::PartMask mask, CueT
   model_.pose(x, pose);
   model::ModelView view;
   projector_.project(pose, frame_.T_W_C, mask, view);
-  const bool depth = frame_.locked && cues_.has(Cue::kBlobs3D) && frame_.blobs3d &&
-                     !frame_.blobs3d->disparity.empty();
+  // The body's depth against the stereo surface while searching as well as tracking: it needs
+  // no skin colour, and the search otherwise follows skin-coloured walls.
+  const bool depth =
+      cues_.has(Cue::kBlobs3D) && frame_.blobs3d && !frame_.blobs3d->disparity.empty();
   if (depth && scene_occlusion_ && mask == model::PartMask::kFullBody) {
     mark_scene_occlusion(pose, view);
   }

@@ -40,10 +40,11 @@ struct FrameMeasurements {
   const ColourMeasurement* c = nullptr;
   /// Rectified left camera -> W at the frame's pan/tilt (PreprocessedFrame::T_W_C).
   Eigen::Isometry3d T_W_C = Eigen::Isometry3d::Identity();
-  /// The track is locked: cue 3d also scores the body depth and the blobs no model hand
-  /// explains (Blobs3DConfig::body_depth, explain_blobs). The tracker sets it only while
-  /// tracking: while searching the body depth would reward a body laid over any textured wall,
-  /// and the far-off particles of a search are not what those terms are for.
+  /// The track is locked: cue 3d also scores the blobs no model hand explains and keeps the
+  /// hands apart (Blobs3DConfig::explain_blobs, exclusive_hands, static_hands_while_locked);
+  /// the far-off particles of a search are not what those terms are for. The body depth
+  /// (Blobs3DConfig::body_depth) is scored whether locked or not: it needs no skin colour, and
+  /// keeps the search off skin-coloured walls (docs/experiments.md).
   bool locked = true;
 };
 

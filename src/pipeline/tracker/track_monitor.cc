@@ -24,15 +24,19 @@ PersonVerdict TrackMonitor::judge(const cues::PersonMeasurement& person,
     in_view += u >= 0 && v >= 0 && u < person.depth.cols && v < person.depth.rows;
   }
   if (in_view < 2) return PersonVerdict::kUnknown;
+  // Off a person is evidence only where the detector sees one: it misses people whose region
+  // merges with the floor or a wall, or breaks up, and then it says nothing.
+  bool any_person = false;
   for (int c = 0; c < static_cast<int>(person.candidates.size()); ++c) {
     if (person.candidates[static_cast<std::size_t>(c)].score < config_.min_person_score) continue;
+    any_person = true;
     int on = 0;
     for (const Eigen::Vector3d& p : points_C) {
       on += cues::on_person(person, c, p, config_.depth_tolerance_m);
     }
     if (on >= config_.min_on_share * in_view) return PersonVerdict::kOnPerson;
   }
-  return PersonVerdict::kOffPerson;
+  return any_person ? PersonVerdict::kOffPerson : PersonVerdict::kUnknown;
 }
 
 bool TrackMonitor::update(bool tracking, PersonVerdict verdict) {

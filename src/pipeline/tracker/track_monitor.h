@@ -2,9 +2,9 @@
 // filter locks and loses by its own likelihood, and a likelihood fed by skin colour can be
 // confident about a skin-coloured wall. The colour-free person detector (cues/person) says where
 // person-sized foreground regions are in depth; an estimate whose upper body (head, shoulders,
-// chest) is not on one of them for `off_person_frames` consecutive frames is declared lost, so
-// the filter searches again, and a searching filter is offered the body under each region's
-// head. Frames: C is the rectified left camera of the frame, W the robot frame; metres.
+// chest) is not on one of them, while one is seen, for `off_person_frames` consecutive frames
+// is declared lost, so the filter searches again; a searching filter is offered the body under
+// each region's head. Frames: C is the rectified left camera of the frame, W the robot frame; metres.
 // Thread-safety: thread-compatible (the filter node calls it, one frame at a time).
 #pragma once
 
@@ -49,7 +49,7 @@ struct TrackMonitorConfig {
 
 /// What the monitor made of one frame.
 enum class PersonVerdict {
-  kUnknown,    ///< too few body points in view, or no depth map
+  kUnknown,    ///< too few body points in view, no depth map, or no person region found
   kOnPerson,   ///< the upper body lies on a person region
   kOffPerson,  ///< it does not
 };

@@ -500,6 +500,12 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   pf::joint_estimate(*particles, filter->estimate_weights(), body, r.joints, r.spread);
   // A track whose upper body is on no person region for several frames follows something else.
   const PersonVerdict verdict = monitor.judge(s.person, r.joints, s.pre.T_W_C.inverse());
+  spdlog::debug("frame {}: {} person region(s), best score {:.2f}; the estimate is {}", s.raw.seq,
+                s.person.candidates.size(),
+                s.person.candidates.empty() ? 0.0 : s.person.candidates.front().score,
+                verdict == PersonVerdict::kOnPerson    ? "on a person"
+                : verdict == PersonVerdict::kOffPerson ? "off every person"
+                                                       : "not judged");
   if (monitor.update(e.status == pf::TrackStatus::kTracking, verdict)) {
     filter->declare_lost();
     e.status = filter->status();
