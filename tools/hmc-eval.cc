@@ -196,47 +196,59 @@ struct EvalContext {
   int jobs = 1;
 };
 
+/// Runs `task(0) .. task(tasks - 1)` on up to `jobs` threads (the caller's among them).
+void run_parallel(int jobs, int tasks, const std::function<void(int)>& task) {
+  std::atomic<int> next{0};
+  const auto worker = [&] {
+    for (int i = next++; i < tasks; i = next++) task(i);
+  };
+  std::vector<std::thread> threads;
+  for (int w = 1; w < std::min(jobs, tasks); ++w) threads.emplace_back(worker);
+  worker();
+  for (std::thread& t : threads) t.join();
+}
+
+/// Runs the tracker once over `rec` with `config` in a scratch folder `name` under the work
+/// folder, and reads its estimates back (paired with the truth). Throws on a failed run.
+eval::RunResult run_tracker(const EvalContext& ctx, const hmc::pipeline::TrackerConfig& config,
+                            const LoadedRecording& rec, const std::string& name) {
+  const fs::path out = ctx.work_dir / name;
+  fs::remove_all(out);
+  fs::create_directories(out);
+  hmc::pipeline::TrackerOptions options;
+  options.out_dir = out;
+  options.config_dir = ctx.config_dir;
+  options.input_name = rec.name;
+  options.mode_name = "every-frame";
+  hmc::pipeline::RunSummary summary;
+  {
+    hmc::pipeline::Tracker tracker(config, std::make_unique<MemorySource>(rec), options,
+                                   &rec.truth);
+    summary = tracker.run();
+    if (!tracker.source_error().empty()) throw std::runtime_error(tracker.source_error());
+  }
+  eval::RunResult run = read_run(out / "poses.jsonl", rec.truth);
+  run.wall_seconds = summary.wall_s;
+  fs::remove_all(out);
+  return run;
+}
+
 /// Runs every run of `cell` (jobs at a time) and scores it. Throws on the first failed run.
 eval::CellRecord run_cell(const EvalContext& ctx, const eval::Cell& cell,
                           const LoadedRecording& rec) {
   std::vector<eval::RunResult> results(static_cast<size_t>(cell.runs));
   std::vector<std::string> errors(static_cast<size_t>(cell.runs));
-  std::atomic<int> next_run{0};
-  const auto worker = [&] {
-    for (int r = next_run++; r < cell.runs; r = next_run++) {
-      try {
-        const fs::path out = ctx.work_dir / fmt::format("{}-run{}", eval::cell_hash(cell), r);
-        fs::remove_all(out);
-        fs::create_directories(out);
-        const hmc::pipeline::TrackerConfig config = run_config(ctx.base, cell, r);
-        hmc::pipeline::TrackerOptions options;
-        options.out_dir = out;
-        options.config_dir = ctx.config_dir;
-        options.input_name = cell.recording;
-        options.mode_name = "every-frame";
-        hmc::pipeline::RunSummary summary;
-        {
-          hmc::pipeline::Tracker tracker(config, std::make_unique<MemorySource>(rec), options,
-                                         &rec.truth);
-          summary = tracker.run();
-          if (!tracker.source_error().empty()) throw std::runtime_error(tracker.source_error());
-        }
-        eval::RunResult run = read_run(out / "poses.jsonl", rec.truth);
-        run.wall_seconds = summary.wall_s;
-        run.likelihood_evaluations =
-            static_cast<int64_t>(cell.particles) * static_cast<int64_t>(run.frames.size());
-        results[static_cast<size_t>(r)] = std::move(run);
-        fs::remove_all(out);
-      } catch (const std::exception& e) {
-        errors[static_cast<size_t>(r)] = e.what();
-      }
+  run_parallel(ctx.jobs, cell.runs, [&](int r) {
+    try {
+      eval::RunResult run = run_tracker(ctx, run_config(ctx.base, cell, r), rec,
+                                        fmt::format("{}-run{}", eval::cell_hash(cell), r));
+      run.likelihood_evaluations =
+          static_cast<int64_t>(cell.particles) * static_cast<int64_t>(run.frames.size());
+      results[static_cast<size_t>(r)] = std::move(run);
+    } catch (const std::exception& e) {
+      errors[static_cast<size_t>(r)] = e.what();
     }
-  };
-  const int workers = std::max(1, std::min(ctx.jobs, cell.runs));
-  std::vector<std::thread> threads;
-  for (int w = 1; w < workers; ++w) threads.emplace_back(worker);
-  worker();
-  for (std::thread& t : threads) t.join();
+  });
   for (int r = 0; r < cell.runs; ++r) {
     if (!errors[static_cast<size_t>(r)].empty()) {
       throw std::runtime_error(fmt::format("run {} (seed {}): {}", r, cell.base_seed + r,
@@ -283,16 +295,6 @@ struct BenchmarkRequest {
   std::string plot;
   std::string config_file;
 };
-
-/// 64-bit FNV-1a of `text` as 16 hex digits.
-std::string fnv_hex(const std::string& text) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return fmt::format("{:016x}", h);
-}
 
 std::string read_text(const fs::path& file) {
   std::ifstream in(file);
@@ -344,25 +346,10 @@ eval::ClipScore clip_from_json(const nlohmann::json& j, const eval::ClipFactors&
 /// Runs the tracker once on `rec` with the base config and `seed`, and scores the run.
 eval::ClipScore run_clip(const EvalContext& ctx, const LoadedRecording& rec, uint64_t seed,
                          const std::string& name, const eval::ClipFactors& factors) {
-  const fs::path out = ctx.work_dir / fmt::format("{}-seed{}", name, seed);
-  fs::remove_all(out);
-  fs::create_directories(out);
   hmc::pipeline::TrackerConfig config = ctx.base;
   config.filter.seed = seed;
-  hmc::pipeline::TrackerOptions options;
-  options.out_dir = out;
-  options.config_dir = ctx.config_dir;
-  options.input_name = rec.name;
-  options.mode_name = "every-frame";
-  {
-    hmc::pipeline::Tracker tracker(config, std::make_unique<MemorySource>(rec), options,
-                                   &rec.truth);
-    tracker.run();
-    if (!tracker.source_error().empty()) throw std::runtime_error(tracker.source_error());
-  }
-  const eval::RunResult run = read_run(out / "poses.jsonl", rec.truth);
-  fs::remove_all(out);
-  return eval::score_clip(run, name, factors);
+  return eval::score_clip(run_tracker(ctx, config, rec, fmt::format("{}-seed{}", name, seed)), name,
+                          factors);
 }
 
 int run_benchmark(EvalContext& ctx, const BenchmarkRequest& req, const fs::path& out_dir) {
@@ -421,20 +408,9 @@ int run_benchmark(EvalContext& ctx, const BenchmarkRequest& req, const fs::path&
   };
   std::mutex print_mutex;
   std::atomic<int> failures{0};
-  const auto parallel = [&](int tasks, const std::function<void(int)>& task) {
-    std::atomic<int> next{0};
-    const auto worker = [&] {
-      for (int i = next++; i < tasks; i = next++) task(i);
-    };
-    std::vector<std::thread> threads;
-    for (int w = 1; w < std::min(ctx.jobs, tasks); ++w) threads.emplace_back(worker);
-    worker();
-    for (std::thread& t : threads) t.join();
-  };
-
   // 1. Render the clips that are missing or stale.
   std::atomic<int> rendered{0};
-  parallel(clips, [&](int k) {
+  run_parallel(ctx.jobs, clips, [&](int k) {
     const Clip& c = list[static_cast<std::size_t>(k)];
     // Fresh when rendered to the end from the world the sampler draws now (hmc-synth writes
     // the skeleton maps it resolved, which the sampler leaves to it).
@@ -481,12 +457,13 @@ int run_benchmark(EvalContext& ctx, const BenchmarkRequest& req, const fs::path&
   const int tasks = clips * req.runs;
   std::vector<eval::ClipScore> scores(static_cast<std::size_t>(tasks));
   std::atomic<int> finished{0};
-  parallel(tasks, [&](int t) {
+  run_parallel(ctx.jobs, tasks, [&](int t) {
     const Clip& c = list[static_cast<std::size_t>(t / req.runs)];
     const uint64_t seed = req.base_seed + static_cast<uint64_t>(t % req.runs);
     const eval::ClipFactors factors = factors_of(c.world);
-    const std::string key = fnv_hex(fmt::format("benchmark v2\n{}\n{}\n{}\nframes {}\nseed {}\n",
-                                                build_id, config_text, c.world_text, frames, seed));
+    const std::string key =
+        eval::fnv1a_hex(fmt::format("benchmark v2\n{}\n{}\n{}\nframes {}\nseed {}\n", build_id,
+                                    config_text, c.world_text, frames, seed));
     const fs::path cached = out_dir / "cache" / fmt::format("bench-{}-{}.json", c.name, key);
     try {
       eval::ClipScore score;

@@ -99,12 +99,12 @@ TEST(TrackMonitor, OffPersonForSeveralTrackingFramesIsLost) {
   for (int i = 0; i < 10; ++i) EXPECT_FALSE(off.update(true, PersonVerdict::kOffPerson));
 }
 
-TEST(TrackMonitor, TheHeadOfARegionIsBelowItsTop) {
+TEST(TrackMonitor, TheFaceOfARegionIsBelowItsTop) {
   const TrackMonitor monitor(TrackMonitorConfig{});
   const cues::PersonMeasurement m = scene();
-  const Eigen::Vector3d head = monitor.head_of(m.candidates[0], Eigen::Isometry3d::Identity());
-  EXPECT_NEAR(head.y(), -0.9 + TrackMonitorConfig{}.head_below_top_m, 1e-12);
-  EXPECT_NEAR(head.z(), 2.5, 1e-12);
+  const Eigen::Vector3d face = monitor.face_of(m.candidates[0], Eigen::Isometry3d::Identity());
+  EXPECT_NEAR(face.y(), -0.9 + TrackMonitorConfig{}.face_below_top_m, 1e-12);
+  EXPECT_NEAR(face.z(), 2.5, 1e-12);
 }
 
 }  // namespace

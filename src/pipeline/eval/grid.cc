@@ -106,14 +106,16 @@ std::string cell_key(const Cell& cell) {
       cell.config_text);
 }
 
-std::string cell_hash(const Cell& cell) {
+std::string fnv1a_hex(std::string_view text) {
   uint64_t h = 0xcbf29ce484222325ull;
-  for (const unsigned char c : cell_key(cell)) {
+  for (const unsigned char c : text) {
     h ^= c;
     h *= 0x100000001b3ull;
   }
   return fmt::format("{:016x}", h);
 }
+
+std::string cell_hash(const Cell& cell) { return fnv1a_hex(cell_key(cell)); }
 
 std::optional<Cell> parse_cell_key(const std::string& key) {
   Cell c;

@@ -31,7 +31,9 @@ struct Cell {
 
 /// The canonical text a cell is identified by (every field, in a fixed order).
 std::string cell_key(const Cell& cell);
-/// 64-bit FNV-1a of cell_key, as 16 lowercase hex digits.
+/// 64-bit FNV-1a of `text`, as 16 lowercase hex digits.
+std::string fnv1a_hex(std::string_view text);
+/// fnv1a_hex of cell_key.
 std::string cell_hash(const Cell& cell);
 /// The Cell whose cell_key is `key`, or nullopt if `key` is not such a text.
 std::optional<Cell> parse_cell_key(const std::string& key);

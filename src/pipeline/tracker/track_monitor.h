@@ -4,8 +4,8 @@
 // person-sized foreground regions are in depth; an estimate whose upper body (head, shoulders,
 // chest) is not on one of them, while one is seen, for `off_person_frames` consecutive frames
 // is declared lost, so the filter searches again; a searching filter is offered the body under
-// each region's head. Frames: C is the rectified left camera of the frame, W the robot frame; metres.
-// Thread-safety: thread-compatible (the filter node calls it, one frame at a time).
+// each region's head. Frames: C is the rectified left camera of the frame, W the robot frame;
+// metres. Thread-safety: thread-compatible (the filter node calls it, one frame at a time).
 #pragma once
 
 #include <array>
@@ -30,10 +30,10 @@ struct TrackMonitorConfig {
   double min_person_score = 0.4;
   /// Share of the upper-body points in view that must lie on one region, fraction.
   double min_on_share = 0.5;
-  /// While searching or lost, propose the body under the best regions' heads, count (0: none).
+  /// While searching or lost, propose the body under the best regions' faces, count (0: none).
   int max_person_proposals = 2;
-  /// How far the head centre lies below the region's top, m.
-  double head_below_top_m = 0.12;
+  /// How far the face (where a head proposal puts the face skin) lies below the region's top, m.
+  double face_below_top_m = 0.12;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -43,7 +43,7 @@ struct TrackMonitorConfig {
     a("min_person_score", min_person_score, config::Range{0.0, 2.0});
     a("min_on_share", min_on_share, config::Range{0.0, 1.0});
     a("max_person_proposals", max_person_proposals, config::Range{0, 8});
-    a("head_below_top_m", head_below_top_m, config::Range{0.0, 0.5});
+    a("face_below_top_m", face_below_top_m, config::Range{0.0, 0.5});
   }
 };
 
@@ -71,8 +71,8 @@ class TrackMonitor {
   int off_frames() const { return off_frames_; }
   const TrackMonitorConfig& config() const { return config_; }
 
-  /// The head centre of the person region `candidate`, W: below the region's top.
-  Eigen::Vector3d head_of(const cues::PersonCandidate& candidate,
+  /// Where the face of the person region `candidate` is expected, W: below the region's top.
+  Eigen::Vector3d face_of(const cues::PersonCandidate& candidate,
                           const Eigen::Isometry3d& T_W_C) const;
 
  private:

@@ -464,7 +464,7 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
           proposal_count >= static_cast<int>(proposals.size()))
         break;
       if (c.score < config.monitor.min_person_score) continue;
-      proposals[proposal_count++] = head_proposal(monitor.head_of(c, s.pre.T_W_C));
+      proposals[proposal_count++] = head_proposal(monitor.face_of(c, s.pre.T_W_C));
       ++added;
     }
   }

@@ -191,35 +191,27 @@ void body_material(const Prepared& pr, const BodyFrame& frame, const SubjectConf
       cloth_torso();
     }
   };
+  auto jacket_sleeve = [&]() {  // the jacket's sleeves reach the wrist
+    albedo = cam.jacket;
+    label = SurfaceLabel::kCloth;
+  };
   const bool long_sleeves = shirt.sleeves == SleeveLength::kLong;
-  if (subject.jacket) {
-    switch (pr.part) {
-      case BodyPart::kPelvis:
-      case BodyPart::kAbdomen:
-      case BodyPart::kChest:
-      case BodyPart::kClavicle:
-      case BodyPart::kShoulder:
-        jacket_torso();
-        return;
-      case BodyPart::kUpperArm:
-      case BodyPart::kForearm:
-        albedo = cam.jacket;  // long sleeves to the wrist
-        label = SurfaceLabel::kCloth;
-        return;
-      default:
-        break;
-    }
-  }
   switch (pr.part) {
     case BodyPart::kPelvis:
     case BodyPart::kAbdomen:
     case BodyPart::kChest:
     case BodyPart::kClavicle:
     case BodyPart::kShoulder:
-      cloth_torso();
+      if (subject.jacket) {
+        jacket_torso();
+      } else {
+        cloth_torso();
+      }
       break;
     case BodyPart::kUpperArm:
-      if (long_sleeves || q.x < 0.45f) {
+      if (subject.jacket) {
+        jacket_sleeve();
+      } else if (long_sleeves || q.x < 0.45f) {
         cloth_sleeve(q.x * pr.length);
       } else {
         skin();
@@ -227,7 +219,9 @@ void body_material(const Prepared& pr, const BodyFrame& frame, const SubjectConf
       break;
     case BodyPart::kForearm:
       // Long sleeves end a few centimetres short of the wrist, as a cuff does.
-      if (long_sleeves && q.x * pr.length < pr.length - 0.05f) {
+      if (subject.jacket) {
+        jacket_sleeve();
+      } else if (long_sleeves && q.x * pr.length < pr.length - 0.05f) {
         cloth_sleeve(q.x * pr.length + 0.3f);
       } else {
         skin();
