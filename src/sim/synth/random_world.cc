@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 
@@ -16,6 +17,10 @@ using Bgr = std::array<double, 3>;
 
 constexpr std::string_view kProcedural = "procedural:";
 constexpr double kPi = 3.14159265358979323846;
+// A clip is rendered from the first seconds of its motion; 150 frames at 30 fps is 5 s.
+constexpr double kClipWindowS = 10.0;
+// People keep this far from the robot's head (pelvis depth, m); the stereo range starts at 0.8 m.
+constexpr double kNearestApproachM = 1.0;
 
 // A splitmix64 stream: the same numbers on every platform, unlike std:: distributions.
 class Draw {
@@ -179,6 +184,24 @@ MotionFacts measure_motion(const std::string& motion, const WorldPool& pool) {
                 motion.find("walk") != std::string::npos || motion == "procedural:crossing" ||
                 motion == "procedural:steps";
   return facts;
+}
+
+// The pelvis's nearest and farthest depth (W's z, m) over the first `window_s` of the motion
+// as placed: a walk placed by its mean pelvis can pass through the camera or the wall.
+std::pair<double, double> pelvis_depth_range(const std::string& source, const WorldPool& pool,
+                                             const PlacementConfig& placement, double window_s) {
+  const bool procedural = source.rfind(kProcedural, 0) == 0;
+  const Motion m = open_motion(procedural ? source.substr(kProcedural.size()) : source,
+                               pool.skeletons_dir, placement, "", 20.0);
+  MotionFrame f;
+  double near = std::numeric_limits<double>::infinity();
+  double far = -near;
+  for (double t = 0.0; t <= window_s + 1e-9; t += 0.1) {
+    m.sample(t, f);
+    near = std::min(near, f.points[kPTorso].z());
+    far = std::max(far, f.points[kPTorso].z());
+  }
+  return {near, far};
 }
 
 std::string motion_source(const std::string& motion, const WorldPool& pool) {
@@ -558,6 +581,11 @@ WorldConfig RandomWorldSampler::sample(uint64_t seed) const {
                                  : dl.uniform(-0.3, 0.3) * half_view;
   pl.heading_rad = dl.normal_in(0.0, 0.3, -0.9, 0.9);
   pl.camera_height_m = dl.uniform(1.1, 1.6);
+  // A walk is placed by its mean pelvis; over the clip window it must stay in front of the
+  // head (no closer than kNearestApproachM), and the back wall behind its farthest point.
+  const auto [near_z, far_z] = pelvis_depth_range(w.motion, pool, pl, kClipWindowS);
+  const double farthest_behind = far_z - pl.distance_m;  // of the mean pelvis, m
+  if (near_z < kNearestApproachM) pl.distance_m += kNearestApproachM - near_z;
 
   // Light and camera.
   RenderConfig& r = w.render;
@@ -596,7 +624,7 @@ WorldConfig RandomWorldSampler::sample(uint64_t seed) const {
   };
   const int room_kind = dr.weighted({0.3, 0.3, 0.2, 0.2});
   w.tags.room = std::array{"photo", "plain", "high_texture", "skin_like"}[room_kind];
-  double wall_z = dr.uniform(1.0, 5.0);
+  double wall_z = std::max(dr.uniform(1.0, 5.0), farthest_behind + 0.8);
   // A bystander stands between the person and the wall: the wall makes room for them.
   Draw db(seed, kByStream);
   const int bystander_kind = db.weighted({0.8, 0.12, 0.08});
@@ -714,6 +742,8 @@ WorldConfig RandomWorldSampler::sample(uint64_t seed) const {
         bystander_kind == 2 ? db.uniform(-2.0, 2.0) : db.normal_in(0.0, 0.5, -1.5, 1.5);
     b.placement.start_s = db.uniform(0.0, std::max(0.0, bf.duration_s));
     b.placement.mirror = db.chance(0.5);
+    const double b_near = pelvis_depth_range(b.motion, pool, b.placement, kClipWindowS).first;
+    if (b_near < kNearestApproachM) b.placement.distance_m += kNearestApproachM - b_near;
     w.bystanders.push_back(b);
   }
   w.validate();
