@@ -323,6 +323,7 @@ nlohmann::json clip_to_json(const eval::ClipScore& c) {
           {"p90_m", c.p90_m},
           {"gross_frames", c.gross_frames},
           {"false_confident_frames", c.false_confident_frames},
+          {"out_of_view_frames", c.out_of_view_frames},
           {"tracking_frames", c.tracking_frames},
           {"frames_to_lock", c.frames_to_lock}};
 }
@@ -338,6 +339,7 @@ eval::ClipScore clip_from_json(const nlohmann::json& j, const eval::ClipFactors&
   c.p90_m = number_or_nan(j.at("p90_m"));
   c.gross_frames = j.at("gross_frames").get<int>();
   c.false_confident_frames = j.at("false_confident_frames").get<int>();
+  c.out_of_view_frames = j.value("out_of_view_frames", 0);
   c.tracking_frames = j.at("tracking_frames").get<int>();
   c.frames_to_lock = j.at("frames_to_lock").get<int>();
   return c;
@@ -348,8 +350,19 @@ eval::ClipScore run_clip(const EvalContext& ctx, const LoadedRecording& rec, uin
                          const std::string& name, const eval::ClipFactors& factors) {
   hmc::pipeline::TrackerConfig config = ctx.base;
   config.filter.seed = seed;
-  return eval::score_clip(run_tracker(ctx, config, rec, fmt::format("{}-seed{}", name, seed)), name,
-                          factors);
+  eval::RunResult run = run_tracker(ctx, config, rec, fmt::format("{}-seed{}", name, seed));
+  std::map<int64_t, std::pair<double, double>> pan_tilt;
+  for (const hmc::StereoFrame& f : rec.frames) {
+    pan_tilt[static_cast<int64_t>(f.seq)] = {f.pan_rad, f.tilt_rad};
+  }
+  eval::mark_out_of_view(
+      rec.calibration,
+      [&](int64_t seq) {
+        const auto it = pan_tilt.find(seq);
+        return it != pan_tilt.end() ? it->second : std::pair<double, double>{0.0, 0.0};
+      },
+      run);
+  return eval::score_clip(run, name, factors);
 }
 
 int run_benchmark(EvalContext& ctx, const BenchmarkRequest& req, const fs::path& out_dir) {

@@ -72,6 +72,38 @@ TEST(Benchmark, FramesWithoutTruthAreNotScoredAndNoTruthIsAnError) {
   EXPECT_THROW(score_clip(run, "x", {}), std::invalid_argument);
 }
 
+// A person who walked out of the frame cannot be scored for error; tracking there is false
+// confidence (the track follows something else), searching is right.
+TEST(Benchmark, OutOfViewFramesAreNotScoredButTrackingThereIsFalseConfidence) {
+  RunResult run = known_run();
+  // Truth at 2.5 m ahead (joints 0.1 m apart) is in view of the default head.
+  const model::StereoCalibration calib = model::default_stereo_calibration();
+  const auto no_ptu = [](int64_t) { return std::pair<double, double>{0.0, 0.0}; };
+  mark_out_of_view(calib, no_ptu, run);
+  for (const FrameResult& f : run.frames) EXPECT_TRUE(f.in_view) << f.seq;
+  // Frames 1 (searching, 1 m off) and 9 (tracking, 0.85 m off) walk 3 m to the side, frame 2
+  // (tracking, 0.15 m off) behind the head.
+  for (const int i : {1, 9}) {
+    for (Eigen::Vector3d& p : run.frames[i].truth) p.x() += 3.0;
+  }
+  for (Eigen::Vector3d& p : run.frames[2].truth) p.z() = -0.5;
+  mark_out_of_view(calib, no_ptu, run);
+  EXPECT_FALSE(run.frames[1].in_view);
+  EXPECT_FALSE(run.frames[2].in_view);
+  EXPECT_FALSE(run.frames[9].in_view);
+  const ClipScore c = score_clip(run, "dev-1", {});
+  EXPECT_EQ(c.frames, 10);
+  EXPECT_EQ(c.out_of_view_frames, 3);
+  EXPECT_EQ(c.estimated_frames, 7);
+  EXPECT_EQ(c.gross_frames, 4);            // 1, 0.55, 0.65, 0.75
+  EXPECT_EQ(c.false_confident_frames, 5);  // 0.55 .. 0.75 while tracking, and frames 2 and 9
+  EXPECT_DOUBLE_EQ(c.gross_share(), 4.0 / 7.0);
+  EXPECT_DOUBLE_EQ(c.false_confident_share(), 0.5);
+  const BenchmarkSummary s = summarize({c});
+  EXPECT_DOUBLE_EQ(s.out_of_view_share, 0.3);
+  EXPECT_DOUBLE_EQ(s.gross_share, 4.0 / 7.0);
+}
+
 TEST(Benchmark, ANeverLockedRunHasNoLockFrame) {
   RunResult run;
   for (int i = 0; i < 5; ++i) run.frames.push_back(frame(i, 2.0, TrackStatus::kSearching));

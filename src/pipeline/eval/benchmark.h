@@ -5,17 +5,22 @@
 // down by the factors the random world drew (skin type, distance, room, occlusion,
 // bystander, adult or child).
 //
-// Every frame with truth is scored, whatever the status: it is what poses.jsonl gives a user.
-// A frame's error is the mean over the scored joints of the Euclidean error. A frame whose
-// estimate is not finite has no error; it counts as a gross failure and is left out of the
-// RMS, the median and the percentile.
+// Every frame with truth and the person in view is scored, whatever the status: it is what
+// poses.jsonl gives a user. A frame's error is the mean over the scored joints of the Euclidean
+// error. A frame whose estimate is not finite has no error; it counts as a gross failure and
+// is left out of the RMS, the median and the percentile. A frame whose person is out of view
+// (walked out of the frame: mark_out_of_view) has no error to score; saying `tracking` there
+// is false confidence all the same, since the track follows something else.
 // Units: metres, frames. Thread-safety: plain functions on caller data.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "model/calibration.h"
 #include "pipeline/eval/metrics.h"
 
 namespace hmc::eval {
@@ -43,15 +48,29 @@ struct ClipScore {
   /// Median and 90th percentile over frames of the frame's mean joint error, m.
   double median_m = 0.0;
   double p90_m = 0.0;
+  int out_of_view_frames = 0;  ///< of `frames`, the person out of view (not scored for error)
   int gross_frames = 0;
-  int false_confident_frames = 0;  ///< gross failures while the status is tracking
+  /// Gross failures while the status is tracking, and tracking frames out of view.
+  int false_confident_frames = 0;
   int tracking_frames = 0;
   int frames_to_lock = -1;  ///< frames before the first tracking frame; -1 never
-  double gross_share() const { return frames > 0 ? double(gross_frames) / frames : 0.0; }
+  /// Share of the in-view frames.
+  double gross_share() const {
+    const int scored = frames - out_of_view_frames;
+    return scored > 0 ? double(gross_frames) / scored : 0.0;
+  }
+  /// Share of all frames with truth.
   double false_confident_share() const {
     return frames > 0 ? double(false_confident_frames) / frames : 0.0;
   }
 };
+
+/// Marks the frames of `run` whose person the left camera cannot see: the truth head or the
+/// midpoint of the truth shoulders projects outside the image, or lies nearer than 0.3 m.
+/// `pan_tilt_rad(seq)` gives the head's angles at a frame (calib.ptu; ignored without one).
+void mark_out_of_view(const model::StereoCalibration& calib,
+                      const std::function<std::pair<double, double>(int64_t)>& pan_tilt_rad,
+                      RunResult& run);
 
 /// Scores one run of one clip. Throws std::invalid_argument when no frame has truth.
 ClipScore score_clip(const RunResult& run, const std::string& name, const ClipFactors& factors);
@@ -72,12 +91,13 @@ struct GroupScore {
 
 struct BenchmarkSummary {
   int clips = 0;
-  double rms_mean_m = 0.0;    ///< mean over clips of the clip RMS
-  double rms_median_m = 0.0;  ///< median over clips of the clip RMS
-  double rms_p90_m = 0.0;     ///< 90th percentile over clips of the clip RMS
-  double gross_share = 0.0;   ///< gross frames over all frames
-  double false_confident_share = 0.0;
-  double frames_to_lock_mean = 0.0;  ///< over clips that locked; -1 if none did
+  double rms_mean_m = 0.0;             ///< mean over clips of the clip RMS
+  double rms_median_m = 0.0;           ///< median over clips of the clip RMS
+  double rms_p90_m = 0.0;              ///< 90th percentile over clips of the clip RMS
+  double gross_share = 0.0;            ///< gross frames over the in-view frames
+  double false_confident_share = 0.0;  ///< over all frames with truth
+  double out_of_view_share = 0.0;      ///< frames with the person out of view, of all
+  double frames_to_lock_mean = 0.0;    ///< over clips that locked; -1 if none did
   int never_locked = 0;
   std::vector<GroupScore> groups;
 };

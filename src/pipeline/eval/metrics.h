@@ -29,6 +29,8 @@ struct FrameResult {
   Joints estimate{};  ///< estimated joints in W, m
   bool has_truth = false;
   Joints truth{};  ///< ground-truth joints in W, m (valid when has_truth)
+  /// The person is in the left camera's view (mark_out_of_view); false: not scored for error.
+  bool in_view = true;
 };
 
 /// Everything one run of the tracker over one recording yields.
