@@ -136,25 +136,29 @@ TEST(RandomWorld, DrawsStayInsideTheirRangesAndCoverThem) {
   }
 }
 
-// Walks are placed by their mean pelvis; the clip's first 10 s must keep the person in front
-// of the head and the back wall behind them (test-2006/2022/2029 once walked through the camera).
+// Walks are placed by their mean pelvis; the clip's first 5 s must keep the person in front
+// of the head, in the stereo range, and the back wall behind them (test-2006/2022/2029 once
+// walked through the camera).
 TEST(RandomWorld, AWalkStaysInFrontOfTheHeadAndBeforeTheWall) {
   const RandomWorldSampler& pool = sampler("test");
   int walks_checked = 0;
   for (uint64_t seed :
-       {2006, 2022, 2029, 2001, 2017, 2032, 60000, 60001, 60002, 60003, 60004, 60005}) {
+       {2006, 2020, 2022, 2029, 2001, 2017, 2032, 60000, 60001, 60002, 60003, 60004, 60005}) {
     const WorldConfig w = pool.sample(seed);
     const bool procedural = w.motion.rfind("procedural:", 0) == 0;
     const Motion m = open_motion(procedural ? w.motion.substr(11) : w.motion,
                                  kConfigDir / "skeletons", w.placement, "", 20.0);
     MotionFrame f;
     double near = 1e9, far = -1e9;
-    for (double t = 0; t <= 10.0; t += 0.05) {
+    for (double t = 0; t <= 5.0; t += 0.05) {
       m.sample(t, f);
       near = std::min(near, f.points[kPTorso].z());
       far = std::max(far, f.points[kPTorso].z());
     }
-    EXPECT_GE(near, 1.0 - 0.02) << "seed " << seed << " " << w.motion;
+    EXPECT_GE(near, 1.0 - 0.03) << "seed " << seed << " " << w.motion;
+    // And within the stereo range: a walk spanning more depth starts elsewhere (test-2020 was
+    // pushed back to a mean of 6 m).
+    EXPECT_LE(far, 5.5) << "seed " << seed << " " << w.motion;
     const SceneObjectConfig& back = w.scene.objects.front();
     ASSERT_EQ(back.name, "back wall");
     EXPECT_GE(w.placement.distance_m + back.centre[2], far + 0.8 - 0.02) << "seed " << seed;

@@ -17,8 +17,11 @@ using Bgr = std::array<double, 3>;
 
 constexpr std::string_view kProcedural = "procedural:";
 constexpr double kPi = 3.14159265358979323846;
-// A clip is rendered from the first seconds of its motion; 150 frames at 30 fps is 5 s.
-constexpr double kClipWindowS = 10.0;
+// A clip is rendered from the first seconds of its motion: the benchmark's 150 frames at 30 fps.
+constexpr double kClipWindowS = 5.0;
+// A walk whose pelvis spans more depth than this over the window starts elsewhere in its clip
+// (a few draws), so that it fits the stereo range once pushed back, m.
+constexpr double kMaxWalkDepthSpanM = 3.0;
 // People keep this far from the robot's head (pelvis depth, m); the stereo range starts at 0.8 m.
 constexpr double kNearestApproachM = 1.0;
 
@@ -196,7 +199,7 @@ std::pair<double, double> pelvis_depth_range(const std::string& source, const Wo
   MotionFrame f;
   double near = std::numeric_limits<double>::infinity();
   double far = -near;
-  for (double t = 0.0; t <= window_s + 1e-9; t += 0.1) {
+  for (double t = 0.0; t <= window_s + 1e-9; t += 1.0 / 30.0) {  // every frame at 30 fps
     m.sample(t, f);
     near = std::min(near, f.points[kPTorso].z());
     far = std::max(far, f.points[kPTorso].z());
@@ -583,7 +586,13 @@ WorldConfig RandomWorldSampler::sample(uint64_t seed) const {
   pl.camera_height_m = dl.uniform(1.1, 1.6);
   // A walk is placed by its mean pelvis; over the clip window it must stay in front of the
   // head (no closer than kNearestApproachM), and the back wall behind its farthest point.
-  const auto [near_z, far_z] = pelvis_depth_range(w.motion, pool, pl, kClipWindowS);
+  auto depth_range = pelvis_depth_range(w.motion, pool, pl, kClipWindowS);
+  for (int redraw = 0; redraw < 8 && depth_range.second - depth_range.first > kMaxWalkDepthSpanM;
+       ++redraw) {
+    pl.start_s = dm.uniform(0.0, std::max(0.0, facts.duration_s));
+    depth_range = pelvis_depth_range(w.motion, pool, pl, kClipWindowS);
+  }
+  const auto [near_z, far_z] = depth_range;
   const double farthest_behind = far_z - pl.distance_m;  // of the mean pelvis, m
   if (near_z < kNearestApproachM) pl.distance_m += kNearestApproachM - near_z;
 
