@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "cues/person/silhouette.h"
 #include "cues/preprocess/preprocessor.h"
 #include "model/calibration.h"
 #include "model/stereo_rig.h"
@@ -70,6 +71,7 @@ struct Shot {
   cv::Mat disparity;
   PersonInput input;
   std::vector<Eigen::Vector3d> truth_C;  ///< torso points, the main person first
+  sim::Points points_C;                  ///< every point of the main person, C, m
 };
 
 class PersonDetectorTest : public ::testing::Test {
@@ -111,6 +113,8 @@ class PersonDetectorTest : public ::testing::Test {
     sim::MotionFrame f;
     sw.points(t_s, f);
     s.truth_C.push_back(T_C_W * torso_W(f));
+    s.points_C = f.points;
+    for (Eigen::Vector3d& q : s.points_C) q = T_C_W * q;
     for (const sim::WorldConfig& o : others) {
       sim::SyntheticWorld ow(o, calib_, kConfigDir / "skeletons");
       ow.points(t_s, f);
@@ -307,6 +311,101 @@ TEST_F(PersonDetectorTest, DeterministicAndRejectsBadInput) {
   PersonDetectorConfig config;
   config.min_width_m = 2.0;
   EXPECT_THROW(PersonDetector{config}, config::ConfigError);
+}
+
+}  // namespace
+}  // namespace hmc::cues
+
+namespace hmc::cues {
+namespace {
+
+// Capsules on the person's true segments with radii like the body model's; `shift` moves the
+// whole body (C, m) and `lower_left_arm` lets the left arm hang straight down instead.
+SegmentAxes truth_axes(const sim::Points& p, const Eigen::Vector3d& shift, bool lower_left_arm) {
+  SegmentAxes axes;
+  const auto set = [&](int s, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r) {
+    axes[s].a_C = a + shift;
+    axes[s].b_C = b + shift;
+    axes[s].x_a = axes[s].x_b = axes[s].r_a = axes[s].r_b = r;
+    axes[s].active = true;
+  };
+  set(model::kTorsoSeg, p[sim::kPTorso], p[sim::kPNeck], 0.15);
+  set(model::kHeadSeg, p[sim::kPHeadBase], p[sim::kPHeadTop], 0.09);
+  set(model::kUpperArmR, p[sim::kPShoulderR], p[sim::kPElbowR], 0.05);
+  set(model::kForearmR, p[sim::kPElbowR], p[sim::kPWristR], 0.04);
+  set(model::kHandR, p[sim::kPWristR], p[sim::kPHandTipR], 0.04);
+  Eigen::Vector3d elbow = p[sim::kPElbowL], wrist = p[sim::kPWristL], tip = p[sim::kPHandTipL];
+  if (lower_left_arm) {  // C's y points down
+    elbow = p[sim::kPShoulderL] + Eigen::Vector3d(0.0, 0.3, 0.0);
+    wrist = elbow + Eigen::Vector3d(0.0, 0.25, 0.0);
+    tip = wrist + Eigen::Vector3d(0.0, 0.15, 0.0);
+  }
+  set(model::kUpperArmL, p[sim::kPShoulderL], elbow, 0.05);
+  set(model::kForearmL, elbow, wrist, 0.04);
+  set(model::kHandL, wrist, tip, 0.04);
+  return axes;
+}
+
+// The silhouette term (silhouette.h) on a rendered person: small on the true body, growing with
+// a shift, and the region -> model direction paying for a raised arm the model leaves down.
+TEST_F(PersonDetectorTest, SilhouetteIsSmallOnTheBodyAndGrowsAwayFromIt) {
+  sim::WorldConfig world = make_world({2.2, 0.0, 1, "procedural:exercise"});
+  // The moment the left wrist is farthest aside of the pelvis: an arm reaching out (the block
+  // matcher sees that textured sleeve; the other, bare arm it barely matches).
+  sim::SyntheticWorld sw(world, calib_, kConfigDir / "skeletons");
+  sim::MotionFrame f;
+  double t_reach = 0.0, widest = -1.0;
+  for (double t = 0.25; t < 6.0; t += 0.25) {
+    sw.points(t, f);
+    const double aside = std::abs(f.points[sim::kPWristL].x() - f.points[sim::kPTorso].x());
+    if (aside > widest) widest = aside, t_reach = t;
+  }
+  ASSERT_GT(widest, 0.4) << "no reach in the motion";
+  const Shot s = shoot(world, {}, t_reach);
+  PersonDetector detector;
+  PersonMeasurement m;
+  detector.process(s.input, m);
+  ASSERT_FALSE(m.candidates.empty()) << describe(m);
+  SilhouetteConfig config;
+  Silhouette sil;
+  silhouette_samples(m, config, sil);
+  ASSERT_TRUE(sil.valid);
+  ASSERT_GT(sil.samples.size(), 20u);
+  EXPECT_LE(static_cast<int>(sil.samples.size()), config.max_samples);
+  for (const SilhouetteSample& q : sil.samples) {
+    // In the region (its holes filled) and above the hips: no sample on the legs.
+    EXPECT_EQ(m.best_distance.at<float>(static_cast<int>(q.v), static_cast<int>(q.u)), 0.0f);
+    EXPECT_LT(q.v, m.candidates[0].box.y + 0.65 * m.candidates[0].box.height);
+  }
+  const auto score = [&](const Eigen::Vector3d& shift, bool lowered, bool both) {
+    const std::optional<float> d =
+        silhouette_score(truth_axes(s.points_C, shift, lowered), sil, both, config.truncate_m);
+    EXPECT_TRUE(d.has_value());
+    return d.value_or(-1.0f);
+  };
+  // Not 0: the person's bare right arm, reaching out, barely matches, so its capsules cost.
+  const float on_body = score(Eigen::Vector3d::Zero(), false, true);
+  EXPECT_LT(on_body, 0.05f);
+  float last = on_body;
+  for (const double dx : {0.1, 0.2, 0.3}) {  // upwards: C y points down
+    const float d = score(Eigen::Vector3d(0.0, -dx, 0.0), false, true);
+    EXPECT_GT(d, last + 0.005f) << "shifted " << dx << " m";
+    last = d;
+  }
+  // The model arm hanging down lies on the torso's region: only the way back sees the raised arm.
+  const float lowered_both = score(Eigen::Vector3d::Zero(), true, true);
+  const float lowered_one = score(Eigen::Vector3d::Zero(), true, false);
+  const float on_body_one = score(Eigen::Vector3d::Zero(), false, false);
+  EXPECT_GT(lowered_both, on_body + 0.01f);
+  EXPECT_LT(lowered_one - on_body_one, lowered_both - on_body);
+  // A score of nothing: no region.
+  PersonMeasurement empty;
+  Silhouette none;
+  silhouette_samples(empty, config, none);
+  EXPECT_FALSE(none.valid);
+  EXPECT_FALSE(silhouette_score(truth_axes(s.points_C, Eigen::Vector3d::Zero(), false), none, true,
+                                config.truncate_m)
+                   .has_value());
 }
 
 }  // namespace

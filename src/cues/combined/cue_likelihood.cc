@@ -19,6 +19,9 @@ CueLikelihood::CueLikelihood(const model::BodyModel& model, const model::Project
   const double depth_sigma = config.blobs3d.body_depth_sigma_m;
   depth_inv_two_sigma2_ = 1.0 / (2.0 * depth_sigma * depth_sigma);
   depth_truncate_m_ = config.blobs3d.body_depth_truncate_m;
+  silhouette_ = config.silhouette.enabled;
+  silhouette_inv_two_sigma2_ = 1.0 / (2.0 * config.silhouette.sigma_m * config.silhouette.sigma_m);
+  silhouette_truncate_m_ = config.silhouette.truncate_m;
   explain_blobs_ = config.blobs3d.explain_blobs && config.blobs3d.hand_nearest_candidate;
   exclusive_hands_ = config.blobs3d.exclusive_hands && config.blobs3d.hand_nearest_candidate;
   static_hands_ = config.blobs3d.static_hands_while_locked && config.blobs3d.hand_nearest_candidate;
@@ -71,15 +74,27 @@ double CueLikelihood::evaluate(const model::State& x, model::PartMask mask, CueT
     if (shortfall > 0.0) log_p -= shortfall * shortfall * floor_inv_two_sigma2_;
     if (terms) terms->pelvis_below_floor_bound_m = static_cast<float>(std::max(shortfall, 0.0));
   }
-  if (depth) {
+  const bool silhouette = silhouette_ && frame_.silhouette != nullptr && frame_.silhouette->valid;
+  if (depth || silhouette) {
     SegmentAxes axes;
     segment_axes(model_, pose, T_C_W_, mask, axes);
-    const std::optional<float> d =
-        body_depth_score(axes, projector_.rig(), *frame_.blobs3d, depth_truncate_m_);
-    if (d) log_p -= static_cast<double>(*d) * *d * depth_inv_two_sigma2_;
-    if (terms) {
-      terms->body_depth_present = d.has_value();
-      terms->body_depth_m = d.value_or(0.0f);
+    if (depth) {
+      const std::optional<float> d =
+          body_depth_score(axes, projector_.rig(), *frame_.blobs3d, depth_truncate_m_);
+      if (d) log_p -= static_cast<double>(*d) * *d * depth_inv_two_sigma2_;
+      if (terms) {
+        terms->body_depth_present = d.has_value();
+        terms->body_depth_m = d.value_or(0.0f);
+      }
+    }
+    if (silhouette) {
+      const std::optional<float> d = silhouette_score(
+          axes, *frame_.silhouette, mask == model::PartMask::kFullBody, silhouette_truncate_m_);
+      if (d) log_p -= static_cast<double>(*d) * *d * silhouette_inv_two_sigma2_;
+      if (terms) {
+        terms->silhouette_present = d.has_value();
+        terms->silhouette_m = d.value_or(0.0f);
+      }
     }
   }
   if (terms) terms->log_likelihood = log_p;

@@ -26,6 +26,7 @@
 #include "cues/combined/cues_config.h"
 #include "cues/edges/edge_cue.h"
 #include "cues/likelihood.h"
+#include "cues/person/silhouette.h"
 #include "cues/skin/skin_cue.h"
 #include "model/body_model.h"
 #include "model/projector.h"
@@ -38,6 +39,8 @@ struct FrameMeasurements {
   const SkinMeasurement* sd = nullptr;
   const Blobs3DMeasurement* blobs3d = nullptr;
   const ColourMeasurement* c = nullptr;
+  /// The person region's silhouette (CuesConfig::silhouette); null or invalid: no term.
+  const Silhouette* silhouette = nullptr;
   /// Rectified left camera -> W at the frame's pan/tilt (PreprocessedFrame::T_W_C).
   Eigen::Isometry3d T_W_C = Eigen::Isometry3d::Identity();
   /// The track is locked: cue 3d also scores the blobs no model hand explains and keeps the
@@ -54,6 +57,8 @@ struct CueTerms {
   std::array<bool, kCueCount> present{};    ///< whether the cue contributed
   float body_depth_m = 0.0f;                ///< cue 3d's body-depth distance, m
   bool body_depth_present = false;          ///< whether the body-depth term contributed
+  float silhouette_m = 0.0f;                ///< the silhouette distance (silhouette.h), m
+  bool silhouette_present = false;          ///< whether the silhouette term contributed
   float pelvis_below_floor_bound_m = 0.0f;  ///< shortfall under the floor prior's bound, m
   double log_likelihood = 0.0;
 };
@@ -110,6 +115,9 @@ class CueLikelihood final : public Likelihood {
   std::array<double, kCueCount> inv_two_sigma2_{};
   double depth_inv_two_sigma2_ = 0.0;
   double depth_truncate_m_ = 0.3;
+  bool silhouette_ = false;
+  double silhouette_inv_two_sigma2_ = 0.0;
+  double silhouette_truncate_m_ = 0.3;
   bool explain_blobs_ = false;
   bool exclusive_hands_ = false;
   bool static_hands_ = false;

@@ -13,6 +13,7 @@
 #include "cues/blobs3d/blobs3d_cue.h"
 #include "cues/colour/colour_cue.h"
 #include "cues/edges/edge_cue.h"
+#include "cues/person/silhouette.h"
 #include "cues/preprocess/preprocessor.h"
 #include "cues/skin/skin_cue.h"
 
@@ -65,6 +66,8 @@ struct CuesConfig {
   /// Per-person adaptation of the skin model shared by sd and 3d (skin_adaptation.h).
   SkinAdaptationConfig skin_adapt;
   FloorPriorConfig floor;
+  /// The body against the person region's silhouette (cues/person/silhouette.h).
+  SilhouetteConfig silhouette;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -76,6 +79,7 @@ struct CuesConfig {
     a("c", c);
     a("skin_adapt", skin_adapt);
     a("floor", floor);
+    a("silhouette", silhouette);
   }
   /// Throws config::ConfigError for an unknown or repeated cue name.
   void validate() const;

@@ -49,6 +49,7 @@ struct FrameSlot {
   cues::Blobs3DMeasurement blobs3d;
   cues::ColourMeasurement colour;
   cues::PersonMeasurement person;
+  cues::Silhouette silhouette;  ///< of `person`'s best region
   model::Pose body_pose;
   PoseRecord pose;
   StageTimes stages;
@@ -322,10 +323,12 @@ void Tracker::Impl::build_graph() {
               cues::person_input(s->blobs3d, rig.fx(), rig.fy(), rig.cx(), rig.cy(),
                                  source->calibration().floor, s->pre.T_W_C),
               s->person);
+          cues::silhouette_samples(s->person, config.cues.silhouette, s->silhouette);
         });
       } else {
         s->person.candidates.clear();
         s->person.depth.release();
+        s->silhouette.valid = false;
       }
     }
     return s;
@@ -444,6 +447,7 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   cues::FrameMeasurements measurements =
       stages.measurements(s.pre, s.ed, s.sd, s.blobs3d, &s.colour);
   measurements.locked = filter->status() == pf::TrackStatus::kTracking;
+  measurements.silhouette = &s.silhouette;
   likelihood.set_frame(measurements);
 
   int proposal_count = 0;
