@@ -45,12 +45,14 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "core/clock.h"
 #include "core/config.h"
+#include "core/data_dir.h"
 #include "core/logging.h"
 #include "cues/combined/cues_config.h"
 #include "drivers/recording/replay_source.h"
@@ -291,7 +293,7 @@ struct BenchmarkRequest {
   int runs = 1;
   uint64_t base_seed = 1;
   fs::path data_dir;
-  fs::path config_dir_for_splits = HMC_SOURCE_CONFIG_DIR;
+  fs::path config_dir_for_splits;  // the shared data's config/ (benchmark/, skeletons/)
   std::string plot;
   std::string config_file;
 };
@@ -557,8 +559,8 @@ int run_benchmark(EvalContext& ctx, const BenchmarkRequest& req, const fs::path&
   std::ofstream(csv) << eval::benchmark_csv(merged);
   fmt::print("{}\n{}", head, report);
   if (!req.plot.empty()) {
-    const fs::path script =
-        fs::path(HMC_SOURCE_CONFIG_DIR).parent_path() / "tools" / "plot-benchmark.py";
+    // tools/ beside config/: the source tree's, or /usr/share/hmc/tools installed.
+    const fs::path script = req.config_dir_for_splits.parent_path() / "tools" / "plot-benchmark.py";
     const std::string cmd = fmt::format("/usr/bin/python3 '{}' '{}' '{}' --title 'benchmark {}'",
                                         script.string(), csv.string(), req.plot, split_label);
     if (std::system(cmd.c_str()) != 0) {
@@ -581,7 +583,7 @@ int main(int argc, char** argv) {
   int runs = 0;
   std::string shard_text = "0/1";
   bool full = false;
-  std::string config_file = std::string(HMC_SOURCE_CONFIG_DIR) + "/default.yaml";
+  std::string config_file;  // default: the shared data's default.yaml
   std::vector<std::string> sets;
   int jobs = 0;
   int frames = -1;
@@ -620,7 +622,8 @@ int main(int argc, char** argv) {
   app.add_flag("--full", full,
                "the full grid of issue 7: 30 runs, budgets 100..4000, whole standard clips");
   app.add_option("--config", config_file,
-                 "base tracker config YAML (default: config/default.yaml)");
+                 "base tracker config YAML (default: config/default.yaml, installed "
+                 "/usr/share/hmc/config/default.yaml)");
   app.add_option("--set", sets, "tracker config override key.path=value (repeatable)");
   app.add_option("--jobs", jobs, "runs in parallel (default: cores)")->check(CLI::Range(1, 256));
   app.add_option("--frames", frames, "score only the first N frames of each recording (0: all)")
@@ -686,6 +689,20 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
 
+  // The shared data: the source tree's config/ for a build-tree binary, or
+  // <exe dir>/../share/hmc/config installed. Needed for the default config and the splits.
+  fs::path shared_config;
+  try {
+    shared_config = hmc::find_config_dir(hmc::running_executable(), HMC_SOURCE_CONFIG_DIR);
+  } catch (const std::runtime_error& e) {
+    if (config_file.empty() || !bench.split_name.empty()) {
+      std::fprintf(stderr, "hmc-eval: %s\n", e.what());
+      return kExitInput;
+    }
+  }
+  if (config_file.empty()) config_file = (shared_config / "default.yaml").string();
+  bench.config_dir_for_splits = shared_config;
+
   const fs::path out_dir(out);
   std::error_code ec;
   fs::create_directories(out_dir, ec);
@@ -714,6 +731,7 @@ int main(int argc, char** argv) {
   }
   ctx.config_dir = fs::path(config_file).parent_path();
   if (ctx.config_dir.empty()) ctx.config_dir = ".";
+  hmc::cues::resolve_skin_model(ctx.base.cues, ctx.config_dir, shared_config);
   ctx.work_dir = out_dir / "work";
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   ctx.jobs = jobs > 0 ? jobs : static_cast<int>(cores);

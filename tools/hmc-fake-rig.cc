@@ -50,6 +50,7 @@
 #include <string>
 
 #include "core/clock.h"
+#include "core/data_dir.h"
 #include "core/logging.h"
 #include "drivers/recording/replay_source.h"
 #include "drivers/recording/truth_csv.h"
@@ -182,10 +183,12 @@ class ServedLog {
 /// by a frame still gets its side. Both cameras' streaming threads call fill().
 class WorldPairs {
  public:
-  /// `frame_rate_hz`: the cameras' rate, against which slow renders are reported.
+  /// `frame_rate_hz`: the cameras' rate, against which slow renders are reported;
+  /// `skeletons_dir`: the shared data's skeleton maps.
   WorldPairs(const hmc::sim::WorldConfig& world, const hmc::model::StereoCalibration& serve,
-             std::vector<int64_t> t_ns, double frame_rate_hz)
-      : world_(world, serve, std::filesystem::path(HMC_SOURCE_CONFIG_DIR) / "skeletons"),
+             std::vector<int64_t> t_ns, double frame_rate_hz,
+             const std::filesystem::path& skeletons_dir)
+      : world_(world, serve, skeletons_dir),
         t_ns_(std::move(t_ns)),
         period_ns_(static_cast<int64_t>(1e9 / frame_rate_hz)) {}
 
@@ -412,7 +415,10 @@ int main(int argc, char** argv) {
     if (loaded.pan_tilt.empty()) loaded.pan_tilt.assign(loaded.frames.left.size(), {0.0, 0.0});
     std::shared_ptr<WorldPairs> world;
     if (world_config) {
-      world = std::make_shared<WorldPairs>(*world_config, serve, loaded.t_ns, fake.frame_rate_hz);
+      const std::filesystem::path skeletons =
+          hmc::find_config_dir(hmc::running_executable(), HMC_SOURCE_CONFIG_DIR) / "skeletons";
+      world = std::make_shared<WorldPairs>(*world_config, serve, loaded.t_ns, fake.frame_rate_hz,
+                                           skeletons);
       spdlog::info("rendering the world of {} ({}) at the head's angles", recording,
                    world_config->motion);
     }

@@ -12,10 +12,13 @@
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "core/config.h"
+#include "core/data_dir.h"
+#include "cues/combined/cues_config.h"
 #include "pipeline/eval/oracle.h"
 #include "pipeline/tracker/tracker_config.h"
 
@@ -111,10 +114,17 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::warn);
   try {
-    const hmc::pipeline::TrackerConfig config =
-        hmc::pipeline::load_tracker_config(config_file, sets);
+    hmc::pipeline::TrackerConfig config = hmc::pipeline::load_tracker_config(config_file, sets);
     fs::path config_dir = fs::path(config_file).parent_path();
     if (config_dir.empty()) config_dir = ".";
+    // /etc/hmc/tracker.yaml takes its skin model from the shared data (cues_config.h).
+    fs::path shared;
+    try {
+      shared = hmc::find_config_dir(hmc::running_executable(), HMC_SOURCE_CONFIG_DIR);
+    } catch (const std::runtime_error&) {
+      // Only a config naming a skin model it does not hold needs it; loading says so then.
+    }
+    hmc::cues::resolve_skin_model(config.cues, config_dir, shared);
     hmc::pipeline::TrackedPoses estimates;
     if (!poses.empty()) estimates = hmc::pipeline::read_tracked_poses(poses);
     const OracleReport report =

@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "core/data_dir.h"
 #include "drivers/recording/recorder.h"
 #include "model/calibration.h"
 #include "sim/render/renderer.h"
@@ -98,7 +99,7 @@ struct Request {
   double fps = 30.0;
   fs::path out;
   fs::path rig;
-  fs::path config_dir = HMC_SOURCE_CONFIG_DIR;
+  fs::path config_dir;
   fs::path config_file;
   std::vector<std::string> sets;
   bool overlay = false;
@@ -336,7 +337,7 @@ int main(int argc, char** argv) {
   bool standard = false;
   std::string data_dir;
   std::string out;
-  std::string rig, config_dir = HMC_SOURCE_CONFIG_DIR, config_file;
+  std::string rig, config_dir, config_file;
   int max_standard_frames = 600;
   auto* source = app.add_option_group("motion", "where the motion comes from");
   source->add_option("--motion", req.motion_file, "a BVH file");
@@ -367,7 +368,10 @@ int main(int argc, char** argv) {
   app.add_option("--skeleton", req.skeleton, "skeleton map name (default: from joint names)");
   app.add_option("--rig", rig, "rig.yaml (default: model's default Bumblebee-like head)");
   app.add_option("--config", config_file, "YAML with placement/render/ptu/recorder keys");
-  app.add_option("--config-dir", config_dir, "where subjects/, scenes/, skeletons/ are");
+  app.add_option(
+      "--config-dir", config_dir,
+      "where subjects/, scenes/, skeletons/ are (default: the shared data, "
+      "../share/hmc/config beside the binary's directory, or the source tree's config/)");
   app.add_option("--set", req.sets, "key.path=value override")->allow_extra_args(false);
   app.add_flag("--overlay", req.overlay, "also write overlay/ with the truth joints drawn");
   app.add_option("--data-dir", data_dir,
@@ -379,9 +383,12 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   req.out = out;
   req.rig = rig;
-  req.config_dir = config_dir;
   req.config_file = config_file;
   try {
+    if (config_dir.empty()) {
+      config_dir = hmc::find_config_dir(hmc::running_executable(), HMC_SOURCE_CONFIG_DIR).string();
+    }
+    req.config_dir = config_dir;
     const auto motions_dir = [&] {
       const fs::path data = data_dir.empty() ? default_data_dir() : fs::path(data_dir);
       const fs::path motions = data / "motions";

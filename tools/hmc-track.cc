@@ -33,11 +33,13 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "core/config.h"
+#include "core/data_dir.h"
 #include "core/logging.h"
 #include "cues/combined/cues_config.h"
 #include "drivers/aravis/aravis_stereo.h"
@@ -204,7 +206,8 @@ void apply_args(const Args& a, hmc::pipeline::TrackerConfig& c) {
 int main(int argc, char** argv) {
   CLI::App app{"hmc-track: real-time 3D upper-body motion capture from a stereo head"};
   Args a;
-  app.add_option("--config", a.config_file, "tracker config YAML (config/default.yaml)")
+  app.add_option("--config", a.config_file,
+                 "tracker config YAML (config/default.yaml; installed: /etc/hmc/tracker.yaml)")
       ->required();
   auto* input = app.add_option_group("input", "where the frames come from");
   input->add_option("--replay", a.replay, "recording directory");
@@ -260,6 +263,20 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
 
+  // A config in a directory of its own (/etc/hmc/tracker.yaml) takes the files it names but
+  // does not hold (the skin model) from the shared data: <exe dir>/../share/hmc/config when
+  // installed, the source tree's config/ for a build-tree binary.
+  fs::path config_dir = fs::path(a.config_file).parent_path();
+  if (config_dir.empty()) config_dir = ".";
+  fs::path data_dir;
+  std::string data_dir_error;
+  try {
+    data_dir = hmc::find_config_dir(hmc::running_executable(), HMC_SOURCE_CONFIG_DIR);
+  } catch (const std::runtime_error& e) {
+    data_dir_error = e.what();
+  }
+  hmc::cues::resolve_skin_model(config.cues, config_dir, data_dir);
+
   const fs::path out_dir(a.out);
   std::error_code ec;
   fs::create_directories(out_dir, ec);
@@ -270,6 +287,11 @@ int main(int argc, char** argv) {
   }
   if (config.log.file.empty()) config.log.file = (out_dir / "hmc-track.log").string();
   hmc::LoggingSession logging(config.log, "hmc-track");
+  if (data_dir_error.empty()) {
+    spdlog::info("shared data {}", data_dir.string());
+  } else {
+    spdlog::warn("{}", data_dir_error);
+  }
   spdlog::info("effective config ({} with {} override(s)):\n{}", a.config_file, a.sets.size(),
                hmc::config::dump(config));
 
@@ -348,8 +370,7 @@ int main(int argc, char** argv) {
 
   hmc::pipeline::TrackerOptions options;
   options.out_dir = out_dir;
-  options.config_dir = fs::path(a.config_file).parent_path();
-  if (options.config_dir.empty()) options.config_dir = ".";
+  options.config_dir = config_dir;
   options.trace_file = a.trace;
   options.overlay = a.overlay;
   options.publish_url = a.publish;

@@ -1,8 +1,11 @@
 #include <gtest/gtest.h>
 #include <tbb/parallel_for.h>
+#include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "cues/combined/cue_likelihood.h"
@@ -233,6 +236,37 @@ TEST(CuesConfig, StrictLoadingAndCueNames) {
   EXPECT_THROW(parse_cue_set(""), std::invalid_argument);
   EXPECT_EQ(skin_model_path(CuesConfig{}, "/etc/hmc"),
             std::filesystem::path("/etc/hmc/skin/default.yaml"));
+}
+
+// /etc/hmc/tracker.yaml names skin/default.yaml, which the package ships in the shared data.
+TEST(CuesConfig, ASkinModelNotBesideTheConfigIsTakenFromTheSharedData) {
+  namespace fs = std::filesystem;
+  const fs::path root =
+      fs::path(::testing::TempDir()) / ("hmc_skin_resolve_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  const fs::path etc = root / "etc/hmc", shared = root / "usr/share/hmc/config";
+  fs::create_directories(etc);
+  fs::create_directories(shared / "skin");
+  std::ofstream(shared / "skin/default.yaml") << "# shared\n";
+
+  CuesConfig c;
+  resolve_skin_model(c, etc, shared);
+  EXPECT_EQ(c.sd.skin_model, (shared / "skin/default.yaml").string());
+
+  // One beside the config wins (a user's own model in /etc/hmc/skin/).
+  fs::create_directories(etc / "skin");
+  std::ofstream(etc / "skin/default.yaml") << "# mine\n";
+  CuesConfig mine;
+  resolve_skin_model(mine, etc, shared);
+  EXPECT_EQ(mine.sd.skin_model, "skin/default.yaml");
+  EXPECT_EQ(skin_model_path(mine, etc), etc / "skin/default.yaml");
+
+  // In neither place: unchanged, so loading it names the file beside the config.
+  CuesConfig missing;
+  missing.sd.skin_model = "skin/other.yaml";
+  resolve_skin_model(missing, etc, shared);
+  EXPECT_EQ(missing.sd.skin_model, "skin/other.yaml");
+  fs::remove_all(root);
 }
 
 }  // namespace

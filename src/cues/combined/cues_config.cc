@@ -1,6 +1,7 @@
 #include "cues/combined/cues_config.h"
 
 #include <stdexcept>
+#include <system_error>
 
 namespace hmc::cues {
 namespace {
@@ -86,6 +87,16 @@ std::filesystem::path skin_model_path(const CuesConfig& config,
                                       const std::filesystem::path& config_dir) {
   const std::filesystem::path p(config.sd.skin_model);
   return p.is_absolute() ? p : config_dir / p;
+}
+
+void resolve_skin_model(CuesConfig& config, const std::filesystem::path& config_dir,
+                        const std::filesystem::path& data_dir) {
+  const std::filesystem::path p(config.sd.skin_model);
+  if (p.is_absolute() || data_dir.empty()) return;
+  std::error_code ec;
+  if (std::filesystem::exists(config_dir / p, ec)) return;
+  const std::filesystem::path shared = std::filesystem::absolute(data_dir / p, ec);
+  if (!ec && std::filesystem::exists(shared, ec)) config.sd.skin_model = shared.string();
 }
 
 }  // namespace hmc::cues

@@ -87,4 +87,11 @@ struct CuesConfig {
 std::filesystem::path skin_model_path(const CuesConfig& config,
                                       const std::filesystem::path& config_dir);
 
+/// For a config file in a directory of its own (/etc/hmc/tracker.yaml): a relative
+/// `sd.skin_model` that is not beside the config file (`config_dir`) but is in the shared data
+/// (`data_dir`, /usr/share/hmc/config when installed) becomes that file's absolute path, so the
+/// effective config names the file loaded. Otherwise `config` is left as it is.
+void resolve_skin_model(CuesConfig& config, const std::filesystem::path& config_dir,
+                        const std::filesystem::path& data_dir);
+
 }  // namespace hmc::cues
