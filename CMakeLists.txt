@@ -13,6 +13,7 @@ option(HMC_BUILD_TESTS "Build the gtest suites" ON)
 option(HMC_BUILD_BENCH "Build the Google Benchmarks" ON)
 option(HMC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
+include(GNUInstallDirs)
 include(cmake/HmcDependencies.cmake)
 include(cmake/HmcTargets.cmake)
 
@@ -37,3 +38,6 @@ endif()
 if(HMC_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# Install rules and the .deb (cmake --build --preset release --target package).
+include(cmake/HmcPackage.cmake)

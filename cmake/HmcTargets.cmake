@@ -51,13 +51,15 @@ function(hmc_test name)
                        DISCOVERY_TIMEOUT 60)
 endfunction()
 
-# hmc_tool(NAME SOURCES ... DEPS ...): a thin executable in tools/.
+# hmc_tool(NAME SOURCES ... DEPS ...): a thin executable in tools/, installed to bin/.
 function(hmc_tool name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} hmc_warnings)
   target_compile_definitions(${name} PRIVATE HMC_SOURCE_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config"
                                              HMC_DEFAULT_DATA_DIR="${HMC_DATA_DIR}")
+  # Every tool is user-facing: bin/ of the prefix, /usr/bin in the package.
+  install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endfunction()
 
 # hmc_bench(NAME SOURCES ... DEPS ...): a Google Benchmark executable.
