@@ -1,3 +1,3 @@
-foreach(module core model cues pf drivers sim pipeline)
+foreach(module core model cues pf drivers sim pipeline deploy)
   add_subdirectory(${module})
 endforeach()
