@@ -19,6 +19,8 @@ packages=(
   python3-matplotlib
   # data: Viola-Jones cascades and OpenCV's real example images
   opencv-data opencv-doc
+  # the .deb: CPack's dpkg-shlibdeps (dpkg-dev), and tools/check-deb.sh's bookworm chroot
+  dpkg-dev debootstrap
 )
 
 missing=()
