@@ -106,6 +106,7 @@ if [[ ! -f "$base_tar" ]]; then
   debootstrap --variant=minbase bookworm "$work/base.tmp" "$mirror" > "$work/debootstrap.log" 2>&1 ||
     { tail -20 "$work/debootstrap.log" >&2; die "debootstrap failed (log: $work/debootstrap.log)"; }
   [[ -z "$(mounts_under "$work/base.tmp")" ]] || die "debootstrap left mounts in $work/base.tmp"
+  chroot "$work/base.tmp" apt-get clean  # debootstrap's own .debs
   tar -C "$work/base.tmp" --numeric-owner -czf "$base_tar.tmp" .
   mv "$base_tar.tmp" "$base_tar"
   rm -rf "$work/base.tmp"
@@ -117,6 +118,7 @@ rm -rf "$root"
 mkdir -p "$root"
 tar -C "$root" --numeric-owner -xzf "$base_tar"
 cp /etc/resolv.conf "$root/etc/resolv.conf"
+in_root apt-get clean  # a tarball made before this line was here holds debootstrap's .debs
 # No daemon a dependency brings may start in the chroot.
 printf '#!/bin/sh\nexit 101\n' > "$root/usr/sbin/policy-rc.d"
 chmod 755 "$root/usr/sbin/policy-rc.d"
@@ -142,7 +144,7 @@ strict=$(in_root sh -c "cd /tmp && apt-get install -s --no-install-recommends ./
 step "apt install ./$(basename "$deb") ($cached packages cached from earlier runs)"
 t=$(date +%s.%N)
 # apt (unlike apt-get) deletes what it downloaded; keep it for the cache.
-in_root sh -c "cd /tmp && apt install -y -o Binary::apt::APT::Keep-Downloaded-Packages=true \
+in_root sh -c "cd /tmp && apt install -y -o APT::Keep-Downloaded-Packages=true \
   ./$(basename "$deb")" > "$work/apt-install.log" 2>&1 ||
   { tail -30 "$work/apt-install.log" >&2; die "apt install ./$(basename "$deb") failed in the chroot"; }
 install_s=$(seconds_since "$t")
@@ -277,7 +279,7 @@ cat << EOF
 
 check-deb: PASSED on a debootstrap --variant=minbase bookworm chroot ($base_from)
   package        $(basename "$deb"): $(awk -v b="$deb_bytes" 'BEGIN { printf "%.1f MB", b / 1e6 }') ($deb_bytes bytes)
-  installed      hmc itself $(awk -v k="$installed_kib" 'BEGIN { printf "%.1f MB", k / 1024 }') (Installed-Size $installed_kib KiB); with its $((newly - 1)) dependencies ($((strict - 1)) without their Recommends) $(awk -v k="$kib_used" 'BEGIN { printf "%.0f MB", k / 1024 }') on disk (+ $(awk -v k="$kib_archives" 'BEGIN { printf "%.0f MB", k / 1024 }') of downloaded .debs)
+  installed      hmc itself $(awk -v k="$installed_kib" 'BEGIN { printf "%.1f MB", k / 1024 }') (Installed-Size $installed_kib KiB); with its $((newly - 1)) dependencies ($((strict - 1)) without their Recommends) $(awk -v k="$kib_used" 'BEGIN { printf "%.0f MB", k / 1024 }') on disk (+ $(awk -v k="$kib_archives" 'BEGIN { printf "%.0f MB", k / 1024 }') of .debs in apt's cache)
   install time   $install_s s (apt install, $cached of the packages cached from an earlier run)
   demo           $frames_processed of $frames_in frames through /usr/bin/hmc-track as user hmc, $fps fps
   total          $total_s s
