@@ -39,8 +39,6 @@ struct FrameMeasurements {
   const SkinMeasurement* sd = nullptr;
   const Blobs3DMeasurement* blobs3d = nullptr;
   const ColourMeasurement* c = nullptr;
-  /// The person region's silhouette (CuesConfig::silhouette); null or invalid: no term.
-  const Silhouette* silhouette = nullptr;
   /// Rectified left camera -> W at the frame's pan/tilt (PreprocessedFrame::T_W_C).
   Eigen::Isometry3d T_W_C = Eigen::Isometry3d::Identity();
   /// The track is locked: cue 3d also scores the blobs no model hand explains and keeps the
@@ -49,6 +47,8 @@ struct FrameMeasurements {
   /// (Blobs3DConfig::body_depth) is scored whether locked or not: it needs no skin colour, and
   /// keeps the search off skin-coloured walls (docs/experiments.md).
   bool locked = true;
+  /// The person region's silhouette (CuesConfig::silhouette); null or invalid: no term.
+  const Silhouette* silhouette = nullptr;
 };
 
 /// Per-cue distances of one evaluation, for diagnostics and tests.
