@@ -12,6 +12,12 @@
 //     void validate() const;  // optional: cross-field checks, throw ConfigError
 //   };
 //
+// The `///` line is the field's only documentation: the build reads it into a doc table
+// (tools/gen-config-docs.py, core/config_doc.h) for `hmc-track --print-config` and
+// docs/config.md, and a test fails for a key without one. A field right below a documented one
+// of the same type, with no blank line or comment between, shares its doc (a group such as
+// `/// Distance range, m.` over min_distance_m and max_distance_m).
+//
 // Loading is strict: an unknown key, a value of the wrong type or out of range, or an enum
 // name that is not allowed, throws ConfigError naming the file, the key path, the line and
 // what is allowed. Thread-safety: all functions are reentrant; nothing is shared.

@@ -188,8 +188,11 @@ struct Blobs3DConfig {
   /// noise of textured furniture, its memory shorter than the moving edges' so that a static
   /// object is recognised sooner, and the first frame counts as motion for 0.3 s only.
   MotionMaskConfig motion{30, 1.0, 2, 0.3};
+  /// How skin pixels are grouped into blobs, in each image.
   SkinBlobConfig blobs;
+  /// How a blob of the left image is matched in the right one and triangulated.
   StereoMatchConfig match;
+  /// The Viola-Jones face detector that labels the head blob (use_face_detector).
   FaceDetectorConfig face;
   /// Also score the depth of the whole body's front surface against a block-matching
   /// disparity map of the pair (skin blobs alone leave the torso's turn and the arms' reach

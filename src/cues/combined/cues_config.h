@@ -58,10 +58,16 @@ struct FloorPriorConfig {
 struct CuesConfig {
   /// Cues combined in the likelihood, any of: ed, sd, 3d, c.
   std::vector<std::string> cues{"ed", "sd", "3d"};
+  /// Undistortion, rectification, resizing and white balance of both images, before any cue.
   PreprocessConfig preprocess;
+  /// Cue ed: the model's contours against the moving edges of the left image.
   EdgeConfig ed;
+  /// Cue sd: the model's head and hands against the skin blobs of the left image.
   SkinConfig sd;
+  /// Cue 3d: the model's head and hands against the skin blobs triangulated from both images,
+  /// with the face detector and the body depth from block matching.
   Blobs3DConfig blobs3d;
+  /// Cue c: colour histograms of the torso and arms against a reference learnt when locked.
   ColourConfig c;
   /// Per-person adaptation of the skin model shared by sd and 3d (skin_adaptation.h).
   SkinAdaptationConfig skin_adapt;

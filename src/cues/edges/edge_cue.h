@@ -25,6 +25,7 @@ struct EdgeConfig {
   double canny_high = 100.0;
   /// Keep only edges where the motion mask is set.
   bool use_motion_mask = true;
+  /// The motion mask of use_motion_mask, on the left grey image.
   MotionMaskConfig motion;
   /// I_ED is truncated here: an edge farther than this is as bad as none, px.
   double truncate_px = 20.0;

@@ -20,6 +20,7 @@
 namespace hmc::cues {
 
 struct PreprocessConfig {
+  /// White balance of each image after the remap.
   WhiteBalanceConfig white_balance;
 
   template <typename Archive>

@@ -35,7 +35,9 @@ struct SkinConfig {
   std::string skin_model = "skin/default.yaml";
   /// Keep skin only where the motion mask is set.
   bool use_motion_mask = false;
+  /// The motion mask of use_motion_mask, on the left grey image.
   MotionMaskConfig motion;
+  /// How skin pixels are grouped into blobs.
   SkinBlobConfig blobs;
   /// Weight of the distance to the blob centroid inside I_SD, unitless.
   double centroid_weight = 0.5;

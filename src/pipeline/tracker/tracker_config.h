@@ -147,14 +147,22 @@ struct InitConfig {
 };
 
 struct TrackerConfig {
+  /// How frames are admitted, the processing image size, the threads and the pipelining.
   RunConfig run;
   InitConfig init;
+  /// The log: level, file and its rotation (core/logging.h).
   LogConfig log;
   model::BodyModelConfig body;
+  /// How the body model is projected into the cameras (contour samples, hidden parts, which
+  /// parts can show skin).
   model::ProjectorConfig projector;
+  /// The cues the likelihood combines, and each cue's settings.
   cues::CuesConfig cues;
+  /// The particle filter: strategy, particles, random walk, priors, when it locks and is lost.
   pf::FilterConfig filter;
+  /// Replay of a recording (--replay).
   drivers::ReplayConfig replay;
+  /// The gaze stage: how the pan-tilt unit is steered to keep the person centred.
   GazeConfig gaze;
   /// The colour-free person detector on cue 3d's disparity map (cues/person).
   cues::PersonDetectorConfig person;
