@@ -6,6 +6,7 @@
 //             [--every-frame | --realtime] [--max-frames N] [--trace FILE] [--overlay FILE]
 //             [--publish udp://H:P] [--http ADDR] [--record DIR] [--no-ptu]
 //             [--set key.path=value]...
+//   hmc-track --print-config [--format yaml|markdown] [--config FILE] [--set key.path=value]...
 //
 // Live (--live --rig FILE): the rig's cameras through Aravis; when the rig's `ptu:` section
 // names a `port`, the pan-tilt unit is opened too (drivers/ptu/ptu_rig.h): each frame carries
@@ -15,6 +16,11 @@
 // summary.json gains "source" (the source's counters and per-camera statistics) and "ptu".
 // --http ADDR serves a read-only live view (overlay stream, status, /status.json) on ADDR; a
 // bare port binds 127.0.0.1, another interface must be named (pipeline/live_view/live_view.h).
+//
+// --print-config prints the effective config (the in-class defaults, then --config FILE, the
+// --set overrides and the other options) and exits: commented YAML that --config loads back,
+// each key with its doc line (units) and its range or allowed names, or with --format markdown
+// the reference docs/config.md is generated from (pipeline/tracker/config_docs.h).
 //
 // Exit codes: 0 done (also after SIGINT/SIGTERM, which end the run cleanly and still write
 // summary.json); 1 run-time failure; 2 bad command line or config; 3 unreadable input or a
@@ -49,6 +55,7 @@
 #include "drivers/recording/replay_source.h"
 #include "pf/filters/filter_config.h"
 #include "pipeline/live_view/live_view.h"
+#include "pipeline/tracker/config_docs.h"
 #include "pipeline/tracker/tracker.h"
 #include "pipeline/tracker/tracker_config.h"
 
@@ -132,7 +139,50 @@ struct Args {
   std::string record;
   bool no_ptu = false;
   std::vector<std::string> sets;
+  bool print_config = false;
+  std::string format = "yaml";
 };
+
+/// What --print-config writes: the effective config as commented YAML or as the Markdown
+/// reference (docs/config.md).
+std::string config_text(const Args& a, const hmc::pipeline::TrackerConfig& config) {
+  const std::vector<hmc::config::KeyInfo> keys = hmc::pipeline::describe_tracker_config(config);
+  if (a.format == "markdown") {
+    const bool defaults = a.config_file.empty() && a.sets.empty() && a.filter.empty() &&
+                          a.particles == 0 && a.cues.empty() && a.threads < 0 && a.seed < 0 &&
+                          a.max_frames < 0 && !a.realtime && !a.every_frame && !a.live;
+    std::string intro =
+        "Every key of `hmc-track`'s config. This page is generated from the config structs "
+        "themselves: the defaults are their in-class defaults, the descriptions their `///` "
+        "doc lines (with the unit), the ranges and names those the strict loader checks. Do "
+        "not edit it; regenerate it from the repository root with\n\n"
+        "```sh\nbuild/release/tools/hmc-track --print-config --format markdown > "
+        "docs/config.md\n```\n\n"
+        "(a test fails while it is stale).\n\n"
+        "A key is set in a config file (`--config FILE`: YAML, loaded strictly, so an unknown "
+        "or misspelt key is an error naming the key and the file) or on the command line "
+        "(`--set key.path=value`, e.g. `--set filter.particles=400`). The in-class defaults "
+        "are the shipped settings; `config/default.yaml` repeats only the few keys a user is "
+        "expected to edit. `hmc-track --print-config [--config FILE] [--set key.path=value]` "
+        "prints the effective config as commented YAML that `--config` loads back.\n\n"
+        "To add a key: declare the field with its default and a `///` line giving its unit in "
+        "its module's config struct, name it in the struct's `serialize` (with its range or "
+        "names), and regenerate this page. A key without a `///` line fails "
+        "`ConfigDoc.EveryKeyOfTheTrackerConfigHasADocLine`.";
+    if (!defaults) {
+      intro += "\n\nValues: the effective config of `" +
+               (a.config_file.empty() ? std::string("the defaults") : a.config_file) + "` with " +
+               std::to_string(a.sets.size()) + " `--set` override(s) and the other options.";
+    }
+    return hmc::config::format_markdown(keys, "Configuration reference", intro,
+                                        defaults ? "default" : "value");
+  }
+  return hmc::config::format_yaml(
+      keys,
+      {"hmc-track's effective config (hmc-track --print-config): every key with its doc line",
+       "(units) above it and its range or allowed names after it. --config FILE loads it back;",
+       "docs/config.md describes every key."});
+}
 
 /// Adds the source's and the pan-tilt unit's counters to summary.json (written by the tracker).
 void add_device_stats(const fs::path& summary_file, const hmc::drivers::SourceStats& source,
@@ -207,14 +257,14 @@ int main(int argc, char** argv) {
   CLI::App app{"hmc-track: real-time 3D upper-body motion capture from a stereo head"};
   Args a;
   app.add_option("--config", a.config_file,
-                 "tracker config YAML (config/default.yaml; installed: /etc/hmc/tracker.yaml)")
-      ->required();
+                 "tracker config YAML (config/default.yaml; installed: /etc/hmc/tracker.yaml); "
+                 "required unless --print-config");
   auto* input = app.add_option_group("input", "where the frames come from");
   input->add_option("--replay", a.replay, "recording directory");
   input->add_flag("--live", a.live, "live cameras named in --rig");
-  input->require_option(1);
+  input->require_option(0, 1);
   app.add_option("--rig", a.rig, "rig.yaml with calibration and camera sources (--live)");
-  app.add_option("--out", a.out, "output directory (created)")->required();
+  app.add_option("--out", a.out, "output directory (created); required unless --print-config");
   app.add_option("--filter", a.filter,
                  "sir | qrs | partitioned | qrs-partitioned | partitioned-qrs | apf");
   app.add_option("--particles", a.particles, "particles per layer")->check(CLI::Range(2, 1000000));
@@ -239,7 +289,37 @@ int main(int argc, char** argv) {
                  "write every frame the source delivers to this recording directory (new)");
   app.add_flag("--no-ptu", a.no_ptu, "--live: do not open the rig's pan-tilt unit (no gaze)");
   app.add_option("--set", a.sets, "config override key.path=value (repeatable)");
+  auto* print_config =
+      app.add_flag("--print-config", a.print_config,
+                   "print the effective config (every key with its doc line, unit and range) "
+                   "as YAML that --config loads back, and exit");
+  app.add_option("--format", a.format,
+                 "--print-config: yaml (default) or markdown (the docs/config.md reference)")
+      ->check(CLI::IsMember({"yaml", "markdown"}))
+      ->needs(print_config);
   CLI11_PARSE(app, argc, argv);
+
+  if (a.print_config) {
+    try {
+      hmc::pipeline::TrackerConfig config =
+          hmc::pipeline::load_tracker_config(a.config_file, a.sets);
+      apply_args(a, config);
+      std::fputs(config_text(a, config).c_str(), stdout);
+    } catch (const hmc::config::ConfigError& e) {
+      std::fprintf(stderr, "hmc-track: bad config: %s\n", e.what());
+      return kExitUsage;
+    }
+    return std::fflush(stdout) == 0 ? 0 : kExitRuntime;
+  }
+  for (const auto& [given, what] :
+       {std::pair{!a.config_file.empty(), "--config FILE"},
+        std::pair{!a.replay.empty() || a.live, "--replay DIR or --live"},
+        std::pair{!a.out.empty(), "--out DIR"}}) {
+    if (!given) {
+      std::fprintf(stderr, "hmc-track: %s is required (see --help)\n", what);
+      return kExitUsage;
+    }
+  }
 
   if (a.live && a.rig.empty()) {
     std::fprintf(stderr, "hmc-track: --live needs --rig FILE naming the cameras\n");

@@ -48,6 +48,79 @@ Result run_track(const std::vector<std::string>& args) {
   return r;
 }
 
+struct Output {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+/// Runs hmc-track with `args`; its exit code, stdout and stderr.
+Output run_track_output(const std::vector<std::string>& args) {
+  fs::create_directories(kRoot);
+  const fs::path out_file = kRoot / ("stdout" + std::to_string(::getpid()) + ".txt");
+  const fs::path err_file = kRoot / ("stderr" + std::to_string(::getpid()) + ".txt");
+  std::string cmd = kTrack;
+  for (const std::string& a : args) cmd += " '" + a + "'";
+  cmd += " > " + out_file.string() + " 2> " + err_file.string();
+  const int status = std::system(cmd.c_str());
+  Output r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream out(out_file);
+  r.out.assign(std::istreambuf_iterator<char>(out), {});
+  std::ifstream err(err_file);
+  r.err.assign(std::istreambuf_iterator<char>(err), {});
+  return r;
+}
+
+// --print-config needs no input or output: it prints every key, commented, and exits.
+TEST(TrackTool, PrintConfigPrintsEveryKeyWithItsDocAndRange) {
+  const Output r = run_track_output({"--print-config"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  EXPECT_NE(r.out.find("\nfilter:\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("  # Particles per layer when `budget` is 0, count.\n  particles: "),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("  # range [2, 1000000]\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("  mode: every-frame  # one of: every-frame, realtime\n"), std::string::npos)
+      << r.out;
+}
+
+// What --print-config prints is the effective config, and --config loads it back to the same.
+TEST(TrackTool, PrintConfigAppliesOverridesAndLoadsBack) {
+  const Output first =
+      run_track_output({"--print-config", "--config", kConfig, "--set", "filter.particles=123",
+                        "--set", "cues.cues=[ed, c]", "--set", "gaze.deadband_rad=0.1234567"});
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  EXPECT_NE(first.out.find("  particles: 123  #"), std::string::npos) << first.out;
+  EXPECT_NE(first.out.find("  cues: [ed, c]\n"), std::string::npos) << first.out;
+  EXPECT_NE(first.out.find("  deadband_rad: 0.1234567  #"), std::string::npos) << first.out;
+  const fs::path printed = kRoot / "printed.yaml";
+  std::ofstream(printed) << first.out;
+  const Output again = run_track_output({"--print-config", "--config", printed.string()});
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_EQ(again.out, first.out);
+}
+
+TEST(TrackTool, PrintConfigNamesABadKey) {
+  const Output r = run_track_output({"--print-config", "--set", "filter.partcles=1"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("filter.partcles"), std::string::npos) << r.err;
+}
+
+// Tracking still needs a config, an input and an output directory.
+TEST(TrackTool, TrackingNeedsConfigInputAndOut) {
+  Output r = run_track_output({"--replay", "/nonexistent", "--out", (kRoot / "o0").string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--config FILE is required"), std::string::npos) << r.err;
+  r = run_track_output({"--config", kConfig, "--out", (kRoot / "o0").string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--replay DIR or --live is required"), std::string::npos) << r.err;
+  r = run_track_output({"--config", kConfig, "--replay", "/nonexistent"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--out DIR is required"), std::string::npos) << r.err;
+}
+
 TEST(TrackTool, MisspeltConfigKeyExitsWithTheKeyAndFile) {
   fs::create_directories(kRoot);
   const fs::path bad = kRoot / "bad.yaml";
