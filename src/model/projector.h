@@ -21,8 +21,10 @@ struct ProjectorConfig {
   double contour_spacing_m = 0.04;
   /// Drop contour points hidden by a nearer segment.
   bool hidden_part_removal = true;
-  /// Also project into the right camera (off saves time when no cue uses it).
-  bool project_right = true;
+  /// Also project into the right camera. No cue reads the right view's contour (cue 3d scores
+  /// in W), so it is off: that saves a large share of the per-particle cost, and the right view
+  /// of ModelView is left empty.
+  bool project_right = false;
   /// Work out whether the face and the palms can show skin to each camera (CameraView), so a
   /// cue can stop asking for skin where the model itself says none can be seen.
   bool skin_visibility = true;

@@ -13,6 +13,7 @@ Scene::Scene(cv::Size processing_size) : calib(model::default_stereo_calibration
   projector = std::make_unique<model::Projector>(*body, *rig);
   model::ProjectorConfig render_config;
   render_config.hidden_part_removal = false;
+  render_config.project_right = true;  // it paints both images
   render_config.contour_spacing_m = 0.01;
   renderer = std::make_unique<model::Projector>(*body, *rig, render_config);
   T_W_C = rig->T_W_C(0.0, 0.0);

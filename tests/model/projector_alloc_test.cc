@@ -26,7 +26,9 @@ namespace {
 TEST(ProjectorAllocations, PoseAndProjectAllocateNothing) {
   const BodyModel model;
   const StereoRig rig(default_stereo_calibration(), cv::Size(320, 240));
-  const Projector projector(model, rig);
+  ProjectorConfig config;
+  config.project_right = true;  // both cameras: all the work project() can do
+  const Projector projector(model, rig, config);
   auto pose = std::make_unique<Pose>();
   auto view = std::make_unique<ModelView>();
   State x = model.neutral_state(2.0);

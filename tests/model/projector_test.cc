@@ -336,6 +336,7 @@ class ProjectorTest : public ::testing::Test {
 TEST_F(ProjectorTest, ContourPointsLieOnEachConesSilhouetteBoundary) {
   ProjectorConfig config;
   config.hidden_part_removal = false;
+  config.project_right = true;  // both cameras are checked
   const Projector projector(model_, rig_, config);
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -432,7 +433,9 @@ TEST_F(ProjectorTest, HiddenPartRemovalAgreesWithDenseRendering) {
 }
 
 TEST_F(ProjectorTest, TorsoHeadMaskProjectsOnlyThosePartsAndPointsMatchJoints) {
-  const Projector projector(model_, rig_);
+  ProjectorConfig config;
+  config.project_right = true;  // the right camera's hand point is checked too
+  const Projector projector(model_, rig_, config);
   const Pose pose = model_.pose(crossed_arms());
   const Eigen::Isometry3d T_W_C = rig_.T_W_C(0, 0);
   ModelView view;
@@ -559,8 +562,10 @@ std::vector<bool> kept_mask(const CameraView& all, const CameraView& visible) {
 
 TEST_F(ProjectorTest, MatchesTheReferenceImplementationOnRandomPoses) {
   ProjectorConfig hpr_config;
+  hpr_config.project_right = true;  // both cameras are compared
   ProjectorConfig all_config;
   all_config.hidden_part_removal = false;
+  all_config.project_right = true;
   const Projector fast_hpr(model_, rig_, hpr_config);
   const Projector fast_all(model_, rig_, all_config);
   std::mt19937 rng(11);

@@ -78,10 +78,9 @@ TEST(TrackTool, PrintConfigPrintsEveryKeyWithItsDocAndRange) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.err.empty()) << r.err;
   EXPECT_NE(r.out.find("\nfilter:\n"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("  # Particles per layer when `budget` is 0, count.\n  particles: "),
-            std::string::npos)
+  EXPECT_NE(r.out.find("  # Particles per layer when `budget` is 0, count."), std::string::npos)
       << r.out;
-  EXPECT_NE(r.out.find("  # range [2, 1000000]\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\n  particles: 800  # range [2, 1000000]\n"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("  mode: every-frame  # one of: every-frame, realtime\n"), std::string::npos)
       << r.out;
 }
@@ -100,6 +99,16 @@ TEST(TrackTool, PrintConfigAppliesOverridesAndLoadsBack) {
   const Output again = run_track_output({"--print-config", "--config", printed.string()});
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_EQ(again.out, first.out);
+}
+
+// One source of defaults: the in-class defaults are the shipped settings, and
+// config/default.yaml only repeats the few a user is expected to edit.
+TEST(TrackTool, TheShippedConfigChangesNoDefault) {
+  const Output with = run_track_output({"--print-config", "--config", kConfig});
+  const Output without = run_track_output({"--print-config"});
+  ASSERT_EQ(with.exit_code, 0) << with.err;
+  ASSERT_EQ(without.exit_code, 0) << without.err;
+  EXPECT_EQ(with.out, without.out);
 }
 
 TEST(TrackTool, PrintConfigNamesABadKey) {

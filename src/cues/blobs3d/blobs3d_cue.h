@@ -145,8 +145,11 @@ struct Blobs3DConfig {
   /// Moves the triangulated head blob this far away from the camera along its ray before it
   /// is compared with the model's head centre (the face silhouette is in front of it), m.
   double head_offset_m = 0.0;
-  /// Label the head with the face detector (otherwise by metric area alone).
-  bool use_face_detector = true;
+  /// Label the head with the face detector (otherwise by metric area alone). Off: the Haar
+  /// cascade is far over the frame budget at 320x240 on the 2-core target, and it fires on hands
+  /// and textured shirts, which mislabels the head. On suits close range, where faces are large
+  /// and speed matters less.
+  bool use_face_detector = false;
   /// Without a face, score the model head against the nearest blob of plausible metric area
   /// instead of the single largest one, true/false.
   bool head_nearest_candidate = true;

@@ -33,8 +33,9 @@ inline constexpr std::array<config::EnumName<Resampling>, 2> kResamplingNames{{
 struct FilterConfig {
   /// Filter strategy: sir, qrs, partitioned, qrs-partitioned, partitioned-qrs, apf.
   FilterKind filter = FilterKind::kPartitionedQrs;
-  /// Particles per layer when `budget` is 0, count.
-  int particles = 400;
+  /// Particles per layer when `budget` is 0, count. The paper ran 400; twice that costs a few
+  /// ms a frame and finds the likelihood's best mode more often (docs/experiments.md).
+  int particles = 800;
   /// Likelihood evaluations per frame, count; when > 0 it sets the particles per layer as
   /// budget / layers (layers: 1 for sir/qrs, 2 for the partitioned ones, apf_layers for apf),
   /// so all filters compare at equal cost. 0 uses `particles`.
@@ -46,15 +47,22 @@ struct FilterConfig {
   /// Random-walk standard deviation of every angle per frame, rad.
   double sigma_rotation_rad = 0.2;
   /// Per-DOF random-walk standard deviation in State order, m or rad; empty uses the two above.
-  std::vector<double> sigma;
+  /// The torso turns and leans far slower than the arms swing, and a still torso makes no
+  /// moving edges, so its yaw walks 0.1 rad and its pitch and roll 0.05 rad a frame: a faster
+  /// walk on the lean let the pelvis swing sideways under a well-placed head.
+  std::vector<double> sigma{0.05, 0.05, 0.05, 0.1, 0.05, 0.05, 0.2,
+                            0.2,  0.2,  0.2,  0.2, 0.2,  0.2,  0.2};
   /// First state index of the second partition (arms) of the partitioned filters, index.
   int partition_split = 6;
   /// Standard deviation of a Gaussian prior on the body's torso pitch and roll around upright,
   /// added to the cue log-likelihood (the cues barely see a still pelvis), rad; 0 = none.
-  double upright_prior_sd_rad = 0.0;
+  /// Without one the lean drifts and swings the pelvis in depth; too strong a one stops people
+  /// bending over, too weak a one lets the torso fall over on people raising their arms.
+  double upright_prior_sd_rad = 0.5;
   /// The same prior's standard deviation on a forward pitch (people bend forward to pick
-  /// things up, and rarely lean back or sideways), rad; 0 = upright_prior_sd_rad.
-  double upright_prior_forward_sd_rad = 0.0;
+  /// things up, and rarely lean back or sideways), rad; 0 = upright_prior_sd_rad. Weaker than
+  /// the sideways one: symmetric at this width, upright torsos settled leaning sideways.
+  double upright_prior_forward_sd_rad = 0.8;
   /// The lean prior upright_prior_sd_rad and upright_prior_forward_sd_rad describe.
   UprightPrior upright_prior() const {
     return {upright_prior_sd_rad, upright_prior_forward_sd_rad};
@@ -82,7 +90,7 @@ struct FilterConfig {
   double reinit_share = 0.2;
   /// Share of the particles whose masked components are redrawn from the tracking proposals
   /// while tracking (StepContext::tracking_proposals), fraction; 0 = none.
-  double tracking_proposal_share = 0.0;
+  double tracking_proposal_share = 0.2;
   // Status. A frame may lock at once when its weighted mean log-likelihood reaches
   // lock_log_likelihood with a position spread within lock_spread_m; otherwise lock_frames
   // consecutive frames with that spread, a log-likelihood at or above lost_log_likelihood and

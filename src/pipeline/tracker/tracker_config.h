@@ -1,4 +1,4 @@
-// The tracker's one config struct (config/default.yaml), aggregating each module's config
+// The tracker's one config struct (docs/config.md), aggregating each module's config
 // under its own key, and the pipeline's own sections `run` and `init`. Loaded strictly
 // (config::load): an unknown key is an error naming the key and the file.
 #pragma once
