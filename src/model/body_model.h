@@ -78,8 +78,8 @@ struct BodyShape {
   /// centre sank by that much (config/body/average.yaml).
   double face_skin_down = 0.04;
   /// The same centroid's offset forward, towards the face, m. The face is the head's front, but
-  /// the offset ties the head's place to the torso yaw, which the cues resolve poorly: 0.05 m
-  /// cost the eight other recordings 1.6 cm (README), so the depth is left to cue 3d.
+  /// the offset ties the head's place to the torso yaw, which the cues resolve poorly, and cost
+  /// accuracy (docs/experiments.md), so the depth is left to cue 3d.
   double face_skin_forward = 0.0;
   /// Head semi-axes: width, height, depth, m.
   double head_half_width = 0.078;
@@ -99,7 +99,7 @@ struct BodyShape {
   double hand_length = 0.18;
   /// Where the hand's skin centres (the palm centre the skin cues look for), as a fraction of
   /// hand_length from the wrist, unitless: a relaxed hand curls its fingers into the palm, and
-  /// at 0.4 (an open hand) the estimated wrists fell 5-6 cm short along the forearm (README).
+  /// an open hand's centre put the estimated wrists short along the forearm.
   double palm_centre_fraction = 0.25;
   /// Radii at the shoulder, elbow, wrist and fingertips, m.
   double shoulder_radius = 0.050;

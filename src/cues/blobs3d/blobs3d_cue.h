@@ -130,7 +130,7 @@ struct Blobs3DConfig {
   /// nearer than both the palm and the person's front is behind the scene (a table, a counter,
   /// a box held up): it costs hidden_part_m here and SkinConfig::occluded_hand_px in cue sd
   /// instead of being pulled onto skin elsewhere. A hand hidden by a table had been drawn onto
-  /// the face or the other hand (steps behind a table: both wrists 60 cm off), true/false.
+  /// the face or the other hand, true/false.
   bool scene_occlusion = true;
   /// How much nearer than the palm and the person's front the occluder must be, m.
   double occlusion_margin_m = 0.2;
@@ -178,7 +178,7 @@ struct Blobs3DConfig {
   /// proposed, so still furniture cannot call a hand over, true/false.
   bool static_hands_while_locked = true;
   /// Search faces only around the largest triangulated skin blobs (upscaled when small)
-  /// rather than in the whole image: ~10x cheaper, and finds smaller faces.
+  /// rather than in the whole image: much cheaper, and finds smaller faces.
   bool face_on_skin_blobs_only = true;
   /// How many skin blobs, largest metric area first, are searched for a face, count.
   int face_candidates = 3;
@@ -223,8 +223,7 @@ struct Blobs3DConfig {
   /// model hands, its end nearer the model head is the face for the model head, and both ends
   /// are hand proposals. Each end of a blob this large is triangulated at its own disparity
   /// (refined around the end), since a hand before the face is 15-45 cm nearer. Otherwise that
-  /// hand has no blob at all, and object manipulation's right wrist, raised by the face, stayed
-  /// 50-80 cm off, m^2 (0 = never; a face with the neck's skin is 0.025-0.045).
+  /// hand has no blob at all, m^2 (0 = never; a face with the neck's skin is 0.025-0.045).
   double head_hand_area_m2 = 0.055;
 
   template <typename Archive>

@@ -41,17 +41,16 @@ struct SkinAdaptationConfig {
   /// Frames learnt before the chroma is used, count. The depth gate already keeps the first
   /// locked frame from learning the wall behind the face; until the chroma is used, the
   /// generic locus's wood and floor crowd the hands out of the largest skin blobs
-  /// (SkinBlobs::kMaxBlobs). At 5, hands raised in the first frames went unseen for 4 more
-  /// frames (standard set, 48 seeds: 10.65 cm at 5, 10.02 at 1; README).
+  /// (SkinBlobs::kMaxBlobs): at 5, hands raised in the first frames went unseen for 4 more
+  /// frames.
   int warmup_frames = 1;
   /// Bounds on the learnt standard deviation along each chroma axis, unitless (normalised
   /// rg). The floor keeps a flat, noiseless face from narrowing the model to a single
   /// colour; the ceiling keeps a face mixed with background from widening it to the locus.
   double min_sd = 0.006;
   double max_sd = 0.03;
-  /// Mahalanobis distance at which the weight falls to exp(-1/2), standard deviations. 1.5
-  /// scored best of 1, 1.5, 2 and 3 on the cluttered standard set (joint RMS 21.1, 20.0,
-  /// 21.9, 23.2 cm, seeds 1-3): wider lets wood back in, narrower thins the shaded hands.
+  /// Mahalanobis distance at which the weight falls to exp(-1/2), standard deviations. Wider
+  /// lets wood back in, narrower thins the shaded hands.
   double width_sd = 1.5;
   /// Weight far from the learnt chroma, 0..1 (0 narrows the model, > 0 only reweights it).
   double weight_floor = 0.0;
@@ -62,8 +61,7 @@ struct SkinAdaptationConfig {
   /// Learn only the face pixels whose block-matching disparity puts them at the tracked head's
   /// depth, when the caller has a disparity map. The generic locus also takes beige walls and
   /// wood: a head estimate a few centimetres off a dark face learnt the wall behind it, the
-  /// narrowed model then marked only the wall, and the track followed it away (fitness, 3 of
-  /// 24 seeds at 80-95 cm RMS).
+  /// narrowed model then marked only the wall, and the track followed it away.
   bool depth_gate = true;
   /// Disparity tolerance of the depth gate: the larger of a share of the head's disparity and
   /// a floor, fraction and px. At 3 m and 320 px wide (11 px) that is +-1.7 px, ~45 cm.

@@ -81,10 +81,9 @@ struct FilterConfig {
   double estimate_mode_radius = 0.3;
   /// The estimate averages that mode's particles with their weights raised to this power
   /// (pf::temper_weights), unitless: 1 = the posterior mean, 0 = the particles' plain mean.
-  /// One frame's weights follow the likelihood's narrow peaks: the likeliest particle alone
-  /// scored 15.8 cm on the standard set against 12.8 cm for the weighted mean, and 0.25 scores
-  /// 12.2. At 0 the arms lag a frame (their plain mean is the prediction) and fast motion
-  /// suffers (CMU 02_10: 32 cm against 26).
+  /// One frame's weights follow the likelihood's narrow peaks, so tempering them beats both the
+  /// likeliest particle and the weighted mean. At 0 the arms lag a frame (their plain mean is
+  /// the prediction) and fast motion suffers.
   double estimate_weight_power = 0.25;
   /// Share of the particles drawn from the detection proposals when searching or lost, fraction.
   double reinit_share = 0.2;

@@ -103,7 +103,7 @@ struct InitConfig {
   /// A lean proposal also re-reaches both arms: onto the pair of hand blobs they reach best,
   /// or else back to the last estimate's hands. Arm angles are in the torso's frame, so a lean
   /// alone swings both arms with the torso, and the partition that weighs the arms threw the
-  /// leaning particles away (object manipulation's bend lagged 40-60 deg behind), true/false.
+  /// leaning particles away (object manipulation's bend lagged far behind), true/false.
   bool lean_keeps_hands = true;
   /// While tracking, also propose the torso turned to the mirror image of its yaw about the
   /// line of sight, and turned to face the camera, the head kept in place and the arms
