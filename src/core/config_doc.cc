@@ -2,6 +2,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <system_error>
 
 namespace hmc::config {
 
@@ -20,9 +21,17 @@ template <typename F>
 std::string float_text(F value) {
   if (std::isnan(value)) return ".nan";
   if (std::isinf(value)) return value > 0 ? ".inf" : "-.inf";
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof(buf), value);  // shortest round trip
-  std::string s(buf, r.ptr);
+  // The shortest text that reads back exactly; in fixed notation while that stays short
+  // (0.0008 rather than 8e-04), else whichever notation is shorter (1e-09, 1e+300).
+  char buf[512];
+  auto r = std::to_chars(buf, buf + sizeof(buf), value, std::chars_format::fixed);
+  std::string s;
+  if (r.ec == std::errc() && r.ptr - buf <= 9) {
+    s.assign(buf, r.ptr);
+  } else {
+    r = std::to_chars(buf, buf + sizeof(buf), value);
+    s.assign(buf, r.ptr);
+  }
   if (s.find_first_of(".e") == std::string::npos) s += ".0";
   return s;
 }

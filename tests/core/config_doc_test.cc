@@ -123,6 +123,9 @@ TEST(ConfigDoc, NumbersReadBackExactly) {
   }
   EXPECT_EQ(yaml_value(0.05), "0.05");
   EXPECT_EQ(yaml_value(2.0), "2.0");
+  EXPECT_EQ(yaml_value(0.0008), "0.0008");
+  EXPECT_EQ(yaml_value(1e6), "1000000.0");
+  EXPECT_EQ(yaml_value(-1e9), "-1e+09");
   EXPECT_EQ(yaml_value(std::string()), "\"\"");
 }
 
