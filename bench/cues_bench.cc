@@ -139,17 +139,19 @@ void BM_ParticleLikelihood(benchmark::State& state) {
 }
 BENCHMARK(BM_ParticleLikelihood)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
 
-/// Per-particle, edges + skin, projecting the left camera only (no cue here reads the right).
-void BM_ParticleLikelihoodLeftOnly(benchmark::State& state) {
+/// Per-particle, edges + skin, projecting both cameras, against BM_ParticleLikelihood/ed,sd,
+/// which projects the left one only as the tracker does (projector.project_right: no cue reads
+/// the right camera's contour).
+void BM_ParticleLikelihoodBothCameras(benchmark::State& state) {
   const SkinModel skin = load_skin();
   Fixture f(cv::Size(320, 240));
   EdgeMeasurement ed;
   SkinMeasurement sd;
   EdgePrepare().process(f.frame, ed);
   SkinPrepare(skin).process(f.frame, sd);
-  model::ProjectorConfig left_only;
-  left_only.project_right = false;
-  const model::Projector projector(*f.scene.body, *f.scene.rig, left_only);
+  model::ProjectorConfig both;
+  both.project_right = true;
+  const model::Projector projector(*f.scene.body, *f.scene.rig, both);
   CuesConfig config;
   config.cues = {"ed", "sd"};
   CueLikelihood likelihood(*f.scene.body, projector, config);
@@ -165,7 +167,7 @@ void BM_ParticleLikelihoodLeftOnly(benchmark::State& state) {
         likelihood.log_likelihood(states[i++ & 255], model::PartMask::kFullBody));
   }
 }
-BENCHMARK(BM_ParticleLikelihoodLeftOnly)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ParticleLikelihoodBothCameras)->Unit(benchmark::kMicrosecond);
 
 /// Per-particle score alone (projection excluded), edges + skin.
 void BM_EdgeSkinScoreOnly(benchmark::State& state) {
