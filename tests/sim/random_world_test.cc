@@ -145,9 +145,7 @@ TEST(RandomWorld, AWalkStaysInFrontOfTheHeadAndBeforeTheWall) {
   for (uint64_t seed :
        {2006, 2020, 2022, 2029, 2001, 2017, 2032, 60000, 60001, 60002, 60003, 60004, 60005}) {
     const WorldConfig w = pool.sample(seed);
-    const bool procedural = w.motion.rfind("procedural:", 0) == 0;
-    const Motion m = open_motion(procedural ? w.motion.substr(11) : w.motion,
-                                 kConfigDir / "skeletons", w.placement, "", 20.0);
+    const Motion m = open_world_motion(w.motion, kConfigDir / "skeletons", w.placement, "", 20.0);
     MotionFrame f;
     double near = 1e9, far = -1e9;
     for (double t = 0; t <= 5.0; t += 0.05) {

@@ -91,10 +91,6 @@ double CueLikelihood::evaluate(const model::State& x, model::PartMask mask, CueT
       const std::optional<float> d = silhouette_score(
           axes, *frame_.silhouette, mask == model::PartMask::kFullBody, silhouette_truncate_m_);
       if (d) log_p -= static_cast<double>(*d) * *d * silhouette_inv_two_sigma2_;
-      if (terms) {
-        terms->silhouette_present = d.has_value();
-        terms->silhouette_m = d.value_or(0.0f);
-      }
     }
   }
   if (terms) terms->log_likelihood = log_p;

@@ -57,8 +57,6 @@ struct CueTerms {
   std::array<bool, kCueCount> present{};    ///< whether the cue contributed
   float body_depth_m = 0.0f;                ///< cue 3d's body-depth distance, m
   bool body_depth_present = false;          ///< whether the body-depth term contributed
-  float silhouette_m = 0.0f;                ///< the silhouette distance (silhouette.h), m
-  bool silhouette_present = false;          ///< whether the silhouette term contributed
   float pelvis_below_floor_bound_m = 0.0f;  ///< shortfall under the floor prior's bound, m
   double log_likelihood = 0.0;
 };

@@ -25,7 +25,8 @@
 namespace hmc::cues {
 
 struct SilhouetteConfig {
-  /// Score the body against the best person region (needs cue 3d's disparity map), true/false.
+  /// Score the body against the best person region (needs cue 3d's disparity map and the
+  /// person stage, which runs with monitor.enabled), true/false.
   bool enabled = true;
   /// Likelihood sigma of the silhouette distance D, m.
   double sigma_m = 0.05;

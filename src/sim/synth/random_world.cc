@@ -163,12 +163,15 @@ namespace {
 
 using MotionFacts = RandomWorldSampler::MotionFacts;
 
+std::string motion_source(const std::string& motion, const WorldPool& pool) {
+  if (motion.rfind(kProcedural, 0) == 0) return motion;
+  return fs::absolute(pool.motions_dir / motion).lexically_normal().string();
+}
+
 // The file's own skeleton, measured once at its first frame, unscaled.
 MotionFacts measure_motion(const std::string& motion, const WorldPool& pool) {
-  const bool procedural = motion.rfind(kProcedural, 0) == 0;
-  const std::string source =
-      procedural ? motion.substr(kProcedural.size()) : (pool.motions_dir / motion).string();
-  const Motion m = open_motion(source, pool.skeletons_dir, PlacementConfig{}, "", 20.0);
+  const Motion m = open_world_motion(motion_source(motion, pool), pool.skeletons_dir,
+                                     PlacementConfig{}, "", 20.0);
   MotionFrame f;
   m.sample(0.0, f);
   const auto& p = f.points;
@@ -193,9 +196,7 @@ MotionFacts measure_motion(const std::string& motion, const WorldPool& pool) {
 // as placed: a walk placed by its mean pelvis can pass through the camera or the wall.
 std::pair<double, double> pelvis_depth_range(const std::string& source, const WorldPool& pool,
                                              const PlacementConfig& placement, double window_s) {
-  const bool procedural = source.rfind(kProcedural, 0) == 0;
-  const Motion m = open_motion(procedural ? source.substr(kProcedural.size()) : source,
-                               pool.skeletons_dir, placement, "", 20.0);
+  const Motion m = open_world_motion(source, pool.skeletons_dir, placement, "", 20.0);
   MotionFrame f;
   double near = std::numeric_limits<double>::infinity();
   double far = -near;
@@ -205,11 +206,6 @@ std::pair<double, double> pelvis_depth_range(const std::string& source, const Wo
     far = std::max(far, f.points[kPTorso].z());
   }
   return {near, far};
-}
-
-std::string motion_source(const std::string& motion, const WorldPool& pool) {
-  if (motion.rfind(kProcedural, 0) == 0) return motion;
-  return fs::absolute(pool.motions_dir / motion).lexically_normal().string();
 }
 
 struct Person {

@@ -18,6 +18,8 @@ void check_motion(const std::string& motion, const std::string& key) {
                             ") or the path of a BVH file");
 }
 
+}  // namespace
+
 Motion open_world_motion(const std::string& motion, const std::filesystem::path& skeletons_dir,
                          const PlacementConfig& placement, const std::string& skeleton_map,
                          double procedural_duration_s) {
@@ -25,8 +27,6 @@ Motion open_world_motion(const std::string& motion, const std::filesystem::path&
   return open_motion(procedural ? motion.substr(kProceduralPrefix.size()) : motion, skeletons_dir,
                      placement, skeleton_map, procedural_duration_s);
 }
-
-}  // namespace
 
 void BystanderConfig::validate() const { check_motion(motion, "motion"); }
 

@@ -117,6 +117,12 @@ struct WorldConfig {
 inline constexpr const char* kWorldFileName = "world.yaml";
 
 /// Loads `recording`/world.yaml strictly; throws config::ConfigError naming the file and key.
+/// Opens a world's motion: "procedural:NAME" (procedural_duration_s long) or a BVH file,
+/// placed by `placement` (see open_motion). Throws as open_motion does.
+Motion open_world_motion(const std::string& motion, const std::filesystem::path& skeletons_dir,
+                         const PlacementConfig& placement, const std::string& skeleton_map,
+                         double procedural_duration_s);
+
 WorldConfig load_world(const std::filesystem::path& recording);
 /// Writes `world` as `recording`/world.yaml; throws std::runtime_error if it cannot.
 void write_world(const std::filesystem::path& recording, const WorldConfig& world);
