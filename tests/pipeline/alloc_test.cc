@@ -1,6 +1,7 @@
 // The per-frame work of the tracker's own pieces allocates nothing once warmed up: profiler,
 // histograms, RMS, the frame gate, the pose JSON formatter and the live view's push (DESIGN.md:
-// real-time code allocates nothing per frame). Counts every operator new in this process.
+// real-time code allocates nothing per frame). Counts every operator new made on the test's own
+// thread: the live view's server thread starts and logs on its own schedule and is not per-frame work.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -15,10 +16,11 @@
 
 namespace {
 std::atomic<long> allocations{0};
+thread_local bool counted_thread = false;
 }  // namespace
 
 void* operator new(std::size_t n) {
-  allocations.fetch_add(1, std::memory_order_relaxed);
+  if (counted_thread) allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
@@ -29,6 +31,7 @@ namespace hmc::pipeline {
 namespace {
 
 TEST(NoAllocationPerFrame, ProfilerGateRmsAndPoseJson) {
+  counted_thread = true;
   constexpr int kFrames = 200;
   Profiler profiler(kFrames + 1);
   FrameGate gate(GatePolicy::kLatestWins, FrameGate::slots_needed(GatePolicy::kLatestWins, 2), 2);
@@ -62,6 +65,7 @@ TEST(NoAllocationPerFrame, ProfilerGateRmsAndPoseJson) {
 
 // The tracker's side of --http: handing status and a same-sized frame to the view's slot.
 TEST(NoAllocationPerFrame, LiveViewPush) {
+  counted_thread = true;
   LiveView view(LiveViewAddress::parse("127.0.0.1:0"));
   cv::Mat frame(240, 320, CV_8UC3, cv::Scalar(10, 20, 30));
   LiveStatus status;
