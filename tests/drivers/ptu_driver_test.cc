@@ -236,12 +236,22 @@ TEST_F(FlirPtuTest, SilenceIsCountedAndSurvived) {
   ASSERT_TRUE(wait_at(0.1, 0.1));
 }
 
+// A reply that takes longer than the driver's 100 ms read slices (and many poll periods) but
+// less than its timeout is waited for, not counted as a timeout or retried. The margin is the
+// point: a 40 ms delay against a 100 ms timeout turned into a timeout whenever a loaded machine
+// held the simulator's thread for 60 ms; 250 ms against 5 s does only in a hang.
 TEST_F(FlirPtuTest, DelayedRepliesWithinTheTimeoutAreFine) {
-  start();
-  sim_->set_reply_delay_ms(40);
+  start_sim();
+  PtuConfig c = driver_config();
+  c.reply_timeout_ms = 5000;
+  ptu_ = std::make_unique<FlirPtu>(c);
+  sim_->set_reply_delay_ms(250);
+  const uint64_t sent = ptu_->stats().commands_sent;
   ASSERT_EQ(ptu_->move_to(0.05, 0.0), CommandResult::kQueued);
-  ASSERT_TRUE(wait_at(0.05, 0.0));
+  ASSERT_TRUE(wait_at(0.05, 0.0, 30s));
   EXPECT_EQ(ptu_->stats().timeouts, 0u);
+  EXPECT_EQ(ptu_->stats().retries, 0u);
+  EXPECT_GT(ptu_->stats().commands_sent, sent + 1);  // the move and polls, all answered late
 }
 
 TEST_F(FlirPtuTest, ReopensAfterUnplugAndReplug) {
