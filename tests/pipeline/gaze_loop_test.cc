@@ -24,7 +24,12 @@ using namespace std::chrono_literals;
 constexpr double kHalfFovRad = 0.35;  // a 40 deg wide camera
 constexpr double kWalkSpeed_m_s = 0.5;
 constexpr double kDistance_m = 2.5;
-constexpr double kDurationS = 4.0;
+constexpr double kDurationS = 4.0;  // at least; longer until kMinFrames were seen
+// Enough frames for the in-view fraction to mean something. A loaded machine measures less
+// often than every 20 ms, so the walk goes on until this many frames (a deadline only bounds a
+// hang: at kMaxDurationS the head is 66 deg to the side, well inside the unit's pan range).
+constexpr int kMinFrames = 50;
+constexpr double kMaxDurationS = 12.0;
 
 Eigen::Vector3d head_at(double t_s) { return {-0.5 + kWalkSpeed_m_s * t_s, -0.1, kDistance_m}; }
 
@@ -59,7 +64,7 @@ TEST(GazeLoop, KeepsAPersonWalkingSidewaysInView) {
     const drivers::PanTiltState s = ptu.state();
     seen = s.measurements;
     const double t_s = static_cast<double>(s.t_ns - t0) * 1e-9;
-    if (t_s > kDurationS) break;
+    if ((t_s > kDurationS && frames >= kMinFrames) || t_s > kMaxDurationS) break;
     const auto at = ptu.pan_tilt_at(s.t_ns);
     ASSERT_TRUE(at.has_value());
     const Eigen::Vector3d head_W = head_at(t_s);
@@ -80,9 +85,11 @@ TEST(GazeLoop, KeepsAPersonWalkingSidewaysInView) {
   }
   const double with_loop = static_cast<double>(frames_in_view) / frames;
   const double fixed = static_cast<double>(frames_in_fixed_view) / frames;
-  std::printf("head in view: %.1f%% of %d frames with the gaze loop, %.1f%% with a fixed head\n",
-              100.0 * with_loop, frames, 100.0 * fixed);
-  EXPECT_GE(frames, 50);
+  std::printf(
+      "head in view: %.1f%% of %d frames with the gaze loop, %.1f%% with a fixed head, over "
+      "%.1f s\n",
+      100.0 * with_loop, frames, 100.0 * fixed, static_cast<double>(ptu.state().t_ns - t0) * 1e-9);
+  EXPECT_GE(frames, kMinFrames);
   EXPECT_GT(commands, 0);
   EXPECT_GE(with_loop, 0.95);
   EXPECT_LT(fixed, 0.8);  // the scenario does leave the fixed field of view
