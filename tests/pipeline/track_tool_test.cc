@@ -216,10 +216,11 @@ TEST(TrackTool, SigtermEndsCleanlyAndWritesTheSummary) {
   if (pid == 0) {
     dup2(err_pipe[1], STDERR_FILENO);
     close(err_pipe[0]);
-    // Realtime replay at recorded speed: 45 frames take 3 s at half speed, so the signal lands
-    // mid-run.
+    // Realtime replay paced by the recording's own timestamps at 1/20 speed: 45 frames take
+    // 30 s, so the signal lands mid-run however slowly a loaded machine gets to the first
+    // status line (at half speed, 3 s, a busy CI machine once let the replay end first).
     execl(kTrack.c_str(), kTrack.c_str(), "--config", kConfig.c_str(), "--replay",
-          recording().c_str(), "--out", out.c_str(), "--realtime", "--set", "replay.speed=0.5",
+          recording().c_str(), "--out", out.c_str(), "--realtime", "--set", "replay.speed=0.05",
           static_cast<char*>(nullptr));
     _exit(127);
   }
