@@ -36,3 +36,8 @@ hmc_test(pipeline_track_monitor_test
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/track_monitor_test.cc
   DEPS hmc_pipeline_tracker
   TIMEOUT 30)
+# The overlay writer (the video decoded again) and the UDP publisher (a real socket).
+hmc_test(pipeline_outputs_test
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/outputs_test.cc
+  DEPS hmc_pipeline_tracker opencv_videoio opencv_imgcodecs nlohmann_json::nlohmann_json
+  TIMEOUT 60)
