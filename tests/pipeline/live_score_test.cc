@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "../common/temp_dir.h"
 #include "drivers/recording/frames_csv.h"
@@ -87,6 +88,31 @@ TEST_F(LiveScoreTest, PosesAreScoredAgainstTheFrameServedAtTheirTime) {
   const LiveScore every = score_live_run(dir_ / "rec", dir_ / "served.csv", dir_ / "poses.jsonl",
                                          model::default_stereo_calibration(), all);
   EXPECT_EQ(every.rms.frames, 3);
+}
+
+// A loaded machine fills frames late (here 20 and 25 ms after their ticks, most of a period);
+// the device stamps name the ticks, so each pose still meets the frame it was tracked on, not
+// the neighbouring one (matched by fill time, the second pose would be scored against frame 0
+// and the third would match nothing).
+TEST_F(LiveScoreTest, LateFillsAreMatchedByTheirDeviceStamps) {
+  write_recording();
+  // Device clock 5 s ahead of the host's; ticks at 1.0, 1.033, 1.066 s host time.
+  std::ofstream(dir_ / "served.csv") << "t_mono_ns,camera,frame,index,t_device_ns,pan_rad,"
+                                        "tilt_rad\n"
+                                        "1000000000,0,0,0,6000000000,0,0\n"
+                                        "1053000000,0,1,1,6033000000,0,0\n"
+                                        "1091000000,0,2,2,6066000000,0,0\n";
+  std::ofstream poses(dir_ / "poses.jsonl");
+  poses << pose_line(1'000'500'000, {0.0, 0.0, 2.5}, "tracking") << "\n"   // frame 0
+        << pose_line(1'033'500'000, {1.0, 0.0, 2.5}, "tracking") << "\n"   // frame 1
+        << pose_line(1'066'500'000, {2.0, 0.0, 2.5}, "tracking") << "\n";  // frame 2
+  poses.close();
+  const LiveScore s = score_live_run(dir_ / "rec", dir_ / "served.csv", dir_ / "poses.jsonl",
+                                     model::default_stereo_calibration());
+  EXPECT_EQ(s.matched, 3);
+  EXPECT_EQ(s.frames, (std::vector<std::size_t>{0, 1, 2}));
+  EXPECT_EQ(s.rms.frames, 3);
+  EXPECT_NEAR(s.rms.mean_rms_m, 0.0, 1e-12);
 }
 
 TEST_F(LiveScoreTest, BadInputNamesTheFileAndLine) {

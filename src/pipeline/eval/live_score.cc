@@ -85,6 +85,22 @@ LiveScore score_live_run(const fs::path& recording, const fs::path& served_log,
   }
   std::sort(left.begin(), left.end(),
             [](const ServedFill& a, const ServedFill& b) { return a.t_mono_ns < b.t_mono_ns; });
+  // A fill's moment is its device stamp (the tick the fake camera stamps, on the real-time
+  // clock the rig's cameras share), not the logged moment it was filled: a loaded machine
+  // fills up to a period late, and poses (device time mapped to the host clock) then matched
+  // the neighbouring fill or none. The clocks' offset is taken from the fill least late.
+  // Logs whose device stamps do not increase (hand-made ones) keep the fill times.
+  const bool stamped =
+      std::adjacent_find(left.begin(), left.end(), [](const ServedFill& a, const ServedFill& b) {
+        return b.t_device_ns <= a.t_device_ns;
+      }) == left.end();
+  if (stamped && !left.empty()) {
+    int64_t device_ahead_ns = left.front().t_device_ns - left.front().t_mono_ns;
+    for (const ServedFill& f : left) {
+      device_ahead_ns = std::max(device_ahead_ns, f.t_device_ns - f.t_mono_ns);
+    }
+    for (ServedFill& f : left) f.t_mono_ns = f.t_device_ns - device_ahead_ns;
+  }
 
   std::ifstream in(poses_jsonl);
   if (!in) throw std::runtime_error("cannot read " + poses_jsonl.string());
@@ -117,6 +133,7 @@ LiveScore score_live_run(const fs::path& recording, const fs::path& served_log,
     }
     if (best == nullptr || std::abs(best->t_mono_ns - t) > options.match_tolerance_ns) continue;
     ++score.matched;
+    score.frames.push_back(best->index);
     const bool tracking = pose.at("status").get<std::string>() == "tracking";
     if (tracking) ++score.tracking;
     if (options.tracking_only && !tracking) continue;

@@ -42,10 +42,13 @@ struct LiveScoreOptions {
 };
 
 struct LiveScore {
-  int64_t poses = 0;         ///< lines of poses.jsonl
-  int64_t matched = 0;       ///< poses matched to a served left fill
-  int64_t tracking = 0;      ///< matched poses with status "tracking"
-  RmsReport rms;             ///< scored poses against the served frames' truth
+  int64_t poses = 0;     ///< lines of poses.jsonl
+  int64_t matched = 0;   ///< poses matched to a served left fill
+  int64_t tracking = 0;  ///< matched poses with status "tracking"
+  RmsReport rms;         ///< scored poses against the served frames' truth
+  /// The recording frames (rows of frames.csv) the matched poses were tracked on, in pose
+  /// order: what a replay of the same frames would see.
+  std::vector<std::size_t> frames;
   int64_t fills = 0;         ///< left fills within the run (first to last pose)
   int64_t head_in_view = 0;  ///< of those, fills whose true head projects inside the image
   double in_view_fraction() const {
