@@ -30,6 +30,7 @@
 
 #include "../common/netns.h"
 #include "../common/synthetic_recording.h"
+#include "drivers/recording/frames_csv.h"
 #include "drivers/recording/replay_source.h"
 #include "model/calibration.h"
 #include "pipeline/eval/live_score.h"
@@ -129,7 +130,8 @@ struct ToolRun {
 ToolRun run_track(const std::vector<std::string>& args, const std::string& name) {
   const fs::path out_file = work_dir() / (name + ".out");
   const fs::path err_file = work_dir() / (name + ".err");
-  std::string cmd = "timeout 50 " + kBin + "hmc-track";
+  // A bound on a hang only: a loaded machine's fake cameras deliver a few pairs a second.
+  std::string cmd = "timeout 240 " + kBin + "hmc-track";
   for (const std::string& a : args) cmd += " '" + a + "'";
   cmd += " > " + out_file.string() + " 2> " + err_file.string();
   const int status = std::system(cmd.c_str());
@@ -264,7 +266,7 @@ TEST(LiveLoop, WorldIsRenderedAtTheSimulatorsAngles) {
   const fs::path served_log = work_dir() / "world-served.csv";
   FakeRigProcess fake({"--recording", still.string(), "--ptu", "--crop", "320x240", "--write-rig",
                        rig_file.string(), "--served-log", served_log.string(), "--ptu-link",
-                       (work_dir() / "world-ttyPTU").string(), "--duration", "50"});
+                       (work_dir() / "world-ttyPTU").string(), "--duration", "280"});
   ASSERT_TRUE(fake.started());
   const std::string ptu_port = fake.wait_for_line("ptu: ");
   ASSERT_FALSE(ptu_port.empty()) << "see " << work_dir() / "fake-rig.err";
@@ -315,7 +317,7 @@ TEST(LiveLoop, TracksSteersTheSimulatedHeadAndRecords) {
   ASSERT_FALSE(recording().empty()) << "hmc-synth failed; see " << work_dir() / "steps.log";
   const fs::path rig_file = work_dir() / "rig.yaml";
   FakeRigProcess fake({"--recording", recording().string(), "--ptu", "--write-rig",
-                       rig_file.string(), "--duration", "55"});
+                       rig_file.string(), "--duration", "280"});
   ASSERT_TRUE(fake.started());
   const std::string ptu_port = fake.wait_for_line("ptu: ");
   ASSERT_FALSE(ptu_port.empty()) << "no PTU from hmc-fake-rig; see " << work_dir() / "fake-rig.err";
@@ -335,7 +337,12 @@ TEST(LiveLoop, TracksSteersTheSimulatedHeadAndRecords) {
   const nlohmann::json s = nlohmann::json::parse(summary_in);
   EXPECT_EQ(s["mode"], "live");
   EXPECT_EQ(s["frames_in"], 90);
-  EXPECT_GE(s["frames_processed"].get<int>(), 30);
+  // Every frame is processed or dropped by the real-time gate (how many depends on the
+  // machine's speed); enough are processed to lock on and steer.
+  EXPECT_EQ(s["frames_processed"].get<int>() + s["frames_dropped"].get<int>() +
+                s["frames_failed"].get<int>(),
+            90);
+  EXPECT_GE(s["frames_processed"].get<int>(), 10);
   // Camera statistics.
   EXPECT_EQ(s["source"]["frames_out"], 90);
   const std::string detail = s["source"]["detail"];
@@ -409,7 +416,7 @@ LiveRun run_live(const std::string& name, const fs::path& recording,
   std::vector<std::string> args{"--recording",  recording.string(),
                                 "--write-rig",  run.rig.string(),
                                 "--served-log", run.served_log.string(),
-                                "--duration",   "50",
+                                "--duration",   "280",
                                 "--ptu-link",   (work_dir() / (name + "-ttyPTU")).string()};
   args.insert(args.end(), fake_args.begin(), fake_args.end());
   FakeRigProcess fake(args);
@@ -428,32 +435,75 @@ hmc::pipeline::LiveScore score(const LiveRun& run, const fs::path& recording) {
                                        hmc::model::load_stereo_calibration(run.rig));
 }
 
+/// `recording` restricted to its rows `frames` (of frames.csv), sharing its images and truth:
+/// the frames a live run processed, for a replay that sees exactly those.
+fs::path subset_recording(const fs::path& recording, std::vector<std::size_t> frames,
+                          const std::string& name) {
+  const fs::path dir = work_dir() / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  for (const char* file : {"rig.yaml", "truth.csv", "meta.yaml", "world.yaml"}) {
+    if (fs::exists(recording / file)) fs::copy_file(recording / file, dir / file);
+  }
+  for (const char* images : {"left", "right"}) {
+    fs::create_directory_symlink(fs::absolute(recording / images), dir / images);
+  }
+  std::sort(frames.begin(), frames.end());
+  frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
+  const hmc::drivers::ReplaySource whole(recording);
+  std::ofstream csv(dir / "frames.csv");
+  csv << hmc::drivers::kFramesCsvHeader << "\n";
+  char pan[32], tilt[32];
+  for (const std::size_t k : frames) {
+    const hmc::drivers::FrameRow& r = whole.rows().at(k);
+    std::snprintf(pan, sizeof pan, "%.17g", r.pan_rad);
+    std::snprintf(tilt, sizeof tilt, "%.17g", r.tilt_rad);
+    csv << r.seq << "," << r.t_left_ns << "," << r.t_right_ns << "," << pan << "," << tilt << ","
+        << r.left << "," << r.right << "\n";
+  }
+  return dir;
+}
+
 // Issue 8's end-to-end figure: the live path (fake GigE cameras, the driver's pairing and
 // clock mapping, the real-time gate) tracks a recording about as well as its replay does.
-TEST(LiveLoop, LiveTrackingIsAsAccurateAsTheReplayOfTheSameRecording) {
+// Which frames the live run gets to process depends on the machine's speed (the gate drops
+// the rest), and a filter that sees a third of the frames tracks worse, so the reference is a
+// replay of exactly the frames the live run processed: what is left is what the live path
+// itself adds or loses.
+TEST(LiveLoop, LiveTrackingIsAsAccurateAsTheReplayOfTheSameFrames) {
   const fs::path& rec = crossing_recording();
   ASSERT_FALSE(rec.empty()) << "hmc-synth failed; see " << crossing_dir().string() << ".log";
   const int frames = 200;  // fewer than the recording's 240: the served loop never wraps
-  const ToolRun replay =
-      run_track({"--config", kConfig, "--replay", rec.string(), "--out",
-                 (work_dir() / "replay-out").string(), "--max-frames", std::to_string(frames)},
-                "replay");
-  ASSERT_EQ(replay.exit_code, 0) << replay.err;
-  std::ifstream summary_in(work_dir() / "replay-out" / "summary.json");
-  const double replay_rms = nlohmann::json::parse(summary_in)["rms"]["mean_m"].get<double>();
-
   const LiveRun live = run_live("live", rec, {}, {}, frames);
   ASSERT_EQ(live.track.exit_code, 0) << live.track.err;
   EXPECT_EQ(live.fake_rig_exit, 0);
   EXPECT_NE(live.track.out.find("left camera"), std::string::npos) << live.track.out;
+  std::ifstream live_summary_in(live.out / "summary.json");
+  const nlohmann::json live_summary = nlohmann::json::parse(live_summary_in);
   const hmc::pipeline::LiveScore s = score(live, rec);
-  std::printf("live: %lld poses, %lld matched, %lld tracking, RMS %.1f cm; replay RMS %.1f cm\n",
-              static_cast<long long>(s.poses), static_cast<long long>(s.matched),
-              static_cast<long long>(s.tracking), 100.0 * s.rms.mean_rms_m, 100.0 * replay_rms);
+
+  const fs::path same = subset_recording(rec, s.frames, "live-frames");
+  const ToolRun replay = run_track({"--config", kConfig, "--replay", same.string(), "--out",
+                                    (work_dir() / "replay-out").string()},
+                                   "replay");
+  ASSERT_EQ(replay.exit_code, 0) << replay.err;
+  std::ifstream summary_in(work_dir() / "replay-out" / "summary.json");
+  const nlohmann::json replay_summary = nlohmann::json::parse(summary_in);
+  const double replay_rms = replay_summary["rms"]["mean_m"].get<double>();
+  std::printf(
+      "live: %lld poses of %d frames, %lld matched, %lld tracking, RMS %.1f cm; replay of "
+      "those %d frames RMS %.1f cm\n",
+      static_cast<long long>(s.poses), frames, static_cast<long long>(s.matched),
+      static_cast<long long>(s.tracking), 100.0 * s.rms.mean_rms_m,
+      replay_summary["frames_processed"].get<int>(), 100.0 * replay_rms);
   RecordProperty("live_rms_mm", static_cast<int>(1000.0 * s.rms.mean_rms_m));
   RecordProperty("replay_rms_mm", static_cast<int>(1000.0 * replay_rms));
-  EXPECT_EQ(s.poses, frames);
+  EXPECT_EQ(live_summary["frames_in"], frames);
+  EXPECT_EQ(s.poses, live_summary["frames_processed"].get<int>());
+  EXPECT_GE(s.poses, 20);             // enough to lock on and be scored
   EXPECT_GE(s.matched, s.poses - 2);  // every pose is a frame the rig served
+  EXPECT_EQ(replay_summary["frames_processed"].get<int64_t>(),
+            static_cast<int64_t>(s.frames.size()));  // distinct frames: one pose each
   EXPECT_GE(s.tracking, s.poses * 3 / 4);
   EXPECT_GT(s.rms.frames, 0);
   EXPECT_LE(s.rms.mean_rms_m, 1.5 * replay_rms + 0.03);
