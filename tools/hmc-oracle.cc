@@ -63,7 +63,8 @@ void write_frames_csv(const OracleReport& r, const fs::path& file) {
   out << ",gap_head,gap_hand_l,gap_hand_r,cand_gap_head,cand_gap_hand_l,cand_gap_hand_r,"
          "head_blob_dx,head_blob_dy,head_blob_dz,fit_prior,estimate_prior,"
          "fit_sd_head_px,fit_sd_hand_l_px,fit_sd_hand_r_px,estimate_sd_head_px,"
-         "estimate_sd_hand_l_px,estimate_sd_hand_r_px,skin_adapted";
+         "estimate_sd_hand_l_px,estimate_sd_hand_r_px,skin_adapted,fit_silhouette_m,"
+         "estimate_silhouette_m,person_distance_m,fit_chest_depth_m,estimate_chest_depth_m";
   for (const std::string_view n : hmc::model::kStateNames) out << ",fit_" << n;
   out << "\n";
   for (const hmc::pipeline::OracleFrame& f : r.per_frame) {
@@ -83,6 +84,12 @@ void write_frames_csv(const OracleReport& r, const fs::path& file) {
     for (const double d : f.skin_distance_fit_px) out << fmt::format(",{:.2f}", d);
     for (const double d : f.skin_distance_estimate_px) out << fmt::format(",{:.2f}", d);
     out << (f.skin_adapted ? ",1" : ",0");
+    const auto silhouette = [](const hmc::cues::CueTerms& t) {
+      return t.silhouette_present ? static_cast<double>(t.silhouette_m) : std::nan("");
+    };
+    out << fmt::format(",{:.4f},{:.4f},{:.3f},{:.3f},{:.3f}", silhouette(f.fit_terms),
+                       f.has_estimate ? silhouette(f.estimate_terms) : std::nan(""),
+                       f.person_distance_m, f.fit_chest_depth_m, f.estimate_chest_depth_m);
     for (int i = 0; i < hmc::model::kStateDim; ++i) {
       out << fmt::format(",{:.5f}", f.truth_fit.state[i]);
     }

@@ -183,7 +183,7 @@ TEST(BodyDepth, LikelihoodSeesATurnedTorsoThatTheSkinBlobsCannot) {
   EXPECT_FALSE(at_truth.present[static_cast<int>(Cue::kBlobs3D)]) << "no skin blob was given";
 
   // While searching (not locked) the term is scored all the same: it needs no skin colour.
-  frame.locked = false;
+  frame.mode = ScoringMode::kSearch;
   with.set_frame(frame);
   CueTerms searching;
   EXPECT_EQ(with.evaluate(turned, model::PartMask::kFullBody, &searching), ll_turned);
@@ -278,7 +278,7 @@ TEST(BodyDepth, APalmBehindANearerSurfaceCostsTheOccludedConstantInTheSkinCue) {
   frame.T_W_C = scene.T_W_C;
   const auto skin_distance = [&](const CuesConfig& c, bool locked) {
     CueLikelihood likelihood(*scene.body, *scene.projector, c);
-    frame.locked = locked;
+    frame.mode = locked ? ScoringMode::kTrack : ScoringMode::kSearch;
     likelihood.set_frame(frame);
     CueTerms terms;
     likelihood.evaluate(truth, model::PartMask::kFullBody, &terms);

@@ -91,6 +91,10 @@ double CueLikelihood::evaluate(const model::State& x, model::PartMask mask, CueT
       const std::optional<float> d = silhouette_score(
           axes, *frame_.silhouette, mask == model::PartMask::kFullBody, silhouette_truncate_m_);
       if (d) log_p -= static_cast<double>(*d) * *d * silhouette_inv_two_sigma2_;
+      if (terms) {
+        terms->silhouette_present = d.has_value();
+        terms->silhouette_m = d.value_or(0.0f);
+      }
     }
   }
   if (terms) terms->log_likelihood = log_p;
@@ -135,8 +139,9 @@ double CueLikelihood::evaluate_view(const model::ModelView& view, CueTerms* term
   if (cues_.has(Cue::kEdges) && frame_.ed && frame_.ed->valid) d[0] = edge_score(view, *frame_.ed);
   if (cues_.has(Cue::kSkin) && frame_.sd && frame_.sd->valid) d[1] = skin_score(view, *frame_.sd);
   if (cues_.has(Cue::kBlobs3D) && frame_.blobs3d) {
-    d[2] = blobs3d_score(view, *frame_.blobs3d, explain_blobs_ && frame_.locked,
-                         exclusive_hands_ && frame_.locked, static_hands_ && frame_.locked);
+    const bool track = frame_.mode == ScoringMode::kTrack;
+    d[2] = blobs3d_score(view, *frame_.blobs3d, explain_blobs_ && track, exclusive_hands_ && track,
+                         static_hands_ && track);
   }
   if (cues_.has(Cue::kColour) && frame_.c) d[3] = colour_score(view, *frame_.c);
   double log_p = 0.0;

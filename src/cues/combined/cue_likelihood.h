@@ -33,6 +33,10 @@
 
 namespace hmc::cues {
 
+/// How the pipeline asks a frame to be scored: for a search over far-off hypotheses, or for a
+/// locked track's neighbourhood (TrackStatus::kTracking). The likelihood keeps no track state.
+enum class ScoringMode { kSearch, kTrack };
+
 /// The current frame's measurements. Pointers are not owned; null for a cue not computed.
 struct FrameMeasurements {
   const EdgeMeasurement* ed = nullptr;
@@ -41,12 +45,12 @@ struct FrameMeasurements {
   const ColourMeasurement* c = nullptr;
   /// Rectified left camera -> W at the frame's pan/tilt (PreprocessedFrame::T_W_C).
   Eigen::Isometry3d T_W_C = Eigen::Isometry3d::Identity();
-  /// The track is locked: cue 3d also scores the blobs no model hand explains and keeps the
-  /// hands apart (Blobs3DConfig::explain_blobs, exclusive_hands, static_hands_while_locked);
-  /// the far-off particles of a search are not what those terms are for. The body depth
-  /// (Blobs3DConfig::body_depth) is scored whether locked or not: it needs no skin colour, and
-  /// keeps the search off skin-coloured walls (docs/experiments.md).
-  bool locked = true;
+  /// kTrack: cue 3d also scores the blobs no model hand explains and keeps the hands apart
+  /// (Blobs3DConfig::explain_blobs, exclusive_hands, static_hands_while_locked); the far-off
+  /// particles of a search are not what those terms are for. The body depth
+  /// (Blobs3DConfig::body_depth) and the silhouette are scored in both modes: they need no skin
+  /// colour, and keep the search off skin-coloured walls (docs/experiments.md).
+  ScoringMode mode = ScoringMode::kTrack;
   /// The person region's silhouette (CuesConfig::silhouette); null or invalid: no term.
   const Silhouette* silhouette = nullptr;
 };
@@ -57,6 +61,8 @@ struct CueTerms {
   std::array<bool, kCueCount> present{};    ///< whether the cue contributed
   float body_depth_m = 0.0f;                ///< cue 3d's body-depth distance, m
   bool body_depth_present = false;          ///< whether the body-depth term contributed
+  float silhouette_m = 0.0f;                ///< the silhouette distance D, m (silhouette.h)
+  bool silhouette_present = false;          ///< whether the silhouette term contributed
   float pelvis_below_floor_bound_m = 0.0f;  ///< shortfall under the floor prior's bound, m
   double log_likelihood = 0.0;
 };

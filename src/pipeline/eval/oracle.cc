@@ -379,6 +379,15 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
       return n > 0 ? sum / n : 0.0;
     };
     f.fit_error_m = mean_error(pose.joints);
+    const Eigen::Isometry3d T_C_W_frame = frame.pre.T_W_C.inverse();
+    const auto chest_depth = [&](const model::Pose& p) {
+      return (T_C_W_frame * (0.5 * (p.joints[model::kShoulderL] + p.joints[model::kShoulderR])))
+          .z();
+    };
+    f.fit_chest_depth_m = chest_depth(pose);
+    if (!frame.person.candidates.empty()) {
+      f.person_distance_m = frame.person.candidates.front().distance_m;
+    }
     if (stages.skin() != nullptr) {
       f.skin_distance_fit_px = skin_distances(pose, rig, frame.pre, frame.sd);
     }
@@ -390,6 +399,28 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
         if (!b.mask[0].empty()) cv::imwrite(stem + "_skin_l.png", b.mask[0]);
         if (!b.mask[1].empty()) cv::imwrite(stem + "_skin_r.png", b.mask[1]);
         if (!b.motion.empty()) cv::imwrite(stem + "_motion.png", b.motion);
+        // The person regions, brighter by rank (the best brightest).
+        const cues::PersonMeasurement& people = frame.person;
+        if (!people.labels.empty()) {
+          cv::Mat shown(people.labels.size(), CV_8U, cv::Scalar(0));
+          for (std::size_t k = 0; k < people.candidates.size(); ++k) {
+            shown.setTo(cv::Scalar(255 - 30 * static_cast<int>(k)),
+                        people.labels == people.candidates[k].label);
+          }
+          cv::imwrite(stem + "_person.png", shown);
+          // The metric depth the regions were found in: nearer brighter, 8 m and no match black.
+          cv::Mat depth8;
+          people.depth.convertTo(depth8, CV_8U, -255.0 / 8.0, 255.0);
+          depth8.setTo(cv::Scalar(0), people.depth <= 0.0f);
+          cv::imwrite(stem + "_depth.png", depth8);
+        }
+        for (const cues::PersonCandidate& c : people.candidates) {
+          std::printf(
+              "  person region %d: box %dx%d at (%d, %d), %.2f m away, top %.2f m high, width "
+              "%.2f m, depth extent %.2f m, score %.2f%s\n",
+              c.label, c.box.width, c.box.height, c.box.x, c.box.y, c.distance_m, c.height_m,
+              c.width_m, c.depth_extent_m, c.score, c.face ? " (face)" : "");
+        }
         // The truth fit's head and palm centres (green) and joints (yellow) on the left image.
         cv::Mat marked = frame.pre.left.clone();
         const Eigen::Isometry3d T_C_W = frame.pre.T_W_C.inverse();
@@ -436,6 +467,7 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
       body.pose(f.estimate, pose);
       estimate_rms.add(pose.joints, truth);
       f.estimate_error_m = mean_error(pose.joints);
+      f.estimate_chest_depth_m = chest_depth(pose);
       if (stages.skin() != nullptr) {
         f.skin_distance_estimate_px = skin_distances(pose, rig, frame.pre, frame.sd);
         for (int p = 0; p < 3; ++p) {

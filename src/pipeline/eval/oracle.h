@@ -97,6 +97,12 @@ struct OracleFrame {
   /// The same under the torso+head part mask (the partitioned filters' first layer).
   double fit_torso_log_l = 0.0;
   double estimate_torso_log_l = 0.0;
+  /// The best person region's median depth (NaN: none), and the depth in C of the chest (the
+  /// shoulders' midpoint) of the truth fit and of the estimate, m: whether the region places the
+  /// body in depth better than the estimate does.
+  double person_distance_m = std::nan("");
+  double fit_chest_depth_m = 0.0;
+  double estimate_chest_depth_m = 0.0;
   /// The filter's upright prior (FilterConfig::upright_prior()) in log units, <= 0; the
   /// filter weights by fit_terms.log_likelihood + fit_prior, and so do the shares below.
   double fit_prior = 0.0;

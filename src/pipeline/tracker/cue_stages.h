@@ -14,6 +14,8 @@
 #include "cues/colour/colour_cue.h"
 #include "cues/combined/cue_likelihood.h"
 #include "cues/edges/edge_cue.h"
+#include "cues/person/person_detector.h"
+#include "cues/person/silhouette.h"
 #include "cues/preprocess/preprocessor.h"
 #include "cues/skin/skin_cue.h"
 #include "cues/skin/skin_model.h"
@@ -31,6 +33,8 @@ struct CueFrame {
   cues::SkinMeasurement sd;
   cues::Blobs3DMeasurement blobs3d;
   cues::ColourMeasurement colour;
+  cues::PersonMeasurement person;
+  cues::Silhouette silhouette;  ///< of `person`'s best region
 };
 
 class CueStages {
@@ -49,17 +53,26 @@ class CueStages {
   cues::SkinPrepare* skin() { return skin_.get(); }
   cues::Blobs3DPrepare* blobs3d() { return blobs3d_.get(); }
   cues::ColourPrepare* colour() { return colour_.get(); }
+  /// Null unless the person stage runs: monitor.enabled with cue 3d's stage.
+  cues::PersonDetector* person() { return person_.get(); }
   /// The generic skin model, null when neither skin cue runs.
   const cues::SkinModel* skin_model() const { return skin_model_.get(); }
   cues::CueLikelihood& likelihood() { return *likelihood_; }
   const cues::CueLikelihood& likelihood() const { return *likelihood_; }
+
+  /// The person stage: the person regions on cue 3d's disparity map (the rig's floor when it
+  /// has one) and the best region's silhouette samples; clears both when the stage is off or
+  /// the map is empty.
+  void process_person(const cues::PreprocessedFrame& pre, const cues::Blobs3DMeasurement& blobs3d,
+                      cues::PersonMeasurement& person, cues::Silhouette& silhouette);
 
   /// The measurements of the enabled stages, for CueLikelihood::set_frame().
   cues::FrameMeasurements measurements(const cues::PreprocessedFrame& pre,
                                        const cues::EdgeMeasurement& ed,
                                        const cues::SkinMeasurement& sd,
                                        const cues::Blobs3DMeasurement& blobs3d,
-                                       const cues::ColourMeasurement* colour) const;
+                                       const cues::ColourMeasurement* colour,
+                                       const cues::Silhouette* silhouette) const;
 
   /// Sizes `frame` for the processing resolution.
   void allocate(CueFrame& frame) const;
@@ -71,12 +84,15 @@ class CueStages {
  private:
   cues::CueSet cue_set_;
   cv::Size size_;
+  const model::StereoRig& rig_;
+  cues::SilhouetteConfig silhouette_config_;
   cues::Preprocessor preprocessor_;
   std::unique_ptr<cues::SkinModel> skin_model_;
   std::unique_ptr<cues::EdgePrepare> edges_;
   std::unique_ptr<cues::SkinPrepare> skin_;
   std::unique_ptr<cues::Blobs3DPrepare> blobs3d_;
   std::unique_ptr<cues::ColourPrepare> colour_;
+  std::unique_ptr<cues::PersonDetector> person_;
   std::unique_ptr<cues::CueLikelihood> likelihood_;
 };
 

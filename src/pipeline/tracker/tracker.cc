@@ -140,11 +140,11 @@ struct Tracker::Impl {
   std::array<pf::Proposal, cues::Blobs3DMeasurement::kMaxPoints> proposals{};
   TrackingProposer proposer;
   std::array<pf::Proposal, TrackingProposer::kMaxProposals> tracking_proposals{};
-  // The colour-free person regions (run with cue 3d, on its disparity map) and the monitor
-  // that checks the estimate stands on one.
-  cues::PersonDetector person_detector;
+  // Checks that the estimate stands on one of the person regions (CueStages::process_person).
   TrackMonitor monitor;
   model::State last_state = model::State::Zero();
+  /// The last estimate's joints, W, for the person region the track is engaged with.
+  std::array<Eigen::Vector3d, model::kJointCount> last_joints{};
   bool filter_initialised = false;
   std::unique_ptr<model::ModelView> colour_view;
   // Per-person skin adaptation (cues/skin/skin_adaptation.h): learnt in the filter step.
@@ -207,7 +207,6 @@ Tracker::Impl::Impl(const TrackerConfig& cfg, std::unique_ptr<drivers::StereoSou
       projector(body, rig, cfg.projector),
       stages(cfg, body, rig, projector, opts.config_dir),
       proposer(body, config.init),
-      person_detector(cfg.person),
       monitor(cfg.monitor),
       profiler(options.trace_file.empty() ? 0 : cfg.run.trace_max_frames) {
   if (stages.colour()) colour_view = std::make_unique<model::ModelView>();
@@ -317,18 +316,9 @@ void Tracker::Impl::build_graph() {
         if (skin_adaptation) blobs3d->set_skin_chroma(skin_adaptation->for_frame(s->ordinal));
         blobs3d->process(s->pre, s->blobs3d);
       });
-      if (config.monitor.enabled && !s->blobs3d.disparity.empty()) {
-        run_stage(*s, kStagePerson, [&] {
-          person_detector.process(
-              cues::person_input(s->blobs3d, rig.fx(), rig.fy(), rig.cx(), rig.cy(),
-                                 source->calibration().floor, s->pre.T_W_C),
-              s->person);
-          cues::silhouette_samples(s->person, config.cues.silhouette, s->silhouette);
-        });
-      } else {
-        s->person.candidates.clear();
-        s->person.depth.release();
-        s->silhouette.valid = false;
+      if (stages.person() != nullptr) {
+        run_stage(*s, kStagePerson,
+                  [&] { stages.process_person(s->pre, s->blobs3d, s->person, s->silhouette); });
       }
     }
     return s;
@@ -444,10 +434,17 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   cues::ColourPrepare* colour = stages.colour();
   if (colour) colour->process(s.pre, s.colour);
   cues::CueLikelihood& likelihood = stages.likelihood();
+  const bool locked = filter->status() == pf::TrackStatus::kTracking;
+  if (locked && config.monitor.follow_engaged && stages.person() != nullptr) {
+    // Score the region of the person tracked so far, not whichever ranks best this frame.
+    const int engaged = monitor.engaged(s.person, last_joints, s.pre.T_W_C.inverse());
+    if (engaged != s.silhouette.candidate) {
+      cues::silhouette_samples(s.person, config.cues.silhouette, s.silhouette, engaged);
+    }
+  }
   cues::FrameMeasurements measurements =
-      stages.measurements(s.pre, s.ed, s.sd, s.blobs3d, &s.colour);
-  measurements.locked = filter->status() == pf::TrackStatus::kTracking;
-  measurements.silhouette = &s.silhouette;
+      stages.measurements(s.pre, s.ed, s.sd, s.blobs3d, &s.colour, &s.silhouette);
+  measurements.mode = locked ? cues::ScoringMode::kTrack : cues::ScoringMode::kSearch;
   likelihood.set_frame(measurements);
 
   int proposal_count = 0;
@@ -502,6 +499,7 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   r.status = status_name(e.status);
   r.state = e.state();
   pf::joint_estimate(*particles, filter->estimate_weights(), body, r.joints, r.spread);
+  last_joints = r.joints;
   // A track whose upper body is on no person region for several frames follows something else.
   const PersonVerdict verdict = monitor.judge(s.person, r.joints, s.pre.T_W_C.inverse());
   spdlog::debug("frame {}: {} person region(s), best score {:.2f}; the estimate is {}", s.raw.seq,
