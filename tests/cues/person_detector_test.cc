@@ -182,15 +182,15 @@ TEST_F(PersonDetectorTest, OnePersonAtTwoAndAHalfMetres) {
     }
     // The outputs line up: labels, depth, and the best mask's distance transform.
     ASSERT_EQ(m.labels.size(), s.disparity.size());
-    ASSERT_EQ(m.distance[0].size(), s.disparity.size());
+    ASSERT_EQ(m.best_distance.size(), s.disparity.size());
     EXPECT_EQ(m.labels.type(), CV_8U);
     EXPECT_EQ(m.depth.type(), CV_32F);
-    EXPECT_EQ(m.distance[0].type(), CV_32F);
+    EXPECT_EQ(m.best_distance.type(), CV_32F);
     EXPECT_EQ(cv::countNonZero(m.labels == 1), best.pixels);
     cv::Mat inside_distance;
-    m.distance[0].copyTo(inside_distance, m.labels == 1);
+    m.best_distance.copyTo(inside_distance, m.labels == 1);
     EXPECT_EQ(cv::countNonZero(inside_distance), 0) << "0 inside the mask";
-    EXPECT_GT(m.distance[0].at<float>(5, 5), 10.0f) << "far from the person";
+    EXPECT_GT(m.best_distance.at<float>(5, 5), 10.0f) << "far from the person";
     // The status gate: the true torso is on the person, a point a metre aside is not, nor one
     // a metre behind.
     EXPECT_TRUE(on_person(m, 0, s.truth_C[0]));
@@ -218,16 +218,6 @@ TEST_F(PersonDetectorTest, TwoPeopleTheNearerFirst) {
   RecordProperty("far_error_m", std::to_string((m.candidates[1].centroid_C - s.truth_C[1]).norm()));
   EXPECT_GT(m.candidates[1].score, 0.5);
   for (size_t k = 2; k < m.candidates.size(); ++k) EXPECT_LT(m.candidates[k].score, 0.5);
-  // Both have a distance transform, each 0 on its own mask and not on the other's: the tracker
-  // scores whichever it is engaged with.
-  for (int k = 0; k < 2; ++k) {
-    ASSERT_EQ(m.distance[k].size(), s.disparity.size());
-    cv::Mat own, other;
-    m.distance[k].copyTo(own, m.labels == k + 1);
-    EXPECT_EQ(cv::countNonZero(own), 0) << "candidate " << k;
-    m.distance[k].copyTo(other, m.labels == 2 - k);
-    EXPECT_GT(cv::countNonZero(other), m.candidates[1 - k].pixels / 2) << "candidate " << k;
-  }
 }
 
 TEST_F(PersonDetectorTest, EmptyRoomHasNoConvincingCandidate) {
@@ -243,7 +233,7 @@ TEST_F(PersonDetectorTest, EmptyRoomHasNoConvincingCandidate) {
       SCOPED_TRACE(scene + (known_floor ? " given floor\n" : " estimated floor\n") + describe(m));
       for (const PersonCandidate& c : m.candidates) EXPECT_LT(c.score, 0.5);
       if (m.candidates.empty()) {
-        EXPECT_TRUE(m.distance[0].empty());
+        EXPECT_TRUE(m.best_distance.empty());
       }
     }
   }
@@ -384,7 +374,7 @@ TEST_F(PersonDetectorTest, SilhouetteIsSmallOnTheBodyAndGrowsAwayFromIt) {
   EXPECT_LE(static_cast<int>(sil.samples.size()), config.max_samples);
   for (const SilhouetteSample& q : sil.samples) {
     // In the region (its holes filled) and above the hips: no sample on the legs.
-    EXPECT_EQ(m.distance[0].at<float>(static_cast<int>(q.v), static_cast<int>(q.u)), 0.0f);
+    EXPECT_EQ(m.best_distance.at<float>(static_cast<int>(q.v), static_cast<int>(q.u)), 0.0f);
     EXPECT_LT(q.v, m.candidates[0].box.y + 0.65 * m.candidates[0].box.height);
   }
   const auto score = [&](const Eigen::Vector3d& shift, bool lowered, bool both) {

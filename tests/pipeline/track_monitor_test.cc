@@ -69,28 +69,6 @@ TEST(TrackMonitor, AnEstimateOnThePersonIsOnAndOneOnTheWallIsOff) {
   EXPECT_EQ(monitor.judge(none, body_at({1.2, 0.3, 4.4}), I), PersonVerdict::kUnknown);
 }
 
-// The person region the track is engaged with is the one holding the last estimate, whatever
-// ranks best this frame; with the estimate on no region, the best.
-TEST(TrackMonitor, TheEngagedRegionIsTheOneUnderTheLastEstimate) {
-  const TrackMonitor monitor(TrackMonitorConfig{});
-  cues::PersonMeasurement m = scene();
-  const auto px = [](double x, double z) { return static_cast<int>(kF * x / z + kCx); };
-  const auto py = [](double y, double z) { return static_cast<int>(kF * y / z + kCy); };
-  const cv::Rect other(cv::Point(px(0.8, 3.0), py(-0.9, 3.0)),
-                       cv::Point(px(1.5, 3.0), py(0.6, 3.0)));
-  m.labels(other).setTo(2);
-  m.depth(other).setTo(3.0f);
-  cues::PersonCandidate c = m.candidates[0];
-  c.label = 2;
-  c.box = other;
-  m.candidates.push_back(c);
-  const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
-  EXPECT_EQ(monitor.engaged(m, body_at({1.15, 0.3, 3.0}), I), 1);
-  EXPECT_EQ(monitor.engaged(m, body_at({0.0, 0.3, 2.6}), I), 0);
-  EXPECT_EQ(monitor.engaged(m, body_at({1.2, 0.3, 4.4}), I), 0) << "on the wall";
-  EXPECT_EQ(monitor.engaged(cues::PersonMeasurement{}, body_at({1.15, 0.3, 3.0}), I), 0);
-}
-
 TEST(TrackMonitor, TheCameraPoseTakesTheJointsIntoTheCameraFrame) {
   const TrackMonitor monitor(TrackMonitorConfig{});
   // W is C shifted 1 m to the right: a body at x = 1 in W is at x = 0 in C.

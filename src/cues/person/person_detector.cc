@@ -459,25 +459,17 @@ void PersonDetector::measure(const PersonInput& in, PersonMeasurement& out) {
     const int32_t* reg = region_.data() + v * w;
     for (int u = 0; u < w; ++u) lab[u] = reg[u] >= 0 ? static_cast<uint8_t>(parent_[reg[u]]) : 0;
   }
-  for (int k = 0; k < PersonMeasurement::kMaxMasked; ++k) {
-    if (k < kept) {
-      distance_to(k + 1, out.labels, out.distance[k]);
-    } else {
-      out.distance[k].release();
-    }
+  if (kept == 0) {
+    out.best_distance.release();
+    return;
   }
-}
-
-void PersonDetector::distance_to(int label, const cv::Mat& labels, cv::Mat& distance) {
-  const PersonDetectorConfig& c = config_;
-  const int w = labels.cols, h = labels.rows;
-  // The mask, padded by one background pixel so that the outside is one connected area.
+  // The best mask, padded by one background pixel so that the outside is one connected area.
   inverted_.create(h + 2, w + 2, CV_8U);
   inverted_.setTo(255);
   for (int v = 0; v < h; ++v) {
-    const uint8_t* lab = labels.ptr<uint8_t>(v);
+    const uint8_t* lab = out.labels.ptr<uint8_t>(v);
     uint8_t* inv = inverted_.ptr<uint8_t>(v + 1) + 1;
-    for (int u = 0; u < w; ++u) inv[u] = lab[u] == label ? 0 : 255;
+    for (int u = 0; u < w; ++u) inv[u] = lab[u] == 1 ? 0 : 255;
   }
   if (c.fill_holes) {
     // Textureless or striped clothing leaves holes inside the person (no match, or stray
@@ -500,7 +492,7 @@ void PersonDetector::distance_to(int label, const cv::Mat& labels, cv::Mat& dist
       for (int u = 0; u < w + 2; ++u) inv[u] = inv[u] == 0 ? 0 : 255;
     }
   }
-  cv::distanceTransform(inverted_(cv::Rect(1, 1, w, h)), distance, cv::DIST_L2,
+  cv::distanceTransform(inverted_(cv::Rect(1, 1, w, h)), out.best_distance, cv::DIST_L2,
                         cv::DIST_MASK_PRECISE, CV_32F);
 }
 

@@ -22,7 +22,6 @@
 #pragma once
 
 #include <Eigen/Geometry>
-#include <array>
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -190,12 +189,9 @@ struct PersonMeasurement {
   cv::Mat labels;
   /// CV_32F metric depth of every matched pixel within max_depth_m, m (0: none).
   cv::Mat depth;
-  /// The candidates with a distance transform: the best two, of which the tracker scores the
-  /// one it is engaged with (TrackMonitor::engaged), count.
-  static constexpr int kMaxMasked = 2;
-  /// CV_32F distance of each pixel to candidates[k]'s mask (its enclosed holes filled,
-  /// fill_holes), px (0 inside), for k < kMaxMasked; empty without that candidate.
-  std::array<cv::Mat, kMaxMasked> distance;
+  /// CV_32F distance of each pixel to the best candidate's mask (its enclosed holes filled,
+  /// fill_holes), px (0 inside); empty without a candidate.
+  cv::Mat best_distance;
   /// The floor used (given or estimated), C; none when unknown and not found.
   std::optional<PlaneC> floor_C;
   bool floor_estimated = false;  ///< floor_C came from the RANSAC
@@ -223,8 +219,6 @@ class PersonDetector {
   };
   void estimate_floor(const PersonMeasurement& out, std::optional<PlaneC>& floor);
   void measure(const PersonInput& in, PersonMeasurement& out);
-  /// The distance transform of the mask of `label` in `labels` (holes filled, fill_holes).
-  void distance_to(int label, const cv::Mat& labels, cv::Mat& distance);
 
   PersonDetectorConfig config_;
   std::vector<int32_t> parent_;   ///< union-find forest over pixels (-1: not foreground)
@@ -242,7 +236,7 @@ class PersonDetector {
   std::vector<Eigen::Vector3f> floor_samples_;
   std::vector<PersonCandidate> scratch_candidates_;
   std::vector<int> candidate_region_;
-  cv::Mat inverted_;  ///< 255 outside a candidate's mask, 0 inside
+  cv::Mat inverted_;  ///< 255 outside the best mask, 0 inside
 };
 
 /// Whether p_C (C, m) projects into candidate `candidate`'s mask at a consistent depth: some

@@ -6,34 +6,31 @@
 namespace hmc::cues {
 
 void silhouette_samples(const PersonMeasurement& person, const SilhouetteConfig& config,
-                        Silhouette& out, int candidate) {
+                        Silhouette& out) {
   out.person = &person;
-  out.candidate = candidate;
   out.samples.clear();
   out.valid = false;
-  if (candidate < 0 || candidate >= static_cast<int>(person.candidates.size()) ||
-      candidate >= PersonMeasurement::kMaxMasked || person.distance[candidate].empty() ||
-      person.labels.empty() || person.fx <= 0.0) {
+  if (person.candidates.empty() || person.best_distance.empty() || person.labels.empty() ||
+      person.fx <= 0.0) {
     return;
   }
-  const cv::Mat& distance = person.distance[candidate];
-  const PersonCandidate& region = person.candidates[candidate];
-  const cv::Rect box = region.box & cv::Rect(0, 0, person.labels.cols, person.labels.rows);
-  const uint8_t label = static_cast<uint8_t>(region.label);
+  const PersonCandidate& best = person.candidates.front();
+  const cv::Rect box = best.box & cv::Rect(0, 0, person.labels.cols, person.labels.rows);
+  const uint8_t label = static_cast<uint8_t>(best.label);
   // The hips: a share of the region's height above the floor, or of its box without one.
-  const bool floor = person.floor_C.has_value() && region.height_m > 0.0;
-  const double min_height_m = config.upper_body_from * region.height_m;
+  const bool floor = person.floor_C.has_value() && best.height_m > 0.0;
+  const double min_height_m = config.upper_body_from * best.height_m;
   const int max_row = box.y + static_cast<int>((1.0 - config.upper_body_from) * box.height);
   const auto upper = [&](int u, int v, float z) {
     if (!floor) return v <= max_row;
     const Eigen::Vector3d p((u - person.cx) * z / person.fx, (v - person.cy) * z / person.fy, z);
     return person.floor_C->height_of(p) >= min_height_m;
   };
-  // The region with its holes filled (distance 0: textureless clothing matches nowhere),
+  // The region with its holes filled (best_distance 0: textureless clothing matches nowhere),
   // a hole's depth the region's median.
-  const float median_z = static_cast<float>(region.distance_m);
+  const float median_z = static_cast<float>(best.distance_m);
   const auto depth_at = [&](int u, int v) {
-    if (distance.at<float>(v, u) > 0.0f) return 0.0f;
+    if (person.best_distance.at<float>(v, u) > 0.0f) return 0.0f;
     const float z = person.depth.at<float>(v, u);
     return person.labels.at<uint8_t>(v, u) == label && z > 0.0f ? z : median_z;
   };
@@ -79,7 +76,7 @@ std::optional<float> silhouette_score(const SegmentAxes& axes, const Silhouette&
   const float fx = static_cast<float>(m.fx), fy = static_cast<float>(m.fy);
   const float cx = static_cast<float>(m.cx), cy = static_cast<float>(m.cy);
   const float trunc = static_cast<float>(truncate_m);
-  const cv::Mat& dt = m.distance[s.candidate];
+  const cv::Mat& dt = m.best_distance;
   // The projected capsules: axis ends, px, and radii, px.
   struct Capsule {
     float au, av, bu, bv, ra, rb;

@@ -1,7 +1,7 @@
 // The body against the person's region in depth, both ways (issue 26, item 2): a generative
-// silhouette term that needs no colour. The person detector's region of the person (the best,
-// or the one the track is engaged with; its holes filled) is the measured silhouette; the model's
-// silhouette is its segments' axes, each a capsule of its cone's radius. Per particle:
+// silhouette term that needs no colour. The person detector's best region (its holes filled)
+// is the measured silhouette; the model's silhouette is its segments' axes, each a capsule of
+// its cone's radius. Per particle:
 //  - model -> region: the mean, over 5 samples along every active segment's axis, of the
 //    image distance from the sample's projection to the region (its distance transform), less
 //    the cone's projected radius, in metres at the sample's depth;
@@ -53,20 +53,18 @@ struct SilhouetteSample {
   float u = 0.0f, v = 0.0f, z = 0.0f;
 };
 
-/// One region's silhouette for silhouette_score, computed once per frame.
+/// The best region's silhouette for silhouette_score, computed once per frame.
 struct Silhouette {
-  const PersonMeasurement* person = nullptr;  ///< its distance transforms, intrinsics (not owned)
-  int candidate = 0;                          ///< the region: person->candidates[candidate]
+  const PersonMeasurement* person = nullptr;  ///< its best_distance, intrinsics (not owned)
   std::vector<SilhouetteSample> samples;      ///< upper-body region pixels
-  bool valid = false;                         ///< a region with a distance transform
+  bool valid = false;                         ///< a best region with a distance transform
 };
 
 /// Fills `out` from `person` (which must outlive it): up to config.max_samples pixels on a
-/// regular grid over the upper body of candidates[candidate] (the best by default). Invalid
-/// without that candidate or its distance transform (PersonMeasurement::kMaxMasked). Reuses
+/// regular grid over the best region's upper body. Invalid without a best region. Reuses
 /// out.samples' storage.
 void silhouette_samples(const PersonMeasurement& person, const SilhouetteConfig& config,
-                        Silhouette& out, int candidate = 0);
+                        Silhouette& out);
 
 /// D of the file comment, m; nothing when `s` is invalid or no axis sample is in front of the
 /// camera. `both_ways` adds the region -> model direction.

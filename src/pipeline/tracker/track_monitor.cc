@@ -1,20 +1,19 @@
 #include "pipeline/tracker/track_monitor.h"
 
-#include <algorithm>
-
 namespace hmc::pipeline {
-namespace {
 
-// The upper body in C: head, both shoulders and the chest between shoulders and pelvis (the
-// pelvis itself is often behind a table or out of the frame), and how many are in view.
-int upper_body_C(const cues::PersonMeasurement& person,
-                 const std::array<Eigen::Vector3d, model::kJointCount>& joints_W,
-                 const Eigen::Isometry3d& T_C_W, std::array<Eigen::Vector3d, 4>& points_C) {
+PersonVerdict TrackMonitor::judge(const cues::PersonMeasurement& person,
+                                  const std::array<Eigen::Vector3d, model::kJointCount>& joints_W,
+                                  const Eigen::Isometry3d& T_C_W) const {
+  if (person.depth.empty()) return PersonVerdict::kUnknown;
+  // The upper body: head, both shoulders and the chest between shoulders and pelvis. The
+  // pelvis itself is often behind a table or out of the frame.
   const Eigen::Vector3d shoulders =
       0.5 * (joints_W[model::kShoulderL] + joints_W[model::kShoulderR]);
   const std::array<Eigen::Vector3d, 4> points_W = {
       joints_W[model::kHeadJoint], joints_W[model::kShoulderL], joints_W[model::kShoulderR],
       0.6 * shoulders + 0.4 * joints_W[model::kTorsoJoint]};
+  std::array<Eigen::Vector3d, 4> points_C;
   int in_view = 0;
   for (std::size_t i = 0; i < points_W.size(); ++i) {
     points_C[i] = T_C_W * points_W[i];
@@ -24,40 +23,6 @@ int upper_body_C(const cues::PersonMeasurement& person,
     const double v = person.fy * p.y() / p.z() + person.cy;
     in_view += u >= 0 && v >= 0 && u < person.depth.cols && v < person.depth.rows;
   }
-  return in_view;
-}
-
-}  // namespace
-
-int TrackMonitor::engaged(const cues::PersonMeasurement& person,
-                          const std::array<Eigen::Vector3d, model::kJointCount>& joints_W,
-                          const Eigen::Isometry3d& T_C_W) const {
-  if (person.depth.empty()) return 0;
-  std::array<Eigen::Vector3d, 4> points_C;
-  const int in_view = upper_body_C(person, joints_W, T_C_W, points_C);
-  if (in_view < 2) return 0;
-  const int masked =
-      std::min(static_cast<int>(person.candidates.size()), cues::PersonMeasurement::kMaxMasked);
-  int best = 0, best_on = 0;
-  for (int c = 0; c < masked; ++c) {
-    int on = 0;
-    for (const Eigen::Vector3d& p : points_C) {
-      on += cues::on_person(person, c, p, config_.depth_tolerance_m);
-    }
-    if (on > best_on) {
-      best = c;
-      best_on = on;
-    }
-  }
-  return best_on >= config_.min_on_share * in_view ? best : 0;
-}
-
-PersonVerdict TrackMonitor::judge(const cues::PersonMeasurement& person,
-                                  const std::array<Eigen::Vector3d, model::kJointCount>& joints_W,
-                                  const Eigen::Isometry3d& T_C_W) const {
-  if (person.depth.empty()) return PersonVerdict::kUnknown;
-  std::array<Eigen::Vector3d, 4> points_C;
-  const int in_view = upper_body_C(person, joints_W, T_C_W, points_C);
   if (in_view < 2) return PersonVerdict::kUnknown;
   // Off a person is evidence only where the detector sees one: it misses people whose region
   // merges with the floor or a wall, or breaks up, and then it says nothing.

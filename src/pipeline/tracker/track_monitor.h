@@ -34,9 +34,6 @@ struct TrackMonitorConfig {
   int max_person_proposals = 2;
   /// How far the face (where a head proposal puts the face skin) lies below the region's top, m.
   double face_below_top_m = 0.12;
-  /// While tracking, score the silhouette of the region the track is engaged with (engaged())
-  /// rather than the best-ranked one, true/false.
-  bool follow_engaged = false;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -47,7 +44,6 @@ struct TrackMonitorConfig {
     a("min_on_share", min_on_share, config::Range{0.0, 1.0});
     a("max_person_proposals", max_person_proposals, config::Range{0, 8});
     a("face_below_top_m", face_below_top_m, config::Range{0.0, 0.5});
-    a("follow_engaged", follow_engaged);
   }
 };
 
@@ -66,15 +62,6 @@ class TrackMonitor {
   PersonVerdict judge(const cues::PersonMeasurement& person,
                       const std::array<Eigen::Vector3d, model::kJointCount>& joints_W,
                       const Eigen::Isometry3d& T_C_W) const;
-
-  /// The person region the track is engaged with: of the candidates with a distance transform
-  /// (PersonMeasurement::kMaxMasked), the one holding most of the last estimate's upper body
-  /// (joints W, at least min_on_share of the points in view); the best (0) when none does.
-  /// Scoring that region rather than whichever ranks best keeps a bystander who ranks above
-  /// the person from taking the track.
-  int engaged(const cues::PersonMeasurement& person,
-              const std::array<Eigen::Vector3d, model::kJointCount>& joints_W,
-              const Eigen::Isometry3d& T_C_W) const;
 
   /// Counts the verdicts of a tracking filter; true when the track should be declared lost
   /// (then the count starts again). Frames not tracking reset the count.

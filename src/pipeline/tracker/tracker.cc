@@ -143,8 +143,6 @@ struct Tracker::Impl {
   // Checks that the estimate stands on one of the person regions (CueStages::process_person).
   TrackMonitor monitor;
   model::State last_state = model::State::Zero();
-  /// The last estimate's joints, W, for the person region the track is engaged with.
-  std::array<Eigen::Vector3d, model::kJointCount> last_joints{};
   bool filter_initialised = false;
   std::unique_ptr<model::ModelView> colour_view;
   // Per-person skin adaptation (cues/skin/skin_adaptation.h): learnt in the filter step.
@@ -435,13 +433,6 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   if (colour) colour->process(s.pre, s.colour);
   cues::CueLikelihood& likelihood = stages.likelihood();
   const bool locked = filter->status() == pf::TrackStatus::kTracking;
-  if (locked && config.monitor.follow_engaged && stages.person() != nullptr) {
-    // Score the region of the person tracked so far, not whichever ranks best this frame.
-    const int engaged = monitor.engaged(s.person, last_joints, s.pre.T_W_C.inverse());
-    if (engaged != s.silhouette.candidate) {
-      cues::silhouette_samples(s.person, config.cues.silhouette, s.silhouette, engaged);
-    }
-  }
   cues::FrameMeasurements measurements =
       stages.measurements(s.pre, s.ed, s.sd, s.blobs3d, &s.colour, &s.silhouette);
   measurements.mode = locked ? cues::ScoringMode::kTrack : cues::ScoringMode::kSearch;
@@ -499,7 +490,6 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   r.status = status_name(e.status);
   r.state = e.state();
   pf::joint_estimate(*particles, filter->estimate_weights(), body, r.joints, r.spread);
-  last_joints = r.joints;
   // A track whose upper body is on no person region for several frames follows something else.
   const PersonVerdict verdict = monitor.judge(s.person, r.joints, s.pre.T_W_C.inverse());
   spdlog::debug("frame {}: {} person region(s), best score {:.2f}; the estimate is {}", s.raw.seq,
