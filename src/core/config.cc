@@ -1,7 +1,12 @@
 #include "core/config.h"
 
+#include <yaml-cpp/depthguard.h>
+
 #include <algorithm>
-#include <fstream>
+#include <stdexcept>
+#include <unordered_set>
+
+#include "core/files.h"
 
 namespace hmc::config {
 
@@ -99,12 +104,7 @@ std::set<std::string> apply_overrides(YAML::Node& root, const std::vector<std::s
   std::set<std::string> paths;
   for (const auto& s : sets) {
     const Override o = parse_override(s);
-    YAML::Node value;
-    try {
-      value = YAML::Load(o.text);
-    } catch (const YAML::Exception& e) {
-      throw ConfigError("--set '" + s + "': value is not valid YAML: " + e.what());
-    }
+    const YAML::Node value = parse_yaml(o.text, "--set '" + s + "'");
     // Walk with fresh handles: yaml-cpp node assignment rebinds, so copy-and-descend is safe
     // only through operator[] on a map we own.
     std::vector<YAML::Node> chain{root};
@@ -128,17 +128,59 @@ std::set<std::string> apply_overrides(YAML::Node& root, const std::vector<std::s
   return paths;
 }
 
-YAML::Node read_yaml_file(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) {
-    throw ConfigError(file.string() + ": cannot open config file (does it exist? check the path)");
+namespace {
+
+// yaml-cpp keeps the first of two equal keys in a map and drops the second without a word, so
+// `filter:` given twice would lose a whole block. Aliases can make a tree exponentially larger
+// than its text; `budget` bounds the nodes visited.
+void reject_duplicate_keys(const YAML::Node& node, const std::string& source, std::size_t& budget) {
+  if (budget == 0) {
+    throw ConfigError(source + ": more than a million YAML nodes once aliases are expanded; " +
+                      "write the values out instead of nesting aliases");
   }
+  --budget;
+  if (node.IsSequence()) {
+    for (const YAML::Node& child : node) reject_duplicate_keys(child, source, budget);
+  } else if (node.IsMap()) {
+    std::unordered_set<std::string> seen;
+    for (auto it = node.begin(); it != node.end(); ++it) {
+      if (it->first.IsScalar() && !seen.insert(it->first.Scalar()).second) {
+        throw ConfigError(source + ": line " + std::to_string(it->first.Mark().line + 1) +
+                          ": key '" + it->first.Scalar() +
+                          "' appears twice in the same map; merge the two into one");
+      }
+      reject_duplicate_keys(it->second, source, budget);
+    }
+  }
+}
+
+}  // namespace
+
+YAML::Node parse_yaml(const std::string& text, const std::string& source) {
+  YAML::Node root;
   try {
-    return YAML::Load(in);
+    root = YAML::Load(text);
+  } catch (const YAML::DeepRecursion& e) {
+    throw ConfigError(source + ": line " + std::to_string(e.mark.line + 1) + ": nested more than " +
+                      std::to_string(e.depth() - 1) +
+                      " levels deep, which the YAML parser refuses; flatten it");
   } catch (const YAML::Exception& e) {
-    throw ConfigError(file.string() + ": YAML syntax error at line " +
-                      std::to_string(e.mark.line + 1) + ": " + e.msg);
+    throw ConfigError(source + ": YAML syntax error at line " + std::to_string(e.mark.line + 1) +
+                      ": " + e.msg);
   }
+  std::size_t budget = 1'000'000;
+  reject_duplicate_keys(root, source, budget);
+  return root;
+}
+
+YAML::Node read_yaml_file(const std::filesystem::path& file) {
+  std::string text;
+  try {
+    text = read_file(file, "YAML file");
+  } catch (const std::runtime_error& e) {
+    throw ConfigError(e.what());
+  }
+  return parse_yaml(text, file.string());
 }
 
 }  // namespace hmc::config

@@ -312,7 +312,12 @@ Override parse_override(std::string_view text);
 /// paths that were overridden, so messages can say a bad key came from --set.
 std::set<std::string> apply_overrides(YAML::Node& root, const std::vector<std::string>& sets);
 
-/// Reads a YAML file; throws ConfigError naming the file if it is missing or malformed.
+/// Parses YAML text; throws ConfigError naming `source` and the line for a syntax error, nesting
+/// deeper than the parser allows, or a key given twice in one map (yaml-cpp keeps the first).
+YAML::Node parse_yaml(const std::string& text, const std::string& source);
+
+/// Reads a YAML file as parse_yaml() does; throws ConfigError naming the file if it is missing,
+/// a directory, unreadable or malformed.
 YAML::Node read_yaml_file(const std::filesystem::path& file);
 
 /// Loads `T` from a YAML node strictly. `source` names where the node came from.
@@ -355,12 +360,7 @@ T load(const std::filesystem::path& file, const std::vector<std::string>& sets =
 /// Parses `T` from YAML text (tests, embedded defaults).
 template <typename T>
 T load_string(const std::string& yaml_text, const std::string& source = "<string>") {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(source + ": YAML syntax error: " + e.what());
-  }
+  const YAML::Node root = parse_yaml(yaml_text, source);
   T out{};
   load_node(root, source, out);
   return out;

@@ -12,6 +12,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/config.h"
+#include "core/files.h"
+
 namespace hmc::model {
 namespace {
 
@@ -183,9 +186,9 @@ Eigen::Vector3d rectified_offset(const RosCameraInfo& info) {
 RosCameraInfo parse_ros_camera_info(const std::string& yaml_text, const std::string& source) {
   YAML::Node root;
   try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(source + ": not valid YAML: " + e.what());
+    root = config::parse_yaml(yaml_text, source);
+  } catch (const config::ConfigError& e) {
+    throw std::runtime_error(e.what());
   }
   if (!root.IsMap()) {
     throw std::runtime_error(source + ": must be a map of camera_info keys (image_width, ...)");
@@ -232,14 +235,14 @@ RosCameraInfo parse_ros_camera_info(const std::string& yaml_text, const std::str
 }
 
 RosCameraInfo load_ros_camera_info(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) {
-    throw std::runtime_error("cannot read " + file.string() +
-                             "; give the path of a ROS camera_info YAML file");
+  std::string text;
+  try {
+    text = read_file(file, "ROS camera_info file");
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string(e.what()) +
+                             " (give the path of a ROS camera_info YAML file)");
   }
-  std::stringstream text;
-  text << in.rdbuf();
-  return parse_ros_camera_info(text.str(), file.string());
+  return parse_ros_camera_info(text, file.string());
 }
 
 std::string format_ros_camera_info(const RosCameraInfo& info) {

@@ -1,9 +1,11 @@
 #include "core/config.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
+#include <string>
 
 namespace hmc::config {
 namespace {
@@ -124,6 +126,48 @@ TEST(Config, OverridesApplyAndUnknownOverrideIsNamed) {
   }
   EXPECT_THROW(load<Outer>(file, {"novalue"}), ConfigError);
   EXPECT_THROW(load<Outer>(dir / "missing.yaml"), ConfigError);
+}
+
+// yaml-cpp keeps the first of two equal keys: a second `inner:` block was dropped silently.
+TEST(Config, KeyGivenTwiceInOneMapIsNamedWithItsLine) {
+  const std::string e = error_of("particles: 5\ninner:\n  gain: 2\nname: x\ninner:\n  gain: 3\n");
+  EXPECT_NE(e.find("test.yaml: line 5: key 'inner' appears twice"), std::string::npos) << e;
+  EXPECT_NE(error_of("inner: {gain: 2, gain: 3}").find("key 'gain' appears twice"),
+            std::string::npos);
+  EXPECT_EQ(error_of("inner: {gain: 2}\nname: x\n"), "");
+}
+
+// Deeper than yaml-cpp's recursion limit: its own message was "bad file".
+TEST(Config, NestingDeeperThanTheParserTakesSaysSo) {
+  const std::string e = error_of(std::string(5000, '['));
+  EXPECT_NE(e.find("test.yaml"), std::string::npos) << e;
+  EXPECT_NE(e.find("nested more than"), std::string::npos) << e;
+  EXPECT_EQ(e.find("bad file"), std::string::npos) << e;
+}
+
+// A directory given as the config file: std::ifstream opened it and yaml-cpp's first read threw
+// std::ios_base::failure ("basic_filebuf::underflow error"), which ended tools with abort().
+TEST(Config, ConfigThatIsADirectoryIsNamed) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("hmc_config_dir_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  try {
+    load<Outer>(dir);
+    ADD_FAILURE() << "loaded a directory";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(dir.string() + ": YAML file is a directory"),
+              std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove_all(dir);
+  try {
+    load<Outer>(dir / "missing.yaml");
+    ADD_FAILURE() << "loaded a missing file";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing.yaml: YAML file cannot be opened: No such file"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Config, DumpRoundTrips) {

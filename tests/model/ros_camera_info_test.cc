@@ -263,7 +263,8 @@ TEST(RosCameraInfo, ErrorsNameTheFileAndTheKey) {
                "numbers only");
   expect_error(std::regex_replace(good, std::regex("0.99989482"), "0.5"), "rectification_matrix",
                "rotation");
-  EXPECT_NE(error_of("image_width: [", "x.yaml").find("x.yaml: not valid YAML"), std::string::npos);
+  EXPECT_NE(error_of("image_width: [", "x.yaml").find("x.yaml: YAML syntax error"),
+            std::string::npos);
 
   const std::string missing = (std::filesystem::temp_directory_path() / "no_such_ros.yaml");
   try {

@@ -103,13 +103,7 @@ AravisRigConfig load_aravis_rig(const std::filesystem::path& rig_yaml) {
 }
 
 AravisRigConfig parse_aravis_rig(const std::string& yaml_text, const std::string& source) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw config::ConfigError(source + ": YAML syntax error: " + e.what());
-  }
-  return from_root(root, source);
+  return from_root(config::parse_yaml(yaml_text, source), source);
 }
 
 }  // namespace hmc::drivers

@@ -60,13 +60,7 @@ std::optional<PtuConfig> load_ptu_rig(const std::filesystem::path& rig_yaml) {
 }
 
 std::optional<PtuConfig> parse_ptu_rig(const std::string& yaml_text, const std::string& source) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw config::ConfigError(source + ": YAML syntax error: " + e.what());
-  }
-  return from_root(root, source);
+  return from_root(config::parse_yaml(yaml_text, source), source);
 }
 
 PanTiltStampedSource::PanTiltStampedSource(std::unique_ptr<StereoSource> inner,

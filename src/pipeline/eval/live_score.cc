@@ -5,9 +5,11 @@
 #include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
+#include "core/files.h"
 #include "drivers/recording/csv.h"
 #include "drivers/recording/frames_csv.h"
 #include "drivers/recording/truth_csv.h"
@@ -17,8 +19,7 @@ namespace hmc::pipeline {
 namespace fs = std::filesystem;
 
 std::vector<ServedFill> read_served_log(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw std::runtime_error("cannot read the served log " + file.string());
+  std::istringstream in(read_file(file, "served log"));
   const std::string header = "t_mono_ns,camera,frame,index,t_device_ns,pan_rad,tilt_rad";
   std::string line;
   if (!std::getline(in, line) || line != header) {
@@ -102,8 +103,7 @@ LiveScore score_live_run(const fs::path& recording, const fs::path& served_log,
     for (ServedFill& f : left) f.t_mono_ns = f.t_device_ns - device_ahead_ns;
   }
 
-  std::ifstream in(poses_jsonl);
-  if (!in) throw std::runtime_error("cannot read " + poses_jsonl.string());
+  std::istringstream in(read_file(poses_jsonl, "poses.jsonl"));
   LiveScore score;
   JointRmsAccumulator rms;
   int64_t first_t = 0, last_t = 0;

@@ -13,8 +13,10 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 #include <stdexcept>
 
+#include "core/files.h"
 #include "cues/preprocess/sample.h"
 #include "drivers/recording/replay_source.h"
 #include "model/projector.h"
@@ -259,8 +261,7 @@ JointFit TruthFitter::fit(const JointSet& target) {
 }
 
 TrackedPoses read_tracked_poses(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw std::runtime_error(file.string() + ": cannot open");
+  std::istringstream in(read_file(file, "poses.jsonl"));
   TrackedPoses out;
   std::string line;
   int line_no = 0;
