@@ -9,8 +9,13 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/config.h"
+#include "core/files.h"
+
 namespace hmc::model {
 namespace {
+
+constexpr double kMaxDistortion = 1000.0;
 
 class RigReader {
  public:
@@ -86,6 +91,15 @@ class RigReader {
       fail(name + ".K", "must be [fx, 0, cx, 0, fy, cy, 0, 0, 1] with fx, fy > 0");
     }
     if (n["D"]) c.D = numbers(n, "D", name + ".D", 0, 14);
+    // OpenCV's calibrations give coefficients of a few units; 1e30 would fold the whole image
+    // onto a point without any other error.
+    for (const double d : c.D) {
+      if (std::abs(d) > kMaxDistortion) {
+        fail(name + ".D", "holds " + std::to_string(d) + "; distortion coefficients beyond ±" +
+                              std::to_string(static_cast<int>(kMaxDistortion)) +
+                              " are not a lens (re-run hmc-calib)");
+      }
+    }
     return c;
   }
 
@@ -164,10 +178,9 @@ StereoCalibration parse_stereo_calibration(const std::string& yaml_text,
                                            const std::string& source) {
   YAML::Node root;
   try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(source + ": YAML syntax error at line " +
-                             std::to_string(e.mark.line + 1) + ": " + e.msg);
+    root = config::parse_yaml(yaml_text, source);
+  } catch (const config::ConfigError& e) {
+    throw std::runtime_error(e.what());  // a recording's rig is input, not the user's config
   }
   const RigReader r(source);
   if (!root.IsMap()) throw std::runtime_error(source + ": a rig file must be a map of keys");
@@ -210,15 +223,14 @@ StereoCalibration parse_stereo_calibration(const std::string& yaml_text,
 }
 
 StereoCalibration load_stereo_calibration(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) {
-    throw std::runtime_error(file.string() +
-                             ": cannot open rig calibration (missing? run hmc-calib to make one "
-                             "or pass the recording's rig.yaml)");
+  std::string text;
+  try {
+    text = read_file(file, "rig calibration");
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string(e.what()) +
+                             " (run hmc-calib to make one or pass the recording's rig.yaml)");
   }
-  std::stringstream text;
-  text << in.rdbuf();
-  return parse_stereo_calibration(text.str(), file.string());
+  return parse_stereo_calibration(text, file.string());
 }
 
 std::string format_stereo_calibration(const StereoCalibration& c) {

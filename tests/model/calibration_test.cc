@@ -98,6 +98,15 @@ TEST(Calibration, ErrorsNameFileAndKey) {
   }
 }
 
+// A distortion of 1e30 folds the image onto a point; nothing else would say so.
+TEST(Calibration, DistortionNoLensHasIsNamed) {
+  std::string text = kRig;
+  text.replace(text.find("D: [0.1, 0, 0, 0, 0]"), 20, "D: [1e30, 0, 0, 0, 0]");
+  const std::string e = error_of(text);
+  EXPECT_NE(e.find("rig.yaml: key 'left.D'"), std::string::npos) << e;
+  EXPECT_NE(e.find("not a lens"), std::string::npos) << e;
+}
+
 TEST(Calibration, ShippedRigsLoad) {
   const auto dir = std::filesystem::path(HMC_SOURCE_DIR) / "config/rigs";
   int n = 0;
