@@ -7,15 +7,18 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "../common/temp_dir.h"
 #include "core/clock.h"
 #include "drivers/recording/recorder.h"
 #include "drivers/recording/replay_source.h"
+#include "drivers/recording/truth_csv.h"
 #include "model/calibration.h"
 
 namespace hmc::drivers {
@@ -452,7 +455,8 @@ TEST(Recording, RealtimePacingFollowsTimestamps) {
 
 TEST(Recording, StopInterruptsARealtimeWait) {
   TempDir tmp;
-  write_recording(tmp.path(), 2, 120'000'000'000);  // the second frame is due after 120 s
+  // The second frame is due after 4 s (a longer gap is not waited through: see below).
+  write_recording(tmp.path(), 2, 4'000'000'000);
   ReplayConfig c;
   c.realtime = true;
   ReplaySource src(tmp.path(), c);
@@ -468,9 +472,104 @@ TEST(Recording, StopInterruptsARealtimeWait) {
   const int64_t waited = monotonic_now_ns() - t0;
   stopper.join();
   EXPECT_FALSE(got);
-  EXPECT_LT(waited, 60'000'000'000);  // returned long before the frame was due
-  EXPECT_FALSE(src.next(f));          // stays stopped
+  EXPECT_LT(waited, 3'000'000'000);  // returned long before the frame was due
+  EXPECT_FALSE(src.next(f));         // stays stopped
   EXPECT_EQ(src.stats().frames_out, 1u);
+}
+
+// A recorded clock that jumps (here by 1e15 ns, 11.6 days) is not waited through: the frame
+// after the jump comes at once, and the pacing starts again from it.
+TEST(Recording, RealtimeReplayDoesNotWaitThroughAClockJump) {
+  TempDir tmp;
+  write_recording(tmp.path(), 4, 20'000'000);
+  const fs::path frames = tmp.path() / "frames.csv";
+  std::ifstream in(frames);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  in.close();
+  std::ofstream out(frames, std::ios::trunc);
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    if (i < 3) {
+      out << lines[i] << "\n";
+      continue;
+    }
+    // Rows 3 and on: t_left_ns and t_right_ns 1e15 ns later.
+    std::vector<std::string> f;
+    std::stringstream row(lines[i]);
+    for (std::string field; std::getline(row, field, ',');) f.push_back(field);
+    ASSERT_EQ(f.size(), 7u);
+    for (int k : {1, 2}) f[k] = std::to_string(std::stoll(f[k]) + 1'000'000'000'000'000);
+    out << f[0];
+    for (std::size_t k = 1; k < f.size(); ++k) out << "," << f[k];
+    out << "\n";
+  }
+  out.close();
+  ReplayConfig c;
+  c.realtime = true;
+  ReplaySource src(tmp.path(), c);
+  StereoFrame f;
+  const int64_t t0 = monotonic_now_ns();
+  int n = 0;
+  while (src.next(f)) ++n;
+  EXPECT_EQ(n, 4);
+  EXPECT_LT(monotonic_now_ns() - t0, 5'000'000'000);
+}
+
+// frames.csv values that parse but cannot be right are named by line: a pan of 1e300 rad, a
+// right image 5 s after its left one.
+TEST(Recording, ImpossibleAnglesAndUnpairedTimestampsAreNamed) {
+  TempDir tmp;
+  write_recording(tmp.path(), 3);
+  rewrite_line(tmp.path() / "frames.csv", 2,
+               "13,1033333333,1033333333,1e300,0,left/000013.png,right/000013.png");
+  std::string e = error_of(tmp.path());
+  EXPECT_NE(e.find("frames.csv:3"), std::string::npos) << e;
+  EXPECT_NE(e.find("pan_rad"), std::string::npos) << e;
+  rewrite_line(tmp.path() / "frames.csv", 2,
+               "13,1033333333,6033333333,0,0,left/000013.png,right/000013.png");
+  e = error_of(tmp.path());
+  EXPECT_NE(e.find("frames.csv:3"), std::string::npos) << e;
+  EXPECT_NE(e.find("not a stereo pair"), std::string::npos) << e;
+}
+
+// A spreadsheet program saves CSV with a UTF-8 byte-order mark; the header then printed the
+// same as the expected one and still did not match.
+TEST(Recording, ByteOrderMarkBeforeTheHeaderIsAccepted) {
+  TempDir tmp;
+  write_recording(tmp.path(), 3);
+  for (const char* name : {"frames.csv", "truth.csv"}) {
+    const fs::path file = tmp.path() / name;
+    std::ifstream in(file);
+    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    in.close();
+    std::ofstream(file, std::ios::trunc) << "\xEF\xBB\xBF" << text;
+  }
+  ReplaySource src(tmp.path());
+  EXPECT_EQ(src.frame_count(), 3u);
+  EXPECT_EQ(src.truth().size(), 3u);
+}
+
+// A coordinate of 1e300 m printed inf (or null) in the RMS table; NaN still means unknown.
+TEST(Recording, TruthCoordinateFarOutOfTheRoomIsNamed) {
+  TempDir tmp;
+  write_recording(tmp.path(), 3);
+  std::string row = "13";
+  for (int i = 0; i < 3 * model::kJointCount; ++i) row += i == 4 ? ",1e300" : ",nan";
+  rewrite_line(tmp.path() / "truth.csv", 2, row);
+  const std::string e = error_of(tmp.path());
+  EXPECT_NE(e.find("truth.csv:3"), std::string::npos) << e;
+  EXPECT_NE(e.find("shoulder_l_y"), std::string::npos) << e;
+  EXPECT_NE(e.find("1 km"), std::string::npos) << e;
+}
+
+// The recording's files, named as directories, are named as such (not "empty file").
+TEST(Recording, FramesCsvThatIsADirectoryIsNamed) {
+  TempDir tmp;
+  write_recording(tmp.path(), 3);
+  fs::remove(tmp.path() / "frames.csv");
+  fs::create_directory(tmp.path() / "frames.csv");
+  const std::string e = error_of(tmp.path());
+  EXPECT_NE(e.find("frames.csv: frames.csv is a directory"), std::string::npos) << e;
 }
 
 TEST(Recording, StopBeforeNextEndsTheStream) {

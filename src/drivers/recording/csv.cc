@@ -2,6 +2,8 @@
 
 #include <charconv>
 
+#include "core/files.h"
+
 namespace hmc::drivers::csv {
 
 void split(std::string_view line, std::vector<std::string_view>& out) {
@@ -37,6 +39,13 @@ bool parse(std::string_view field, uint64_t& value) {
 }
 bool parse(std::string_view field, int64_t& value) { return parse_number(field, value); }
 bool parse(std::string_view field, double& value) { return parse_number(field, value); }
+
+std::string read_text(const std::filesystem::path& file, std::string_view what) {
+  std::string text = read_file(file, what);
+  constexpr std::string_view kBom = "\xEF\xBB\xBF";
+  if (std::string_view(text).starts_with(kBom)) text.erase(0, kBom.size());
+  return text;
+}
 
 std::string where(const std::filesystem::path& file, std::size_t line) {
   return file.string() + ":" + std::to_string(line);

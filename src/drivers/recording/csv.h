@@ -19,6 +19,11 @@ bool parse(std::string_view field, uint64_t& value);
 bool parse(std::string_view field, int64_t& value);
 bool parse(std::string_view field, double& value);
 
+/// The text of `file` (core/files.h: a directory or an unreadable file is named), without
+/// a leading UTF-8 byte-order mark, which spreadsheet programs add and which would otherwise
+/// make the header look right in a message and still not match.
+std::string read_text(const std::filesystem::path& file, std::string_view what);
+
 /// "FILE:LINE" for messages.
 std::string where(const std::filesystem::path& file, std::size_t line);
 

@@ -25,8 +25,10 @@ struct FrameRow {
   std::string right;       ///< right image path relative to the recording directory
 };
 
-/// Reads and checks frames.csv: exact header, 7 fields per row, numbers parse, seq strictly
-/// increasing, t_left_ns non-decreasing, non-empty image paths. Blank lines are ignored.
+/// Reads and checks frames.csv: exact header (after an optional UTF-8 byte-order mark), 7 fields
+/// per row, numbers parse, seq strictly increasing, t_left_ns non-decreasing, t_right_ns within
+/// 1 s of t_left_ns, |pan_rad| and |tilt_rad| at most 2 pi, non-empty image paths. Blank lines
+/// are ignored.
 /// Throws std::runtime_error naming the file and line ("frames.csv:12: ...").
 std::vector<FrameRow> read_frames_csv(const std::filesystem::path& file);
 

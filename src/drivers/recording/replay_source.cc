@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "core/clock.h"
+#include "core/config.h"
 
 namespace hmc::drivers {
 namespace {
@@ -19,6 +20,8 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr int64_t kDefaultPeriodNs = 33'333'333;  // one frame at 30 fps, for 1-frame loops
+// Realtime replay waits through gaps between frames up to this long, recorded time.
+constexpr int64_t kMaxPacedGapNs = 5'000'000'000;
 
 struct PngHeader {
   bool ok = false;        ///< signature and IHDR present
@@ -72,9 +75,9 @@ std::map<std::string, std::string> read_meta(const fs::path& file) {
   std::map<std::string, std::string> meta;
   YAML::Node root;
   try {
-    root = YAML::LoadFile(file.string());
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(file.string() + ": cannot parse meta.yaml: " + e.what());
+    root = config::read_yaml_file(file);
+  } catch (const config::ConfigError& e) {
+    throw std::runtime_error(e.what());  // a recording's file is input, not the user's config
   }
   if (!root || root.IsNull()) return meta;
   if (!root.IsMap()) throw std::runtime_error(file.string() + ": meta.yaml must be a map of keys");
@@ -280,6 +283,16 @@ bool ReplaySource::next(StereoFrame& out) {
     out.pan_rad = row.pan_rad;
     out.tilt_rad = row.tilt_rad;
     out.stages.clear();
+    if (config_.realtime && anchored_ && out.t_left_ns - last_rec_ns_ > kMaxPacedGapNs) {
+      // A recording's clock that jumps (a camera reset, a broken writer) would be waited
+      // through, days for a 1e15 ns jump: say so and go on from this frame instead.
+      spdlog::warn(
+          "replay: the recorded clock jumps by {:.3f} s before seq {} ({}); replaying on from "
+          "there instead of waiting",
+          static_cast<double>(out.t_left_ns - last_rec_ns_) * 1e-9, row.seq, dir_.string());
+      anchored_ = false;
+    }
+    last_rec_ns_ = out.t_left_ns;
     if (config_.realtime && anchored_) {
       const auto offset =
           static_cast<int64_t>(static_cast<double>(out.t_left_ns - anchor_rec_ns_) / config_.speed);

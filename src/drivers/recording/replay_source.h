@@ -12,7 +12,9 @@
 // time next() released the frame. In realtime mode next() waits (condition variable, so stop()
 // interrupts it) until the recorded time since the first released frame, divided by `speed`,
 // has passed on the host clock; a consumer that falls behind gets the late frames at once (the
-// pipeline's gate decides what to drop). Otherwise frames come as fast as they decode.
+// pipeline's gate decides what to drop). A gap of more than 5 s of recorded time between two
+// frames is not waited through: it is logged and the clock is anchored again at the frame after
+// it. Otherwise frames come as fast as they decode.
 //
 // Looping (loop: true) replays the window from start_frame again; to keep seq and timestamps
 // strictly increasing, pass k adds k * (seq span) to seq and k * (time span + one frame
@@ -112,6 +114,7 @@ class ReplaySource : public StereoSource {
   bool anchored_ = false;
   int64_t anchor_host_ns_ = 0;
   int64_t anchor_rec_ns_ = 0;
+  int64_t last_rec_ns_ = 0;                 ///< recorded time of the last frame released, ns
   std::vector<unsigned char> file_buffer_;  ///< reused encoded bytes
   SourceStats stats_;
 

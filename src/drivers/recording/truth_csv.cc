@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <stdexcept>
 
 #include "drivers/recording/csv.h"
@@ -26,8 +27,8 @@ std::string truth_csv_header() {
 }
 
 std::vector<TruthRow> read_truth_csv(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw std::runtime_error(file.string() + ": cannot open truth.csv");
+  constexpr double kMaxCoordinateM = 1000.0;
+  std::istringstream in(csv::read_text(file, "truth.csv"));
   const std::string header = truth_csv_header();
   constexpr std::size_t kFields = 1 + 3 * model::kJointCount;
   std::vector<TruthRow> rows;
@@ -67,6 +68,13 @@ std::vector<TruthRow> read_truth_csv(const std::filesystem::path& file) {
           throw std::runtime_error(at + ": field '" + std::string(model::kJointNames[j]) + "_" +
                                    "xyz"[k] + "' is not a valid number: '" + std::string(f) + "'");
         }
+        // Squared in the RMS, 1e300 would print inf; no joint is a kilometre from the rig.
+        if (std::abs(v) > kMaxCoordinateM) {
+          throw std::runtime_error(at + ": field '" + std::string(model::kJointNames[j]) + "_" +
+                                   "xyz"[k] + "' = " + std::string(f) +
+                                   " m is more than 1 km from the rig's origin (NaN marks an "
+                                   "unknown joint)");
+        }
         row.joints_W[j][k] = v;
       }
     }
@@ -77,7 +85,6 @@ std::vector<TruthRow> read_truth_csv(const std::filesystem::path& file) {
     }
     rows.push_back(row);
   }
-  if (in.bad()) throw std::runtime_error(file.string() + ": read error");
   if (!header_seen) {
     throw std::runtime_error(file.string() + ": empty file; expected the header '" + header + "'");
   }
