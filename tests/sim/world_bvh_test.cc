@@ -35,6 +35,12 @@ std::string error_of_text(const std::string& text) {
   return "";
 }
 
+void replace_first(std::string& text, const std::string& from, const std::string& to) {
+  const std::size_t at = text.find(from);
+  ASSERT_NE(at, std::string::npos) << from;
+  text.replace(at, from.size(), to);
+}
+
 void expect_near(const Eigen::Vector3d& got, const Eigen::Vector3d& want, double tol = 1e-9) {
   EXPECT_LT((got - want).norm(), tol) << "got " << got.transpose() << " want " << want.transpose();
 }
@@ -176,6 +182,44 @@ TEST(Bvh, JointNamesMayContainKeywordsAndLinesMayEndInCrLf) {
   std::vector<Eigen::Isometry3d> T;
   b.forward_kinematics(0, 1.0, T);
   expect_near(T[0].translation(), {1, 2, 3});
+}
+
+// Values that parse but cannot be a person: the room rendered empty with all truth at z = 0.
+TEST(Bvh, OffsetNoBoneHasIsNamedWithItsLine) {
+  std::string text = read_text(fixture("chain.bvh"));
+  replace_first(text, "OFFSET 0 10 0", "OFFSET 0 1e30 0");
+  const std::string e = error_of_text(text);
+  EXPECT_NE(e.find("bad.bvh:8: OFFSET component"), std::string::npos) << e;
+}
+
+// A frame count the file cannot hold fails before memory for it is taken (100000000 frames in
+// a small file took 2.4 GB).
+TEST(Bvh, FrameCountBeyondTheFileIsAnErrorBeforeAllocating) {
+  std::string text = read_text(fixture("chain.bvh"));
+  replace_first(text, "Frames: 2", "Frames: 100000000");
+  const std::string e = error_of_text(text);
+  EXPECT_NE(e.find("declares 100000000 frames of 12 channels, more than the rest of the file"),
+            std::string::npos)
+      << e;
+}
+
+// A root that declares 3 channels where the rows hold 6 was blamed on the file's last line
+// ("more motion data than the declared frame count"); the first row and the root's CHANNELS
+// line are the ones to look at.
+TEST(Bvh, RowThatDisagreesWithTheChannelsNamesTheRowAndTheRoot) {
+  std::string text = read_text(fixture("chain.bvh"));
+  replace_first(text, "CHANNELS 6 Xposition Yposition Zposition ", "CHANNELS 3 ");
+  const std::string e = error_of_text(text);
+  EXPECT_NE(e.find("bad.bvh:28: the frame has more than 9 values but the HIERARCHY declares 9 "
+                   "channels (ROOT 'hips' 3 at line 5)"),
+            std::string::npos)
+      << e;
+  // And a row with too few values names the row, not the end of the file.
+  std::string short_row = read_text(fixture("chain.bvh"));
+  replace_first(short_row, "1 2 3 90 0 0 0 90 0 0 0 0", "1 2 3 90 0 0 0 90 0 0 0");
+  short_row += "0\n";
+  const std::string e2 = error_of_text(short_row);
+  EXPECT_NE(e2.find("bad.bvh:29: the frame has 11 values"), std::string::npos) << e2;
 }
 
 TEST(Bvh, ErrorsNameTheFileAndLine) {

@@ -1,11 +1,14 @@
 #include "sim/world/bvh.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+
+#include "core/files.h"
 
 namespace hmc::sim {
 namespace {
@@ -14,6 +17,9 @@ struct Token {
   std::string text;
   int line = 0;
 };
+
+/// Largest |OFFSET| component accepted, file units.
+constexpr double kMaxOffset = 10000.0;
 
 [[noreturn]] void fail(const std::string& source, int line, const std::string& what) {
   throw std::runtime_error(source + ":" + std::to_string(line) + ": " + what);
@@ -111,10 +117,21 @@ class HierarchyParser {
     return v;
   }
   Eigen::Vector3d offset() {
+    const int line = peek().line;
     expect("OFFSET");
     const double x = number();
     const double y = number();
     const double z = number();
+    // Bones are centimetres to metres long in any unit a BVH uses (cm, inches, m); 1e30 would
+    // put the person out of every view and all truth at one point without another error.
+    for (const double v : {x, y, z}) {
+      if (std::abs(v) > kMaxOffset) {
+        fail(source_, line,
+             "OFFSET component " + std::to_string(v) + " is beyond ±" +
+                 std::to_string(static_cast<int>(kMaxOffset)) +
+                 " file units; no bone is that long");
+      }
+    }
     return {x, y, z};
   }
   std::string name() {
@@ -382,18 +399,39 @@ Bvh parse_bvh(const std::string& text, const std::string& source) {
       }
     }
   }
+  // Where the root declares its channels: a row that disagrees with the HIERARCHY is most
+  // often a root with 3 channels where the rows hold 6, so the message points there.
+  int root_channels_line = 0;
+  for (const Token& t : tokens) {
+    if (t.text == "CHANNELS") {
+      root_channels_line = t.line;
+      break;
+    }
+  }
   std::vector<BvhJoint> joints = HierarchyParser(std::move(tokens), source).parse();
   int channels = 0;
   for (const auto& j : joints) channels += static_cast<int>(j.channels.size());
+  const auto declared = [&] {
+    return "the HIERARCHY declares " + std::to_string(channels) + " channels (ROOT '" +
+           joints.front().name + "' " + std::to_string(joints.front().channels.size()) +
+           (root_channels_line > 0 ? " at line " + std::to_string(root_channels_line) : "") +
+           "); check the CHANNELS lines";
+  };
 
   // MOTION / Frames: N / Frame Time: t / rows.
   const char* p = text.c_str() + motion + 6;
   const char* const end = text.c_str() + text.size();
+  // Skips white space; true if it crossed the end of a line.
   auto skip_space = [&]() {
+    bool new_line = false;
     while (p < end && std::isspace(static_cast<unsigned char>(*p))) {
-      if (*p == '\n') ++line;
+      if (*p == '\n') {
+        ++line;
+        new_line = true;
+      }
       ++p;
     }
+    return new_line;
   };
   auto expect_word = [&](const char* w) {
     skip_space();
@@ -418,18 +456,37 @@ Bvh parse_bvh(const std::string& text, const std::string& source) {
   expect_word("Time:");
   const double frame_time = read_number("the frame time in seconds after 'Frame Time:'");
   if (!(frame_time > 0)) fail(source, line, "Frame Time must be positive");
+  // Every value takes at least two bytes ("0 "): a count the rest of the file cannot hold is
+  // an error before memory for it is taken (Frames: 100000000 in a small file took 2.4 GB).
+  const double values_left = static_cast<double>(end - p) / 2 + 1;
+  if (n_frames * std::max(channels, 1) > values_left) {
+    fail(source, line,
+         "declares " + std::to_string(static_cast<long>(n_frames)) + " frames of " +
+             std::to_string(channels) + " channels, more than the rest of the file can hold");
+  }
   std::vector<std::vector<double>> frames(static_cast<std::size_t>(n_frames));
   for (auto& f : frames) {
     f.resize(channels);
+    int row_line = line;
     for (int k = 0; k < channels; ++k) {
-      skip_space();
+      const bool new_line = skip_space();
+      if (k == 0) row_line = line;
       if (p >= end) {
         fail(source, line,
              "file ends inside the motion data: declared " +
                  std::to_string(static_cast<long>(n_frames)) + " frames of " +
                  std::to_string(channels) + " channels");
       }
+      // One frame a line: a row that ends early is the row's fault, not the file end's.
+      if (k > 0 && new_line) {
+        fail(source, row_line, "the frame has " + std::to_string(k) + " values but " + declared());
+      }
       f[k] = read_number("a channel value");
+    }
+    while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
+    if (p < end && *p != '\n') {
+      fail(source, row_line,
+           "the frame has more than " + std::to_string(channels) + " values but " + declared());
     }
   }
   skip_space();
@@ -438,15 +495,15 @@ Bvh parse_bvh(const std::string& text, const std::string& source) {
 }
 
 Bvh load_bvh(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    throw std::runtime_error(file.string() +
-                             ": cannot open BVH file; check the path (motions live in "
-                             "$HMC_DATA_DIR/motions, default ../shared/data/motions)");
+  std::string text;
+  try {
+    text = read_file(file, "BVH file");
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string(e.what()) +
+                             " (motions live in $HMC_DATA_DIR/motions, default "
+                             "../shared/data/motions)");
   }
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_bvh(ss.str(), file.string());
+  return parse_bvh(text, file.string());
 }
 
 }  // namespace hmc::sim
