@@ -196,6 +196,30 @@ TEST_F(OpenCvSamplePairs, WrongBoardSizeFailsNamingTheBoardFlag) {
   }
 }
 
+// Right pictures of another size were reported only as "the board was found in both pictures
+// of 0 of 3 pairs"; the message now gives the pairs' own problems, with the sizes.
+TEST_F(OpenCvSamplePairs, RightPicturesOfAnotherSizeAreNamedWithTheSizes) {
+  const fs::path dir = make_temp_dir("sizes");
+  std::vector<ImagePair> three(sample_pairs().begin(), sample_pairs().begin() + 3);
+  for (ImagePair& p : three) {
+    const cv::Mat right = cv::imread(p.right.string());
+    ASSERT_FALSE(right.empty()) << p.right;
+    cv::Mat bigger;
+    cv::resize(right, bigger, cv::Size(), 1.5, 1.5);
+    p.right = dir / p.right.filename().replace_extension(".png");
+    ASSERT_TRUE(cv::imwrite(p.right.string(), bigger));
+  }
+  try {
+    calibrate_stereo(three, sample_config());
+    FAIL() << "pairs of two sizes calibrated";
+  } catch (const CalibrationError& e) {
+    EXPECT_NE(std::string(e.what()).find("(left01.jpg is 640x480 but right01.png is 960x720"),
+              std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 TEST(MonoCalibration, LeftCameraIntrinsicsFromItsPictures) {
   std::vector<fs::path> images;
   for (const auto& pair : read_image_list(kOpenCvData / "stereo_calib.xml")) {

@@ -66,6 +66,27 @@ struct Detection {
   std::string problem;
 };
 
+/// The first few reasons pictures were not used, for a message that says more than a count.
+template <typename Reports>
+std::string first_problems(const Reports& reports) {
+  std::string out;
+  std::size_t listed = 0, more = 0;
+  for (const auto& r : reports) {
+    if (r.problem.empty()) continue;
+    if (listed == 3) {
+      ++more;
+      continue;
+    }
+    out += (listed++ == 0 ? " (" : "; ") + r.problem;
+  }
+  if (more > 0) out += "; and " + std::to_string(more) + " more";
+  return listed > 0 ? out + ")" : out;
+}
+
+std::string size_text(const cv::Mat& m) {
+  return std::to_string(m.cols) + "x" + std::to_string(m.rows);
+}
+
 Detection detect_file(const fs::path& file, const CalibConfig& config) {
   Detection d;
   d.gray = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
@@ -171,8 +192,9 @@ MonoCalibrationResult calibrate_camera(const std::vector<fs::path>& images,
     report.file = file;
     Detection d = detect_file(file, config);
     if (d.problem.empty() && size != cv::Size() && d.gray.size() != size) {
-      d.problem = file.filename().string() + " is " + std::to_string(d.gray.cols) + "x" +
-                  std::to_string(d.gray.rows) + ", unlike the first picture";
+      d.problem = file.filename().string() + " is " + size_text(d.gray) + ", unlike the first " +
+                  "picture (" + std::to_string(size.width) + "x" + std::to_string(size.height) +
+                  ")";
     }
     report.problem = d.problem;
     report.used = d.problem.empty();
@@ -188,7 +210,8 @@ MonoCalibrationResult calibrate_camera(const std::vector<fs::path>& images,
                            std::to_string(config.board_rows) + " inner corners) was found in " +
                            std::to_string(corners.size()) + " of " + std::to_string(images.size()) +
                            " pictures; at least " + std::to_string(kMinViews) +
-                           " are needed: check --board (inner corners, not squares) and focus");
+                           " are needed: check --board (inner corners, not squares) and focus" +
+                           first_problems(result.images));
   }
   const std::vector<std::vector<cv::Point3f>> objects(corners.size(), board_points(config));
   cv::Mat K, D, std_intrinsics, std_extrinsics, per_view;
@@ -227,10 +250,13 @@ StereoCalibrationResult calibrate_stereo(const std::vector<ImagePair>& pairs,
       report.problem = left.problem;
     } else if (!right.problem.empty()) {
       report.problem = right.problem;
-    } else if (left.gray.size() != right.gray.size() ||
-               (result.image_size != cv::Size() && left.gray.size() != result.image_size)) {
-      report.problem = pair.left.filename().string() + " and " + pair.right.filename().string() +
-                       " differ in size from each other or from the first pair";
+    } else if (left.gray.size() != right.gray.size()) {
+      report.problem = pair.left.filename().string() + " is " + size_text(left.gray) + " but " +
+                       pair.right.filename().string() + " is " + size_text(right.gray);
+    } else if (result.image_size != cv::Size() && left.gray.size() != result.image_size) {
+      report.problem = pair.left.filename().string() + " is " + size_text(left.gray) +
+                       ", unlike the first pair (" + std::to_string(result.image_size.width) + "x" +
+                       std::to_string(result.image_size.height) + ")";
     }
     report.detected = report.problem.empty();
     if (report.detected) {
@@ -248,7 +274,8 @@ StereoCalibrationResult calibrate_stereo(const std::vector<ImagePair>& pairs,
         std::to_string(detected_index.size()) + " of " + std::to_string(pairs.size()) +
         " pairs; at least " + std::to_string(kMinViews) +
         " are needed: check --board (inner corners, not squares), the "
-        "left/right order and focus");
+        "left/right order and focus" +
+        first_problems(result.pairs));
   }
 
   StereoSolution s = solve_stereo(all_left, all_right, result.image_size, config);
