@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <optional>
 #include <string>
 
@@ -352,6 +353,39 @@ TEST(PtuSimulator, UnplugRemovesTheLinkAndReplugRestoresIt) {
   ASSERT_TRUE(c.ok());
   EXPECT_EQ(c.ask("ED"), "*");  // settings survive an unplug (the unit stayed powered)
   EXPECT_EQ(sim.counters().opens, 2u);
+  std::filesystem::remove_all(dir);
+}
+
+// --link names a path for the simulator's symlink; an existing file there is the user's, not a
+// stale link to replace (and delete on exit).
+TEST(PtuSimulator, LinkRefusesToReplaceAFileButReplacesAStalePtyLink) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("hmc_ptu_sim_link_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path keep = dir / "keep.txt";
+  std::ofstream(keep) << "precious\n";
+  PtuSimConfig config;
+  config.link_path = keep.string();
+  try {
+    PtuSimulator sim(config);
+    ADD_FAILURE() << "the simulator replaced " << keep;
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(keep.string() + " already exists"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_TRUE(std::filesystem::is_regular_file(std::filesystem::symlink_status(keep)));
+  std::ifstream in(keep);
+  std::string text;
+  std::getline(in, text);
+  EXPECT_EQ(text, "precious");
+
+  const std::filesystem::path stale = dir / "ttyPTU";
+  std::filesystem::create_symlink("/dev/pts/999", stale);
+  config.link_path = stale.string();
+  {
+    PtuSimulator sim(config);
+    EXPECT_EQ(std::filesystem::read_symlink(stale).string(), sim.slave_path());
+  }
   std::filesystem::remove_all(dir);
 }
 

@@ -33,6 +33,16 @@ constexpr std::size_t kMaxPendingInput = 4096;
 
 std::string errno_text() { return std::strerror(errno); }
 
+/// True when nothing is at `path` or it is a symlink to a pseudo-terminal (/dev/pts/N).
+bool path_is_free_or_pty_link(const std::string& path) {
+  std::error_code ec;
+  const std::filesystem::file_status st = std::filesystem::symlink_status(path, ec);
+  if (ec || st.type() == std::filesystem::file_type::not_found) return true;
+  if (st.type() != std::filesystem::file_type::symlink) return false;
+  const std::filesystem::path target = std::filesystem::read_symlink(path, ec);
+  return !ec && target.string().starts_with("/dev/pts/");
+}
+
 int from_speed(speed_t s) {
   switch (s) {
     case B300:
@@ -215,6 +225,16 @@ void PtuSimulator::open_pty_locked() {
   ::cfsetospeed(&tio, B9600);
   ::tcsetattr(keep, TCSANOW, &tio);
   if (!config_.link_path.empty()) {
+    // Only a link to a pty (a simulator's, maybe stale) is ours to replace: --link keep.txt
+    // must not turn the user's file into a symlink and delete it on exit.
+    for (const std::string& path : {config_.link_path, config_.link_path + ".tmp"}) {
+      if (path_is_free_or_pty_link(path)) continue;
+      ::close(keep);
+      ::close(master);
+      throw std::runtime_error("PTU simulator: the link path " + path +
+                               " already exists and is not a link to a pty; name a path that "
+                               "does not exist (e.g. /tmp/ttyPTU) or remove it");
+    }
     // Replace the link atomically so a driver never sees a half-made one.
     const std::string tmp = config_.link_path + ".tmp";
     ::unlink(tmp.c_str());
