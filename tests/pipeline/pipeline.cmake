@@ -15,7 +15,7 @@ endif()
 # hmc-track as a process: exit codes, messages, SIGTERM.
 hmc_test(pipeline_track_tool_test
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/track_tool_test.cc
-  DEPS hmc_model nlohmann_json::nlohmann_json
+  DEPS hmc_model hmc_drivers_recording nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc
   TIMEOUT 120)
 add_dependencies(pipeline_track_tool_test hmc-track)
 if(TARGET hmc-synth)

@@ -149,6 +149,44 @@ TEST(RunSummary, RmsSectionPerJoint) {
   EXPECT_EQ(j["rms"]["joints"].size(), 8u);
 }
 
+// truth.csv that scores nothing (every coordinate NaN, or seqs that match no frame) printed
+// 0.0 cm, a perfect score: the table says why instead, and the JSON has null, not 0.
+TEST(RunSummary, TruthThatScoresNoJointIsNotAZeroError) {
+  RunSummary s;
+  JointRmsAccumulator acc;
+  auto truth = zeros();
+  for (auto& p : truth) p.setConstant(std::numeric_limits<double>::quiet_NaN());
+  acc.add(zeros(), truth);
+  s.rms = acc.report();
+  const std::string table = format_table(s);
+  EXPECT_NE(table.find("truth.csv scored no joint in 1 frames"), std::string::npos) << table;
+  EXPECT_EQ(table.substr(table.find("RMS error")).find("0.0"), std::string::npos) << table;
+  const nlohmann::json j = to_json(s);
+  EXPECT_TRUE(j["rms"]["mean_m"].is_null()) << j.dump();
+  EXPECT_TRUE(j["rms"]["joints"]["head"]["rms_m"].is_null()) << j.dump();
+  s.rms = JointRmsAccumulator().report();  // no frame matched at all
+  EXPECT_NE(format_table(s).find("scored no joint in 0 frames"), std::string::npos);
+}
+
+// A joint never scored shows "-" beside the scored ones, not 0.0.
+TEST(RunSummary, UnscoredJointShowsADash) {
+  RunSummary s;
+  JointRmsAccumulator acc;
+  auto truth = zeros();
+  truth[model::kElbowLJoint].setConstant(std::numeric_limits<double>::quiet_NaN());
+  auto est = zeros();
+  est[model::kHeadJoint] = {0.1, 0.0, 0.0};
+  acc.add(est, truth);
+  s.rms = acc.report();
+  const std::string table = format_table(s);
+  EXPECT_NE(table.find("elbow_l                       -        -        -        -"),
+            std::string::npos)
+      << table;
+  EXPECT_NE(table.find("head                       10.0     10.0      0.0      0.0"),
+            std::string::npos)
+      << table;
+}
+
 // The downstream holds every admitted frame until the source has offered all its frames: the
 // gate must drop the stale ones and keep exactly the newest pending, not queue them.
 TEST(FrameGate, LatestWinsDropsStaleFramesWhileDownstreamIsBusy) {

@@ -9,10 +9,15 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
+#include <tuple>
 #include <vector>
 
+#include "../common/run_tool.h"
 #include "../common/synthetic_recording.h"
+#include "drivers/recording/truth_csv.h"
 #include "model/calibration.h"
 
 namespace {
@@ -29,48 +34,14 @@ const fs::path& recording() {
   return dir;
 }
 
-struct Result {
-  int exit_code = -1;
-  std::string err;
-};
-
-/// Runs hmc-track with `args`, stderr captured; exit code of the process.
-Result run_track(const std::vector<std::string>& args) {
-  const fs::path err_file = kRoot / ("stderr" + std::to_string(::getpid()) + ".txt");
-  std::string cmd = kTrack;
-  for (const std::string& a : args) cmd += " '" + a + "'";
-  cmd += " > /dev/null 2> " + err_file.string();
-  const int status = std::system(cmd.c_str());
-  Result r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(err_file);
-  r.err.assign(std::istreambuf_iterator<char>(in), {});
-  return r;
-}
-
-struct Output {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using Result = hmc::test_support::ToolOutput;
+using Output = hmc::test_support::ToolOutput;
 
 /// Runs hmc-track with `args`; its exit code, stdout and stderr.
 Output run_track_output(const std::vector<std::string>& args) {
-  fs::create_directories(kRoot);
-  const fs::path out_file = kRoot / ("stdout" + std::to_string(::getpid()) + ".txt");
-  const fs::path err_file = kRoot / ("stderr" + std::to_string(::getpid()) + ".txt");
-  std::string cmd = kTrack;
-  for (const std::string& a : args) cmd += " '" + a + "'";
-  cmd += " > " + out_file.string() + " 2> " + err_file.string();
-  const int status = std::system(cmd.c_str());
-  Output r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream out(out_file);
-  r.out.assign(std::istreambuf_iterator<char>(out), {});
-  std::ifstream err(err_file);
-  r.err.assign(std::istreambuf_iterator<char>(err), {});
-  return r;
+  return hmc::test_support::run_tool(kTrack, args, kRoot);
 }
+Result run_track(const std::vector<std::string>& args) { return run_track_output(args); }
 
 // --print-config needs no input or output: it prints every key, commented, and exits.
 TEST(TrackTool, PrintConfigPrintsEveryKeyWithItsDocAndRange) {
@@ -203,6 +174,80 @@ TEST(TrackTool, TruncatedImageIsNamedOrSkippedAndCounted) {
   const nlohmann::json s = nlohmann::json::parse(std::ifstream(kRoot / "o5" / "summary.json"));
   EXPECT_EQ(s["frames_damaged"], 1);
   EXPECT_EQ(s["frames_processed"], 10);
+}
+
+// An overlay video opens at the first frame and the trace is written after the last: a path
+// that cannot take them made every frame "failed" with exit 0 (overlay), or failed after the
+// whole run and lost summary.json (trace). Both now fail before any frame.
+TEST(TrackTool, UnwritableOverlayOrTraceFailsBeforeTheRun) {
+  ASSERT_FALSE(recording().empty()) << "hmc-synth could not generate a sequence";
+  for (const auto& [flag, path, what] :
+       {std::tuple{"--overlay", "/proc/overlay.avi", "--overlay video"},
+        std::tuple{"--trace", "/proc/hmc-none/trace.json", "--trace file"}}) {
+    const fs::path out = kRoot / (std::string("unwritable") + flag);
+    fs::remove_all(out);
+    const Result r = run_track({"--config", kConfig, "--replay", recording().string(), "--out",
+                                out.string(), "--max-frames", "3", flag, path});
+    EXPECT_EQ(r.exit_code, 1) << flag << ": " << r.err;
+    EXPECT_NE(r.err.find(std::string(path) + ": cannot write the " + what), std::string::npos)
+        << r.err;
+    EXPECT_EQ(fs::file_size(out / "poses.jsonl"), 0u) << flag << ": frames ran first";
+  }
+}
+
+// getaddrinfo takes port 99999 and sends to 99999 mod 65536.
+TEST(TrackTool, PublishPortBeyond65535IsAUsageError) {
+  ASSERT_FALSE(recording().empty()) << "hmc-synth could not generate a sequence";
+  const Result r = run_track({"--config", kConfig, "--replay", recording().string(), "--out",
+                              (kRoot / "publish").string(), "--max-frames", "2", "--publish",
+                              "udp://127.0.0.1:99999"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("the port '99999' is not a number in [1, 65535]"), std::string::npos)
+      << r.err;
+}
+
+// truth.csv shifted so that no seq matches printed a table of 0.0 cm, a perfect score.
+TEST(TrackTool, TruthThatMatchesNoFrameIsNotAPerfectScore) {
+  ASSERT_FALSE(recording().empty()) << "hmc-synth could not generate a sequence";
+  const fs::path shifted = kRoot / "shifted_truth";
+  fs::remove_all(shifted);
+  fs::copy(recording(), shifted, fs::copy_options::recursive);
+  std::vector<hmc::drivers::TruthRow> rows = hmc::drivers::read_truth_csv(shifted / "truth.csv");
+  for (auto& row : rows) row.seq += 100000;
+  hmc::drivers::write_truth_csv(shifted / "truth.csv", rows);
+  const Output r = run_track_output({"--config", kConfig, "--replay", shifted.string(), "--out",
+                                     (kRoot / "o8").string(), "--max-frames", "3"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("RMS error: truth.csv scored no joint in 0 frames"), std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("mean                        0.0"), std::string::npos) << r.out;
+}
+
+// The skin and colour cues on a greyscale recording find nothing; the run says so.
+TEST(TrackTool, GreyscaleRecordingWarnsThatTheColourCuesSeeNoColour) {
+  ASSERT_FALSE(recording().empty()) << "hmc-synth could not generate a sequence";
+  const fs::path grey = kRoot / "grey";
+  fs::remove_all(grey);
+  fs::copy(recording(), grey, fs::copy_options::recursive);
+  for (const char* side : {"left", "right"}) {
+    for (const auto& e : fs::directory_iterator(grey / side)) {
+      const cv::Mat bgr = cv::imread(e.path().string(), cv::IMREAD_COLOR);
+      ASSERT_FALSE(bgr.empty()) << e.path();
+      cv::Mat g;
+      cv::cvtColor(bgr, g, cv::COLOR_BGR2GRAY);
+      ASSERT_TRUE(cv::imwrite(e.path().string(), g));
+    }
+  }
+  Result r = run_track({"--config", kConfig, "--replay", grey.string(), "--out",
+                        (kRoot / "o9").string(), "--max-frames", "2", "--cues", "ed,sd,3d"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("the input's images are greyscale but cues ed,sd,3d need colour"),
+            std::string::npos)
+      << r.err;
+  r = run_track({"--config", kConfig, "--replay", grey.string(), "--out", (kRoot / "o10").string(),
+                 "--max-frames", "2", "--cues", "ed"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err.find("greyscale"), std::string::npos) << r.err;
 }
 
 TEST(TrackTool, SigtermEndsCleanlyAndWritesTheSummary) {

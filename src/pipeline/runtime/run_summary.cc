@@ -22,6 +22,22 @@ void fill_stages(const Profiler& profiler, RunSummary& summary) {
 
 namespace {
 
+// A figure over no samples is unknown, not 0: null in JSON, "-" in the table.
+nlohmann::json metres_or_null(double m, int64_t samples) {
+  return samples > 0 ? nlohmann::json(m) : nlohmann::json(nullptr);
+}
+
+std::string cm_or_dash(double m, int64_t samples) {
+  return samples > 0 ? fmt::format("{:>8.1f}", m * 100) : fmt::format("{:>8}", "-");
+}
+
+/// Joints scored at least once; the means are over these.
+int64_t scored_joints(const RmsReport& r) {
+  int64_t n = 0;
+  for (const JointError& e : r.joints) n += e.frames > 0 ? 1 : 0;
+  return n;
+}
+
 nlohmann::json percentiles_json(const Percentiles& p, bool with_max) {
   nlohmann::json j{{"p50", p.p50_ms}, {"p95", p.p95_ms}, {"p99", p.p99_ms}};
   if (with_max) {
@@ -60,15 +76,20 @@ nlohmann::json to_json(const RunSummary& s) {
     nlohmann::json joints = nlohmann::json::object();
     for (int k = 0; k < model::kJointCount; ++k) {
       const JointError& e = r.joints[k];
-      joints[std::string(model::kJointNames[k])] = {{"rms_m", e.rms_m},
-                                                    {"x_m", e.axis_rms_m[0]},
-                                                    {"y_m", e.axis_rms_m[1]},
-                                                    {"z_m", e.axis_rms_m[2]},
-                                                    {"frames", e.frames}};
+      joints[std::string(model::kJointNames[k])] = {
+          {"rms_m", metres_or_null(e.rms_m, e.frames)},
+          {"x_m", metres_or_null(e.axis_rms_m[0], e.frames)},
+          {"y_m", metres_or_null(e.axis_rms_m[1], e.frames)},
+          {"z_m", metres_or_null(e.axis_rms_m[2], e.frames)},
+          {"frames", e.frames}};
     }
-    j["rms"] = {{"frames", r.frames},          {"mean_m", r.mean_rms_m},
-                {"x_m", r.mean_axis_rms_m[0]}, {"y_m", r.mean_axis_rms_m[1]},
-                {"z_m", r.mean_axis_rms_m[2]}, {"joints", joints}};
+    const int64_t scored = scored_joints(r);
+    j["rms"] = {{"frames", r.frames},
+                {"mean_m", metres_or_null(r.mean_rms_m, scored)},
+                {"x_m", metres_or_null(r.mean_axis_rms_m[0], scored)},
+                {"y_m", metres_or_null(r.mean_axis_rms_m[1], scored)},
+                {"z_m", metres_or_null(r.mean_axis_rms_m[2], scored)},
+                {"joints", joints}};
   } else {
     j["rms"] = nullptr;
   }
@@ -92,15 +113,21 @@ std::string format_table(const RunSummary& s) {
     fmt::format_to(out, "  {:<22} {:>8.2f} {:>8.2f} {:>8.2f}\n", st.name, st.ms.p50_ms,
                    st.ms.p95_ms, st.ms.p99_ms);
   }
-  if (s.rms) {
+  if (s.rms && scored_joints(*s.rms) == 0) {
+    // Printing 0.0 cm here would read as a perfect score.
+    fmt::format_to(out,
+                   "  RMS error: truth.csv scored no joint in {} frames (its seq column matches "
+                   "none of the processed frames, or every coordinate there is NaN)\n",
+                   s.rms->frames);
+  } else if (s.rms) {
     const RmsReport& r = *s.rms;
     fmt::format_to(out, "  {:<22} {:>8} {:>8} {:>8} {:>8}   ({} frames with truth)\n",
                    "RMS error [cm]", "3D", "X", "Y", "Z", r.frames);
     for (int k = 0; k < model::kJointCount; ++k) {
       const JointError& e = r.joints[k];
-      fmt::format_to(out, "  {:<22} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f}\n", model::kJointNames[k],
-                     e.rms_m * 100, e.axis_rms_m[0] * 100, e.axis_rms_m[1] * 100,
-                     e.axis_rms_m[2] * 100);
+      fmt::format_to(out, "  {:<22} {} {} {} {}\n", model::kJointNames[k],
+                     cm_or_dash(e.rms_m, e.frames), cm_or_dash(e.axis_rms_m[0], e.frames),
+                     cm_or_dash(e.axis_rms_m[1], e.frames), cm_or_dash(e.axis_rms_m[2], e.frames));
     }
     fmt::format_to(out, "  {:<22} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f}\n", "mean",
                    r.mean_rms_m * 100, r.mean_axis_rms_m[0] * 100, r.mean_axis_rms_m[1] * 100,

@@ -7,6 +7,8 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "core/files.h"
+
 namespace hmc::pipeline {
 
 namespace {
@@ -33,9 +35,13 @@ OverlayWriter::OverlayWriter(const std::filesystem::path& path, const model::Pro
       throw std::runtime_error("--overlay: cannot create the directory " + path_.string() + ": " +
                                ec.message());
     }
-  } else if (path_.has_parent_path()) {
-    std::error_code ec;
-    std::filesystem::create_directories(path_.parent_path(), ec);
+  } else {
+    if (path_.has_parent_path()) {
+      std::error_code ec;
+      std::filesystem::create_directories(path_.parent_path(), ec);
+    }
+    // The video opens at the first frame; an unwritable path would fail every frame instead.
+    check_writable(path_, "--overlay video");
   }
 }
 

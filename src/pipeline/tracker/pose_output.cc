@@ -4,10 +4,12 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <iterator>
 #include <stdexcept>
+#include <system_error>
 
 namespace hmc::pipeline {
 
@@ -96,6 +98,14 @@ UdpPublisher::UdpPublisher(std::string_view url) {
   }
   const std::string host(url.substr(kScheme.size(), colon - kScheme.size()));
   const std::string port(url.substr(colon + 1));
+  // getaddrinfo takes "99999" and sends to port 99999 mod 65536 (34463) without a word.
+  int port_number = 0;
+  const auto [end, ec] = std::from_chars(port.data(), port.data() + port.size(), port_number);
+  if (ec != std::errc() || end != port.data() + port.size() || port_number < 1 ||
+      port_number > 65535) {
+    throw std::invalid_argument("--publish: '" + std::string(url) + "': the port '" + port +
+                                "' is not a number in [1, 65535]");
+  }
   addrinfo hints{};
   hints.ai_family = AF_UNSPEC;
   hints.ai_socktype = SOCK_DGRAM;

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/clock.h"
+#include "core/files.h"
 #include "model/projector.h"
 #include "model/stereo_rig.h"
 #include "pf/core/estimate.h"
@@ -95,6 +96,8 @@ struct Tracker::Impl {
 
   void build_graph();
   void capture_loop(std::string& source_error);
+  /// Warns once when the skin or colour cues are on and the input has no colour.
+  void warn_if_colour_cues_see_grey(const StereoFrame& frame) const;
   void submit(const Admission& admission);
 
   /// Runs `body` as stage `id` of `slot` unless an earlier stage failed; a throw fails the frame.
@@ -228,6 +231,8 @@ Tracker::Impl::Impl(const TrackerConfig& cfg, std::unique_ptr<drivers::StereoSou
   face_to_pelvis_B = neutral_pose.joints[model::kTorsoJoint] - neutral_pose.face_skin;
 
   pose_file = std::make_unique<PoseFileWriter>(options.out_dir / "poses.jsonl");
+  // The trace is written after the run; a path that cannot take it must fail before.
+  if (!options.trace_file.empty()) check_writable(options.trace_file, "--trace file");
   if (!options.publish_url.empty()) publisher = std::make_unique<UdpPublisher>(options.publish_url);
   if (!options.overlay.empty())
     overlay = std::make_unique<OverlayWriter>(options.overlay, projector, 30.0);
@@ -665,6 +670,17 @@ void Tracker::Impl::submit(const Admission& admission) {
   entry->try_put(&s);
 }
 
+void Tracker::Impl::warn_if_colour_cues_see_grey(const StereoFrame& frame) const {
+  using cues::Cue;
+  const cues::CueSet& set = stages.cue_set();
+  if (frame.left.empty() || frame.left.channels() != 1) return;
+  if (!set.has(Cue::kSkin) && !set.has(Cue::kBlobs3D) && !set.has(Cue::kColour)) return;
+  spdlog::warn(
+      "the input's images are greyscale but cues {} need colour (skin: sd, 3d; colour: c): they "
+      "will find no skin and score nothing useful; track with --cues ed or record in colour",
+      set.to_string());
+}
+
 void Tracker::Impl::capture_loop(std::string& source_error) {
   const uint64_t max_frames = static_cast<uint64_t>(config.run.max_frames);
   while (!stop_requested.load()) {
@@ -694,6 +710,7 @@ void Tracker::Impl::capture_loop(std::string& source_error) {
     }
     if (s.raw.t_capture_ns == 0) s.raw.t_capture_ns = monotonic_now_ns();
     const uint64_t count = frames_in.fetch_add(1) + 1;
+    if (count == 1) warn_if_colour_cues_see_grey(s.raw);
     if (const std::optional<Admission> a = gate->offer(*index)) submit(*a);
     if (max_frames > 0 && count >= max_frames) break;
   }
@@ -750,14 +767,6 @@ RunSummary Tracker::run() {
     spdlog::info("live view: {} frames drawn, {} sent to clients, {} dropped", v.frames_pushed,
                  v.frames_sent, v.frames_dropped);
   }
-  if (!m.options.trace_file.empty()) {
-    m.profiler.write_trace(m.options.trace_file);
-    if (m.profiler.trace_overflow() > 0) {
-      spdlog::warn("trace: {} frames beyond run.trace_max_frames were not traced",
-                   m.profiler.trace_overflow());
-    }
-  }
-
   RunSummary s;
   const GateStats gs = m.gate->stats();
   s.frames_in = m.frames_in.load();
@@ -781,6 +790,14 @@ RunSummary Tracker::run() {
   s.interrupted = m.stop_requested.load();
   if (m.truth != nullptr && !m.truth->empty()) s.rms = m.rms.report();
   write_summary(s, m.options.out_dir / "summary.json");
+  // After the summary, so that a trace that cannot be written loses only itself.
+  if (!m.options.trace_file.empty()) {
+    m.profiler.write_trace(m.options.trace_file);
+    if (m.profiler.trace_overflow() > 0) {
+      spdlog::warn("trace: {} frames beyond run.trace_max_frames were not traced",
+                   m.profiler.trace_overflow());
+    }
+  }
   return s;
 }
 
