@@ -55,7 +55,7 @@ endfunction()
 function(hmc_tool name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_DEPS} hmc_warnings)
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} hmc_tool_cli hmc_warnings)
   target_compile_definitions(${name} PRIVATE HMC_SOURCE_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config"
                                              HMC_DEFAULT_DATA_DIR="${HMC_DATA_DIR}")
   # Every tool is user-facing: bin/ of the prefix, /usr/bin in the package.

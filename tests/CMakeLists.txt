@@ -1,3 +1,3 @@
-foreach(module core model cues pf drivers sim pipeline deploy)
+foreach(module core model cues pf drivers sim pipeline tools deploy)
   add_subdirectory(${module})
 endforeach()

@@ -18,6 +18,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <regex>
 
+#include "cli.h"
+#include "core/config.h"
 #include "drivers/calib/stereo_calibrator.h"
 #include "model/calibration.h"
 #include "model/ros_camera_info.h"
@@ -137,14 +139,16 @@ int main(int argc, char** argv) {
   auto* left_opt = app.add_option("--left", left_glob, "glob of left pictures (quote it)");
   app.add_option("--right", right_glob, "glob of right pictures (quote it)");
   app.add_option("--board", board, "inner corners, COLSxROWS, e.g. 9x6");
-  app.add_option("--square", square_m, "side of one square, m");
+  app.add_option("--square", square_m, "side of one square, m")
+      ->check(hmc::cli::number(1e-4, 10.0));
   app.add_option("--out", out, "rig.yaml to write")->required();
   app.add_option("--mode", mode, "joint (OpenCV stereo_calib flags) or per_camera");
   app.add_flag("--drop-outliers", drop_outliers, "calibrate again without outlier pairs");
   app.add_flag("--intrinsics-only", intrinsics_only,
                "calibrate each given camera on its own; write left:/right: intrinsics");
   app.add_option("--rectified", rectified, "write a rectified side-by-side PNG of one pair");
-  app.add_option("--rectified-pair", rectified_pair, "which pair --rectified shows (index)");
+  app.add_option("--rectified-pair", rectified_pair, "which pair --rectified shows (index)")
+      ->check(hmc::cli::integer(0));
   app.add_option("--config", config_file, "calibration config YAML (drivers/calib/calib_config.h)");
   app.add_option("--set", sets, "override a config key, key=value");
   auto* ros_opt = app.add_option("--from-ros", from_ros,
@@ -153,7 +157,10 @@ int main(int argc, char** argv) {
   list_opt->excludes(dir_opt, left_opt, ros_opt);
   dir_opt->excludes(left_opt, ros_opt);
   left_opt->excludes(ros_opt);
-  CLI11_PARSE(app, argc, argv);
+  hmc::cli::exit_codes(app, {{0, "done"},
+                             {1, "failure (pictures that cannot be read or calibrated)"},
+                             {2, "bad command line or config"}});
+  if (const auto rc = hmc::cli::parse(app, argc, argv)) return *rc;
 
   try {
     if (!from_ros.empty()) return run_from_ros(from_ros, out);
@@ -165,7 +172,8 @@ int main(int argc, char** argv) {
       sets.push_back("board_cols=" + m[1].str());
       sets.push_back("board_rows=" + m[2].str());
     }
-    if (square_m != 0.0) sets.push_back(fmt::format("square_m={}", square_m));
+    // Given at all, not non-zero: --square 0 must not mean "the config's 0.025 m".
+    if (app.count("--square") > 0) sets.push_back(fmt::format("square_m={}", square_m));
     if (!mode.empty()) sets.push_back("mode=" + mode);
     if (drop_outliers) sets.push_back("drop_outliers=true");
     const auto config = hmc::config::load<CalibConfig>(config_file, sets);
@@ -226,8 +234,11 @@ int main(int argc, char** argv) {
       fmt::print("wrote {}\n", rectified);
     }
     return 0;
+  } catch (const hmc::config::ConfigError& e) {
+    fmt::print(stderr, "hmc-calib: bad config: {}\n", e.what());
+    return hmc::cli::kExitUsage;
   } catch (const std::exception& e) {
     fmt::print(stderr, "hmc-calib: {}\n", e.what());
-    return 1;
+    return hmc::cli::kExitRuntime;
   }
 }

@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include "cli.h"
 #include "drivers/usb/serial_ports.h"
 #include "drivers/usb/usb3v_monitor.h"
 
@@ -107,7 +108,10 @@ int main(int argc, char** argv) {
   app.add_flag("--no-gige", no_gige, "skip GigE Vision discovery (it broadcasts on every NIC)");
   app.add_flag("--no-usb", no_usb, "skip USB3 Vision");
   app.add_flag("--no-serial", no_serial, "skip serial ports");
-  CLI11_PARSE(app, argc, argv);
+  hmc::cli::exit_codes(app, {{0, "every section was scanned"},
+                             {1, "a section could not be scanned (the others still ran)"},
+                             {2, "bad command line"}});
+  if (const auto rc = hmc::cli::parse(app, argc, argv)) return *rc;
 
   bool ok = true;
   if (!no_gige) ok = list_gige() && ok;

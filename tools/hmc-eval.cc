@@ -50,6 +50,7 @@
 #include <thread>
 #include <vector>
 
+#include "cli.h"
 #include "core/clock.h"
 #include "core/config.h"
 #include "core/data_dir.h"
@@ -71,9 +72,9 @@ namespace {
 namespace fs = std::filesystem;
 namespace eval = hmc::eval;
 
-constexpr int kExitRuntime = 1;
-constexpr int kExitUsage = 2;
-constexpr int kExitInput = 3;
+using hmc::cli::kExitInput;
+using hmc::cli::kExitRuntime;
+using hmc::cli::kExitUsage;
 
 /// The standard set's sequence names, as hmc-synth --standard writes them.
 constexpr const char* kStandardNames[] = {"arm_waving", "object_manipulation", "fitness",
@@ -605,7 +606,7 @@ int main(int argc, char** argv) {
                     "renders its clips into DIR/recordings/ with hmc-synth --random-world, tracks "
                     "each with the config, prints the figures and the breakdown");
   app.add_option("--clips", bench.clips, "with --benchmark: only the split's first N clips")
-      ->check(CLI::PositiveNumber);
+      ->check(hmc::cli::integer(1));
   std::string data_dir;
   app.add_option("--data-dir", data_dir,
                  "with --benchmark: the shared data with motions/*.bvh (default $HMC_DATA_DIR or "
@@ -617,7 +618,7 @@ int main(int argc, char** argv) {
   input->require_option(1);
   app.add_option("--out", out, "output directory: report, cache/, recordings/")->required();
   app.add_option("--runs", runs, "seeded runs per cell (default 5, --full 30)")
-      ->check(CLI::Range(1, 10000));
+      ->check(hmc::cli::integer(1, 10000));
   app.add_option("--shard", shard_text, "run the cells with index % n == i (i/n)");
   app.add_flag("--full", full,
                "the full grid of issue 7: 30 runs, budgets 100..4000, whole standard clips");
@@ -625,9 +626,10 @@ int main(int argc, char** argv) {
                  "base tracker config YAML (default: config/default.yaml, installed "
                  "/usr/share/hmc/config/default.yaml)");
   app.add_option("--set", sets, "tracker config override key.path=value (repeatable)");
-  app.add_option("--jobs", jobs, "runs in parallel (default: cores)")->check(CLI::Range(1, 256));
+  app.add_option("--jobs", jobs, "runs in parallel (default: cores)")
+      ->check(hmc::cli::integer(1, 256));
   app.add_option("--frames", frames, "score only the first N frames of each recording (0: all)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(hmc::cli::integer(0));
   app.add_option("--cue-set", cue_sets, "a cue set of the cue study, e.g. ed,sd (repeatable)");
   app.add_option("--filters", filters, "filters of the filter study, comma separated");
   app.add_option("--budgets", budgets, "particle budgets of the budget study, comma separated");
@@ -635,22 +637,23 @@ int main(int argc, char** argv) {
                  "filters of the budget study, comma separated");
   app.add_option("--filter-particles", filter_particles,
                  "likelihood budget of the filter study (default 500)")
-      ->check(CLI::Range(2, 1000000));
+      ->check(hmc::cli::integer(2, 1000000));
   app.add_option("--cue-particles", cue_particles,
                  "likelihood budget of the cue study (default 1000)")
-      ->check(CLI::Range(2, 1000000));
+      ->check(hmc::cli::integer(2, 1000000));
   app.add_option("--standard-frames", standard_frames,
                  "frames per generated standard sequence (default 60, --full 600)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(hmc::cli::integer(0));
   app.add_option("--seed", seed, "base seed; run r uses seed + r (default 1)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(hmc::cli::integer(0));
   app.add_flag("--report-only", report_only, "run nothing; write the report from the cache");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);  // prints help or the error
-    return code == 0 ? 0 : kExitUsage;
-  }
+  hmc::cli::exit_codes(app, {{0, "done"},
+                             {1, "a run failed (the other cells still ran and are cached)"},
+                             {2, "bad command line or config"},
+                             {3,
+                              "unreadable input (a recording without truth.csv, hmc-synth "
+                              "failing)"}});
+  if (const auto rc = hmc::cli::parse(app, argc, argv)) return *rc;
 
   // The grid: the reduced default, or the issue's full grid.
   eval::GridConfig grid;

@@ -49,6 +49,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "cli.h"
 #include "core/clock.h"
 #include "core/data_dir.h"
 #include "core/logging.h"
@@ -312,20 +313,28 @@ int main(int argc, char** argv) {
   app.add_option("--pattern", pattern, "serve a generated test pattern of WxH instead")
       ->excludes(source);
   app.add_option("--frames", max_frames, "frames to load and serve in a loop")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--fps", fake.frame_rate_hz, "free-run frame rate until the driver sets one");
+      ->check(hmc::cli::integer(1));
+  app.add_option("--fps", fake.frame_rate_hz, "free-run frame rate until the driver sets one")
+      ->check(hmc::cli::number(0.1, 1000.0));
   app.add_option("--loss", fake.packet_loss, "fraction of GVSP packets to drop")
-      ->check(CLI::Range(0.0, 1.0));
-  app.add_option("--left-address", fake.left_address);
-  app.add_option("--right-address", fake.right_address);
-  app.add_option("--left-serial", fake.left_serial);
-  app.add_option("--right-serial", fake.right_serial);
+      ->check(hmc::cli::number(0.0, 1.0));
+  app.add_option("--left-address", fake.left_address,
+                 "IPv4 address the left camera answers on (default " + fake.left_address + ")");
+  app.add_option("--right-address", fake.right_address,
+                 "IPv4 address the right camera answers on (default " + fake.right_address + ")");
+  app.add_option("--left-serial", fake.left_serial,
+                 "serial number of the left camera, written to --write-rig (default " +
+                     fake.left_serial + ")");
+  app.add_option("--right-serial", fake.right_serial,
+                 "serial number of the right camera, written to --write-rig (default " +
+                     fake.right_serial + ")");
   app.add_option("--write-rig", write_rig_file,
                  "write a live rig.yaml (calibration + these cameras) for hmc-track --live");
   app.add_option("--sync", sync_mode, "sync.mode written to --write-rig")
       ->check(CLI::IsMember({"timestamp", "software_trigger"}));
   app.add_option("--pixel-format", pixel_format, "pixel format written to --write-rig");
-  app.add_option("--duration", duration_s, "stop after this many seconds (0: until a signal)");
+  app.add_option("--duration", duration_s, "stop after this many seconds (0: until a signal)")
+      ->check(hmc::cli::number(0.0, 1e6));
   app.add_flag("--ptu", with_ptu,
                "simulate a PTU-D46 on a pty and serve the view at its current pan/tilt");
   app.add_option("--ptu-link", ptu_link,
@@ -340,7 +349,12 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "world", "warp"}));
   app.add_option("--served-log", served_log_file,
                  "write a CSV line per fill: time, camera, recording frame, head angles");
-  CLI11_PARSE(app, argc, argv);
+  hmc::cli::exit_codes(app, {{0, "stopped by SIGINT, SIGTERM or --duration"},
+                             {1,
+                              "failure (a recording that cannot be read, cameras that cannot "
+                              "be served)"},
+                             {2, "bad command line"}});
+  if (const auto rc = hmc::cli::parse(app, argc, argv)) return *rc;
 
   hmc::LogConfig log_config;
   hmc::LoggingSession logging(log_config, "hmc-fake-rig");

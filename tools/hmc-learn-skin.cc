@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "cli.h"
 #include "cues/skin/skin_model.h"
 
 int main(int argc, char** argv) {
@@ -26,12 +27,15 @@ int main(int argc, char** argv) {
   app.add_option("--locus", locus, "build from a published model instead: soriano")
       ->check(CLI::IsMember({"soriano"}));
   app.add_option("--out", out, "output YAML file")->required();
-  app.add_option("--bins", bins, "bins per chromaticity axis")->check(CLI::Range(2, 256));
+  app.add_option("--bins", bins, "bins per chromaticity axis")->check(hmc::cli::integer(2, 256));
   app.add_option("--min-sum", min_sum, "R+G+B below which a pixel is too dark")
-      ->check(CLI::Range(0, 765));
+      ->check(hmc::cli::integer(0, 765));
   app.add_option("--pseudo-count", pseudo_count, "per-bin pseudo-count of the non-skin histogram")
-      ->check(CLI::PositiveNumber);
-  CLI11_PARSE(app, argc, argv);
+      ->check(hmc::cli::number(1e-9, 1e9));
+  hmc::cli::exit_codes(app, {{0, "done"},
+                             {1, "failure (an image or mask that cannot be read, bad options)"},
+                             {2, "bad command line"}});
+  if (const auto rc = hmc::cli::parse(app, argc, argv)) return *rc;
 
   try {
     if (!locus.empty()) {

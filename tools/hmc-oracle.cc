@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "cli.h"
 #include "core/config.h"
 #include "core/data_dir.h"
 #include "cues/combined/cues_config.h"
@@ -110,8 +111,11 @@ int main(int argc, char** argv) {
   app.add_option("--frames-csv", frames_csv, "write the per-frame figures as CSV");
   app.add_option("--set", sets, "config override key.path=value (repeatable)");
   app.add_option("--dump-dir", dump_dir, "write the 3d cue's masks of frame --dump-seq here");
-  app.add_option("--dump-seq", dump_seq, "the frame --dump-dir dumps");
-  CLI11_PARSE(app, argc, argv);
+  app.add_option("--dump-seq", dump_seq, "the frame --dump-dir dumps")->check(hmc::cli::integer(0));
+  hmc::cli::exit_codes(app, {{0, "done"},
+                             {1, "failure (an input that cannot be read)"},
+                             {2, "bad command line or config"}});
+  if (const auto rc = hmc::cli::parse(app, argc, argv)) return *rc;
   spdlog::set_level(spdlog::level::warn);
   try {
     hmc::pipeline::TrackerConfig config = hmc::pipeline::load_tracker_config(config_file, sets);
@@ -134,10 +138,10 @@ int main(int argc, char** argv) {
     if (!frames_csv.empty()) write_frames_csv(report, frames_csv);
   } catch (const hmc::config::ConfigError& e) {
     std::fprintf(stderr, "hmc-oracle: bad config: %s\n", e.what());
-    return 2;
+    return hmc::cli::kExitUsage;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hmc-oracle: %s\n", e.what());
-    return 1;
+    return hmc::cli::kExitRuntime;
   }
   return 0;
 }

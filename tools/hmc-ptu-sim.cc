@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "cli.h"
 #include "core/config.h"
 #include "sim/ptu/ptu_simulator.h"
 
@@ -29,9 +30,12 @@ int main(int argc, char** argv) {
   app.add_option("--set", sets, "override a setting, e.g. --set pan_max=2000");
   app.add_option("--link", link, "symlink to create to the pty (survives unplug/replug)");
   app.add_option("--time-scale", time_scale, "unit seconds per host second (faster motion)")
-      ->check(CLI::Range(0.01, 1000.0));
+      ->check(hmc::cli::number(0.01, 1000.0));
   app.add_flag("--reset-on-start", reset_on_start, "print the banner and reset as at power-up");
-  CLI11_PARSE(app, argc, argv);
+  hmc::cli::exit_codes(app, {{0, "stopped by SIGINT or SIGTERM"},
+                             {1, "the pty or the link cannot be made"},
+                             {2, "bad command line or config"}});
+  if (const auto rc = hmc::cli::parse(app, argc, argv)) return *rc;
 
   // Block the stop signals before any thread starts, so only sigwait() below sees them.
   sigset_t stop_signals;
@@ -61,9 +65,12 @@ int main(int argc, char** argv) {
         "pan {} tilt {} positions\n",
         signal, c.commands, c.error_replies, c.resets, c.bytes_in, c.bytes_out, a.pan_pos,
         a.tilt_pos);
+  } catch (const hmc::config::ConfigError& e) {
+    fmt::print(stderr, "hmc-ptu-sim: bad config: {}\n", e.what());
+    return hmc::cli::kExitUsage;
   } catch (const std::exception& e) {
     fmt::print(stderr, "hmc-ptu-sim: {}\n", e.what());
-    return 1;
+    return hmc::cli::kExitRuntime;
   }
   return 0;
 }

@@ -5,7 +5,8 @@
 //   hmc-ptu --port DEV speed PAN TILT       (rad/s)
 //   hmc-ptu --port DEV halt | reset
 //
-// Positive pan turns right, positive tilt up. Exit status 0 on success, 1 on failure.
+// Positive pan turns right, positive tilt up. Exit status 0 on success, 1 on failure, 2 for a
+// bad command line or --baud.
 #include <fmt/core.h>
 
 #include <CLI/CLI.hpp>
@@ -14,6 +15,7 @@
 #include <exception>
 #include <string>
 
+#include "cli.h"
 #include "drivers/ptu/flir_ptu.h"
 
 namespace {
@@ -30,7 +32,11 @@ void print_status(const FlirPtu& ptu) {
   const auto st = ptu.stats();
   fmt::print("port:       {}\n", ptu.config().port);
   fmt::print("connected:  {}\n", s.connected ? "yes" : "no");
-  fmt::print("position:   pan {:+.4f} rad  tilt {:+.4f} rad\n", s.pan_rad, s.tilt_rad);
+  if (s.valid) {
+    fmt::print("position:   pan {:+.4f} rad  tilt {:+.4f} rad\n", s.pan_rad, s.tilt_rad);
+  } else {
+    fmt::print("position:   unknown (no measurement from the unit yet)\n");
+  }
   fmt::print("target:     pan {:+.4f} rad  tilt {:+.4f} rad\n", s.pan_target_rad,
              s.tilt_target_rad);
   fmt::print("speed:      pan {:.4f} rad/s  tilt {:.4f} rad/s\n", s.pan_speed_rad_s,
@@ -63,19 +69,23 @@ int main(int argc, char** argv) {
   double timeout_s = 30.0;
   app.add_option("--port", config.port, "serial device, e.g. /dev/ttyUSB0")->required();
   app.add_option("--baud", config.baud, "line speed, bit/s (the unit ships at 9600)");
-  app.add_option("--timeout", timeout_s, "longest wait for a move or reset, s");
+  app.add_option("--timeout", timeout_s, "longest wait for a move or reset, s")
+      ->check(hmc::cli::number(0.1, 3600.0));
   auto* status = app.add_subcommand("status", "print position, limits and counters");
   double pan = 0.0, tilt = 0.0;
   auto* go = app.add_subcommand("goto", "move to PAN TILT (rad) and wait until there");
-  go->add_option("pan", pan, "rad")->required();
-  go->add_option("tilt", tilt, "rad")->required();
+  go->add_option("pan", pan, "rad")->required()->check(hmc::cli::number());
+  go->add_option("tilt", tilt, "rad")->required()->check(hmc::cli::number());
   double pan_speed = 0.0, tilt_speed = 0.0;
   auto* speed = app.add_subcommand("speed", "set the speeds PAN TILT (rad/s)");
-  speed->add_option("pan", pan_speed, "rad/s")->required();
-  speed->add_option("tilt", tilt_speed, "rad/s")->required();
+  speed->add_option("pan", pan_speed, "rad/s")->required()->check(hmc::cli::number());
+  speed->add_option("tilt", tilt_speed, "rad/s")->required()->check(hmc::cli::number());
   auto* halt = app.add_subcommand("halt", "stop both axes");
   auto* reset = app.add_subcommand("reset", "reset (recalibrate) the unit");
-  CLI11_PARSE(app, argc, argv);
+  hmc::cli::exit_codes(app, {{0, "done"},
+                             {1, "failure (no unit on the port, a refused or unfinished move)"},
+                             {2, "bad command line (or --baud)"}});
+  if (const auto rc = hmc::cli::parse(app, argc, argv)) return *rc;
 
   try {
     config.reset_timeout_ms = static_cast<int>(timeout_s * 1000);
@@ -115,7 +125,17 @@ int main(int argc, char** argv) {
       fmt::print(stderr, "hmc-ptu: the unit is still busy after {} s\n", timeout_s);
       return 1;
     }
+    // Right after start-up the worker has not polled yet: the position would print as 0.
+    if (!ptu.wait_for([](const PanTiltState& s, const PanTiltStats&) { return s.valid; },
+                      timeout)) {
+      fmt::print(stderr, "hmc-ptu: no position from the unit within {} s\n", timeout_s);
+      print_status(ptu);
+      return 1;
+    }
     if (*status || *go || *halt || *reset) print_status(ptu);
+  } catch (const hmc::config::ConfigError& e) {
+    fmt::print(stderr, "hmc-ptu: {}\n", e.what());
+    return hmc::cli::kExitUsage;
   } catch (const std::exception& e) {
     fmt::print(stderr, "hmc-ptu: {}\n", e.what());
     return 1;

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "cli.h"
 #include "model/calibration.h"
 #include "pipeline/eval/live_score.h"
 
@@ -29,12 +30,8 @@ int main(int argc, char** argv) {
   app.add_option("--rig", rig, "the rig.yaml the fake rig wrote and the run used")->required();
   app.add_option("--json", json_file, "also write the figures as JSON");
   app.add_flag("--all-poses", all_poses, "score every pose, not only those tracking");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
+  hmc::cli::exit_codes(app, {{0, "done"}, {2, "bad command line"}, {3, "unreadable input"}});
+  if (const auto rc = hmc::cli::parse(app, argc, argv)) return *rc;
   try {
     const hmc::model::StereoCalibration served = hmc::model::load_stereo_calibration(rig);
     hmc::pipeline::LiveScoreOptions options;
@@ -66,7 +63,7 @@ int main(int argc, char** argv) {
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hmc-score-live: %s\n", e.what());
-    return 3;
+    return hmc::cli::kExitInput;
   }
   return 0;
 }

@@ -34,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "cli.h"
 #include "core/config.h"
 #include "core/data_dir.h"
 #include "drivers/recording/recorder.h"
@@ -345,9 +346,11 @@ int main(int argc, char** argv) {
                      "a built-in motion: wave, reach, exercise, steps, crossing");
   source->add_flag("--standard", standard, "the four standard evaluation sequences");
   uint64_t random_seed = 0;
-  source->add_option("--random-world", random_seed,
-                     "a whole world drawn from SEED (people, room, light, camera, motion); "
-                     "world.yaml says what was drawn");
+  source
+      ->add_option("--random-world", random_seed,
+                   "a whole world drawn from SEED (people, room, light, camera, motion); "
+                   "world.yaml says what was drawn")
+      ->check(hmc::cli::integer(0));
   std::string split;
   app.add_option("--split", split,
                  "with --random-world: draw only from this benchmark split's motions and "
@@ -358,13 +361,14 @@ int main(int argc, char** argv) {
   app.add_option("--subject", req.subject, "subject profile (config/subjects/subjectN.yaml)");
   app.add_option("--scene", req.scene, "plain | cluttered | table (config/scenes/)");
   app.add_option("--distance", req.distance_m, "distance of the person from the rig, m")
-      ->check(CLI::Range(0.5, 8.0));
-  app.add_option("--seed", req.seed, "seed of the camera noise and drifts");
+      ->check(hmc::cli::number(0.5, 8.0));
+  app.add_option("--seed", req.seed, "seed of the camera noise and drifts")
+      ->check(hmc::cli::integer(0));
   app.add_option("--frames", req.frames, "frames to write; 0 plays the clip once")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--fps", req.fps, "output frame rate")->check(CLI::Range(1.0, 240.0));
+      ->check(hmc::cli::integer(0));
+  app.add_option("--fps", req.fps, "output frame rate")->check(hmc::cli::number(1.0, 240.0));
   app.add_option("--duration", req.procedural_duration_s, "length of a procedural motion, s")
-      ->check(CLI::Range(0.5, 3600.0));
+      ->check(hmc::cli::number(0.5, 3600.0));
   app.add_option("--skeleton", req.skeleton, "skeleton map name (default: from joint names)");
   app.add_option("--rig", rig, "rig.yaml (default: model's default Bumblebee-like head)");
   app.add_option("--config", config_file, "YAML with placement/render/ptu/recorder keys");
@@ -379,8 +383,11 @@ int main(int argc, char** argv) {
                  "../shared/data)");
   app.add_option("--standard-frames", max_standard_frames,
                  "most frames per standard sequence (0: whole clips)")
-      ->check(CLI::NonNegativeNumber);
-  CLI11_PARSE(app, argc, argv);
+      ->check(hmc::cli::integer(0));
+  hmc::cli::exit_codes(app, {{0, "done"},
+                             {1, "failure (an input that cannot be read, a render that fails)"},
+                             {2, "bad command line or config"}});
+  if (const auto rc = hmc::cli::parse(app, argc, argv)) return *rc;
   req.out = out;
   req.rig = rig;
   req.config_file = config_file;
@@ -449,9 +456,12 @@ int main(int argc, char** argv) {
       }
       synthesize(r);
     }
+  } catch (const hmc::config::ConfigError& e) {
+    fmt::print(stderr, "hmc-synth: bad config: {}\n", e.what());
+    return hmc::cli::kExitUsage;
   } catch (const std::exception& e) {
     fmt::print(stderr, "hmc-synth: {}\n", e.what());
-    return 1;
+    return hmc::cli::kExitRuntime;
   }
   return 0;
 }

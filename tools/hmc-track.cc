@@ -36,6 +36,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -44,6 +45,7 @@
 #include <thread>
 #include <vector>
 
+#include "cli.h"
 #include "core/config.h"
 #include "core/data_dir.h"
 #include "core/logging.h"
@@ -63,9 +65,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr int kExitRuntime = 1;
-constexpr int kExitUsage = 2;
-constexpr int kExitInput = 3;
+using hmc::cli::kExitInput;
+using hmc::cli::kExitRuntime;
+using hmc::cli::kExitUsage;
 
 // The write end of the self-pipe; the signal handler may only write one byte to it.
 int g_signal_pipe_write = -1;
@@ -267,18 +269,19 @@ int main(int argc, char** argv) {
   app.add_option("--out", a.out, "output directory (created); required unless --print-config");
   app.add_option("--filter", a.filter,
                  "sir | qrs | partitioned | qrs-partitioned | partitioned-qrs | apf");
-  app.add_option("--particles", a.particles, "particles per layer")->check(CLI::Range(2, 1000000));
+  app.add_option("--particles", a.particles, "particles per layer")
+      ->check(hmc::cli::integer(2, 1000000));
   app.add_option("--cues", a.cues, "cues combined, e.g. ed,sd,3d,c");
   app.add_option("--threads", a.threads, "TBB worker threads (0: all cores)")
-      ->check(CLI::Range(0, 256));
+      ->check(hmc::cli::integer(0, 256));
   app.add_option("--seed", a.seed, "seed of the filter's random streams")
-      ->check(CLI::NonNegativeNumber);
+      ->check(hmc::cli::integer(0));
   auto* every = app.add_flag("--every-frame", a.every_frame,
                              "process every frame, deterministic (replay default)");
   app.add_flag("--realtime", a.realtime, "pace replay by its timestamps, drop stale frames")
       ->excludes(every);
   app.add_option("--max-frames", a.max_frames, "stop after N frames")
-      ->check(CLI::NonNegativeNumber);
+      ->check(hmc::cli::integer(0, std::numeric_limits<int>::max()));
   app.add_option("--trace", a.trace, "write a Chrome trace / Perfetto JSON file");
   app.add_option("--overlay", a.overlay, "overlay video (.avi/.mp4) or PNG directory");
   app.add_option("--publish", a.publish, "send each pose as a UDP datagram to udp://HOST:PORT");
@@ -297,7 +300,11 @@ int main(int argc, char** argv) {
                  "--print-config: yaml (default) or markdown (the docs/config.md reference)")
       ->check(CLI::IsMember({"yaml", "markdown"}))
       ->needs(print_config);
-  CLI11_PARSE(app, argc, argv);
+  hmc::cli::exit_codes(app, {{0, "done (also after SIGINT or SIGTERM; summary.json is written)"},
+                             {1, "run-time failure (also an output that cannot be written)"},
+                             {2, "bad command line or config"},
+                             {3, "unreadable input or a device that cannot be opened"}});
+  if (const auto rc = hmc::cli::parse(app, argc, argv)) return *rc;
 
   if (a.print_config) {
     try {

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "../common/run_tool.h"
 #include "../common/synthetic_recording.h"
 
 namespace {
@@ -30,30 +31,11 @@ const fs::path& recording() {
   return dir;
 }
 
-struct Result {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string slurp(const fs::path& file) {
-  std::ifstream in(file);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using Result = hmc::test_support::ToolOutput;
+using hmc::test_support::slurp;
 
 Result run_eval(const std::vector<std::string>& args) {
-  fs::create_directories(kRoot);
-  const fs::path out_file = kRoot / ("stdout" + std::to_string(::getpid()) + ".txt");
-  const fs::path err_file = kRoot / ("stderr" + std::to_string(::getpid()) + ".txt");
-  std::string cmd = kEval;
-  for (const std::string& a : args) cmd += " '" + a + "'";
-  cmd += " > " + out_file.string() + " 2> " + err_file.string();
-  const int status = std::system(cmd.c_str());
-  Result r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(out_file);
-  r.err = slurp(err_file);
-  return r;
+  return hmc::test_support::run_tool(kEval, args, kRoot);
 }
 
 // The tiny grid: cue study {ed, ed+sd} with sir@60, filter study {sir, apf}@60 on ed,sd,3d,

@@ -1,0 +1,13 @@
+# Every tool as a program: the command-line conventions of tools/cli.h (exit 2 for a bad
+# command line, exit codes in --help, numbers checked as numbers) and the files they are named.
+set(hmc_cli_tools hmc-calib hmc-devices hmc-eval hmc-fake-rig hmc-learn-skin hmc-oracle hmc-ptu
+                  hmc-ptu-sim hmc-score-live hmc-synth hmc-track)
+hmc_test(tools_cli_test
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/tools_cli_test.cc
+  DEPS hmc_sim_ptu
+  TIMEOUT 120)
+foreach(tool ${hmc_cli_tools})
+  if(TARGET ${tool})
+    add_dependencies(tools_cli_test ${tool})
+  endif()
+endforeach()

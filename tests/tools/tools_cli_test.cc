@@ -1,0 +1,163 @@
+// Every hmc tool as a program: what tools/cli.h promises (README: a bad command line exits 2,
+// --help lists the exit codes, a number option takes only a finite number in its range), and
+// the user-named files each tool reads, named when they cannot be.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include "../common/run_tool.h"
+#include "../common/temp_dir.h"
+#include "sim/ptu/ptu_simulator.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* const kTools[] = {"hmc-calib",      "hmc-devices", "hmc-eval", "hmc-fake-rig",
+                              "hmc-learn-skin", "hmc-oracle",  "hmc-ptu",  "hmc-ptu-sim",
+                              "hmc-score-live", "hmc-synth",   "hmc-track"};
+
+using Output = hmc::test_support::ToolOutput;
+using hmc::test_support::slurp;
+
+class ToolsCli : public ::testing::Test {
+ protected:
+  hmc::test_support::TempDir tmp_{"hmc_tools_cli_"};
+  Output run(const std::string& tool, const std::vector<std::string>& args) {
+    return hmc::test_support::run_tool(std::string(HMC_BINARY_DIR) + "/tools/" + tool, args,
+                                       tmp_.path());
+  }
+};
+
+// CLI11's own exit codes (105 for a bad value, 106 for a missing option, 109 for an unknown
+// one) are not the 2 the README promises.
+TEST_F(ToolsCli, EveryToolExits2ForAnUnknownOption) {
+  for (const char* tool : kTools) {
+    const Output r = run(tool, {"--no-such-option"});
+    EXPECT_EQ(r.exit_code, 2) << tool << ": " << r.err;
+    // CLI11 names a missing required option first, where a tool has one.
+    EXPECT_NE(r.err.find("Run with --help for more information."), std::string::npos)
+        << tool << ": " << r.err;
+  }
+}
+
+TEST_F(ToolsCli, EveryToolsHelpListsItsExitCodes) {
+  for (const char* tool : kTools) {
+    const Output r = run(tool, {"--help"});
+    EXPECT_EQ(r.exit_code, 0) << tool;
+    EXPECT_NE(r.out.find("Exit codes:\n  0  "), std::string::npos) << tool << ": " << r.out;
+    EXPECT_NE(r.out.find("\n  2  bad command line"), std::string::npos) << tool << ": " << r.out;
+  }
+}
+
+// Every option says what it is: four of hmc-fake-rig's had an empty description.
+TEST_F(ToolsCli, EveryOptionOfTheFakeRigHasADescription) {
+  const Output r = run("hmc-fake-rig", {"--help"});
+  ASSERT_EQ(r.exit_code, 0);
+  for (const char* flag :
+       {"--left-address", "--right-address", "--left-serial", "--right-serial"}) {
+    const std::size_t at = r.out.find(std::string("  ") + flag + " TEXT");
+    ASSERT_NE(at, std::string::npos) << flag << "\n" << r.out;
+    const std::string line = r.out.substr(at, r.out.find('\n', at) - at);
+    EXPECT_GT(line.find_first_not_of(' ', line.find("TEXT") + 4), line.find("TEXT") + 4) << line;
+    EXPECT_NE(line.find("default"), std::string::npos) << line;
+  }
+}
+
+// CLI11's Range lets NaN through (every comparison with NaN is false): --fps nan gave every
+// timestamp INT64_MIN, --distance nan rendered at 2.5 m.
+TEST_F(ToolsCli, NumberOptionsRejectNanNamingTheOption) {
+  const std::string out = (tmp_.path() / "rec").string();
+  for (const auto& [flag, value] : {std::pair{"--fps", "nan"}, std::pair{"--distance", "nan"},
+                                    std::pair{"--duration", "inf"}, std::pair{"--fps", "30x"}}) {
+    const Output r =
+        run("hmc-synth", {"--procedural", "wave", "--frames", "2", flag, value, "--out", out});
+    EXPECT_EQ(r.exit_code, 2) << flag << " " << value << ": " << r.err;
+    EXPECT_NE(r.err.find(flag), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("is not a finite number"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << flag;
+  }
+  const Output ptu = run("hmc-ptu", {"--port", "/dev/null", "goto", "nan", "0"});
+  EXPECT_EQ(ptu.exit_code, 2) << ptu.err;
+  EXPECT_NE(ptu.err.find("'nan' is not a finite number"), std::string::npos) << ptu.err;
+  EXPECT_EQ(ptu.err.find("limits"), std::string::npos) << ptu.err;
+}
+
+// CLI11 2.1 clamps an integer beyond int64 to INT64_MAX without a word.
+TEST_F(ToolsCli, IntegerOptionsRejectOverflowAndFractions) {
+  for (const char* seed : {"99999999999999999999", "-1", "1.5", "0x10"}) {
+    const Output r =
+        run("hmc-track", {"--config", "x.yaml", "--replay", "r", "--out", "o", "--seed", seed});
+    EXPECT_EQ(r.exit_code, 2) << seed << ": " << r.err;
+    EXPECT_NE(r.err.find("--seed"), std::string::npos) << r.err;
+  }
+  const Output big = run("hmc-track", {"--print-config", "--seed", "99999999999999999999"});
+  EXPECT_NE(big.err.find("too large"), std::string::npos) << big.err;
+}
+
+// --square 0 meant "not given" and calibrated with the config's 0.025 m.
+TEST_F(ToolsCli, CalibSquareOfZeroIsRefused) {
+  const Output r = run("hmc-calib", {"--dir", tmp_.path().string(), "--board", "9x6", "--square",
+                                     "0", "--out", (tmp_.path() / "rig.yaml").string()});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--square"), std::string::npos) << r.err;
+}
+
+// A directory named as the config: "basic_filebuf::underflow error" naming no file, or an
+// abort (hmc-track, hmc-eval: exit 134).
+TEST_F(ToolsCli, ConfigThatIsADirectoryIsNamed) {
+  const std::string dir = tmp_.path().string();
+  const std::string rec = (tmp_.path() / "rec").string();
+  const std::string out = (tmp_.path() / "out").string();
+  const std::vector<std::pair<std::string, std::vector<std::string>>> runs = {
+      {"hmc-track", {"--config", dir, "--replay", rec, "--out", out}},
+      {"hmc-eval", {"--config", dir, rec, "--out", out}},
+      {"hmc-oracle", {"--config", dir, "--replay", rec}},
+      {"hmc-synth", {"--config", dir, "--procedural", "wave", "--frames", "2", "--out", rec}},
+      {"hmc-calib", {"--config", dir, "--dir", dir, "--out", (tmp_.path() / "rig.yaml").string()}},
+      {"hmc-ptu-sim", {"--config", dir}},
+  };
+  for (const auto& [tool, args] : runs) {
+    const Output r = run(tool, args);
+    EXPECT_EQ(r.exit_code, 2) << tool << ": " << r.err;
+    EXPECT_NE(r.err.find(dir + ": YAML file is a directory"), std::string::npos)
+        << tool << ": " << r.err;
+    EXPECT_EQ(r.err.find("basic_filebuf"), std::string::npos) << tool << ": " << r.err;
+  }
+}
+
+// --link on the user's file replaced it with a symlink and deleted it on exit.
+TEST_F(ToolsCli, PtuSimLinkDoesNotReplaceAFile) {
+  const fs::path keep = tmp_.path() / "keep.txt";
+  std::ofstream(keep) << "precious\n";
+  const Output r = run("hmc-ptu-sim", {"--link", keep.string()});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find(keep.string() + " already exists"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(keep), "precious\n");
+}
+
+// `status` right after start-up printed pan +0.0000 (the worker had not polled yet) while the
+// unit was where an earlier `goto` left it.
+TEST_F(ToolsCli, PtuStatusAfterGotoPrintsWhereTheUnitIs) {
+  hmc::sim::PtuSimConfig config;
+  config.link_path = (tmp_.path() / "ttyPTU").string();
+  config.time_scale = 20.0;
+  hmc::sim::PtuSimulator sim(config);
+  const Output go = run("hmc-ptu", {"--port", config.link_path, "goto", "0.3", "0"});
+  ASSERT_EQ(go.exit_code, 0) << go.err << go.out;
+  const Output status = run("hmc-ptu", {"--port", config.link_path, "status"});
+  ASSERT_EQ(status.exit_code, 0) << status.err;
+  const std::string key = "position:   pan ";
+  const std::size_t at = status.out.find(key);
+  ASSERT_NE(at, std::string::npos) << status.out;
+  EXPECT_NEAR(std::stod(status.out.substr(at + key.size())), 0.3, 0.002) << status.out;
+}
+
+}  // namespace
