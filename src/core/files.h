@@ -13,8 +13,10 @@ namespace hmc {
 
 /// The bytes of `file`. Throws std::runtime_error "<file>: <what> <why>; <what to do>" when it
 /// does not exist, is a directory or a device, or cannot be read (permissions, I/O error).
-/// A pipe is read to its end. `what` names the file's role, e.g. "config file".
-std::string read_file(const std::filesystem::path& file, std::string_view what);
+/// A pipe is read to its end. `what` names the file's role, e.g. "config file"; a `hint` is
+/// added in parentheses to every message (where such files come from).
+std::string read_file(const std::filesystem::path& file, std::string_view what,
+                      std::string_view hint = {});
 
 /// Creates `file` (truncating it) and closes it again. Throws std::runtime_error "<file>: cannot
 /// write the <what>: <why>; <what to do>" when it cannot be created (no such directory, not

@@ -223,14 +223,10 @@ StereoCalibration parse_stereo_calibration(const std::string& yaml_text,
 }
 
 StereoCalibration load_stereo_calibration(const std::filesystem::path& file) {
-  std::string text;
-  try {
-    text = read_file(file, "rig calibration");
-  } catch (const std::runtime_error& e) {
-    throw std::runtime_error(std::string(e.what()) +
-                             " (run hmc-calib to make one or pass the recording's rig.yaml)");
-  }
-  return parse_stereo_calibration(text, file.string());
+  return parse_stereo_calibration(
+      read_file(file, "rig calibration",
+                "run hmc-calib to make one or pass the recording's rig.yaml"),
+      file.string());
 }
 
 std::string format_stereo_calibration(const StereoCalibration& c) {

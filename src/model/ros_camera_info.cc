@@ -235,14 +235,9 @@ RosCameraInfo parse_ros_camera_info(const std::string& yaml_text, const std::str
 }
 
 RosCameraInfo load_ros_camera_info(const std::filesystem::path& file) {
-  std::string text;
-  try {
-    text = read_file(file, "ROS camera_info file");
-  } catch (const std::runtime_error& e) {
-    throw std::runtime_error(std::string(e.what()) +
-                             " (give the path of a ROS camera_info YAML file)");
-  }
-  return parse_ros_camera_info(text, file.string());
+  return parse_ros_camera_info(
+      read_file(file, "ROS camera_info file", "give the path of a ROS camera_info YAML file"),
+      file.string());
 }
 
 std::string format_ros_camera_info(const RosCameraInfo& info) {

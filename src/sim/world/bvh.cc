@@ -495,15 +495,10 @@ Bvh parse_bvh(const std::string& text, const std::string& source) {
 }
 
 Bvh load_bvh(const std::filesystem::path& file) {
-  std::string text;
-  try {
-    text = read_file(file, "BVH file");
-  } catch (const std::runtime_error& e) {
-    throw std::runtime_error(std::string(e.what()) +
-                             " (motions live in $HMC_DATA_DIR/motions, default "
-                             "../shared/data/motions)");
-  }
-  return parse_bvh(text, file.string());
+  return parse_bvh(read_file(file, "BVH file",
+                             "motions live in $HMC_DATA_DIR/motions, default "
+                             "../shared/data/motions"),
+                   file.string());
 }
 
 }  // namespace hmc::sim
