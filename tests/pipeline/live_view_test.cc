@@ -207,6 +207,9 @@ TEST(LiveView, MjpegStreamDeliversThePushedFrames) {
     cv::absdiff(decoded, expected[1 - i], diff);
     EXPECT_GT(cv::mean(diff)[0] + cv::mean(diff)[2], 4.0);
   }
+  // The server thread counts a frame after its last byte went out, which the client may read
+  // first.
+  EXPECT_TRUE(view.wait_for_frames_sent(2, 10s));
   EXPECT_EQ(view.stats().frames_sent, 2u);
   EXPECT_EQ(view.stats().frames_dropped, 0u);
 

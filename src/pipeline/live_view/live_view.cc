@@ -245,7 +245,7 @@ LiveView::LiveView(const LiveViewAddress& address)
       res.set_content("hmc live view: no frame yet\n", "text/plain");
       return;
     }
-    frames_sent_.fetch_add(1, std::memory_order_relaxed);
+    count_sent();
     res.set_header("Cache-Control", "no-store");
     res.set_content(reinterpret_cast<const char*>(jpeg.data()), jpeg.size(), "image/jpeg");
   });
@@ -276,12 +276,13 @@ LiveView::LiveView(const LiveViewAddress& address)
                           kBoundary, stream->jpeg.size());
           if (!sink.write(stream->header.data(), stream->header.size()) ||
               !sink.write(reinterpret_cast<const char*>(stream->jpeg.data()),
-                          stream->jpeg.size()) ||
-              !sink.write("\r\n", 2)) {
+                          stream->jpeg.size())) {
             return false;
           }
-          frames_sent_.fetch_add(1, std::memory_order_relaxed);
-          return true;
+          // The part is whole once its Content-Length bytes are out: a client that has what it
+          // wanted may hang up before the delimiter's CRLF.
+          count_sent();
+          return sink.write("\r\n", 2);
         },
         [this](bool) { add_viewer(-1); });
   });
@@ -366,9 +367,23 @@ void LiveView::add_viewer(int delta) {
   changed_.notify_all();
 }
 
+void LiveView::count_sent() {
+  {
+    // Not mutex_: a push must not find the slot held by a count and drop its frame.
+    std::lock_guard<std::mutex> lock(sent_mutex_);
+    frames_sent_.fetch_add(1, std::memory_order_relaxed);
+  }
+  sent_changed_.notify_all();
+}
+
 bool LiveView::wait_for_viewers(int n, std::chrono::milliseconds timeout) {
   std::unique_lock<std::mutex> lock(mutex_);
   return changed_.wait_for(lock, timeout, [&] { return viewers_.load() >= n; });
+}
+
+bool LiveView::wait_for_frames_sent(uint64_t n, std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(sent_mutex_);
+  return sent_changed_.wait_for(lock, timeout, [&] { return frames_sent_.load() >= n; });
 }
 
 LiveViewStats LiveView::stats() const {

@@ -104,6 +104,9 @@ class LiveView {
   LiveViewStats stats() const;
   /// Blocks until at least `n` clients wait for frames or `timeout` passes; true if they do.
   bool wait_for_viewers(int n, std::chrono::milliseconds timeout);
+  /// Blocks until at least `n` frames have been written to stream clients (a client may read a
+  /// frame before its server thread counts it) or `timeout` passes; true if they have.
+  bool wait_for_frames_sent(uint64_t n, std::chrono::milliseconds timeout);
 
   struct Server;
 
@@ -122,9 +125,13 @@ class LiveView {
   LiveStatus status() const;
   std::string status_json() const;
   void add_viewer(int delta);
+  /// Counts a frame written to a stream client and wakes the waits.
+  void count_sent();
 
   mutable std::mutex mutex_;
   std::condition_variable changed_;
+  std::mutex sent_mutex_;  ///< frames_sent_ changes and wait_for_frames_sent
+  std::condition_variable sent_changed_;
   Slot slot_;
   bool stopping_ = false;
   std::atomic<int> viewers_{0};
