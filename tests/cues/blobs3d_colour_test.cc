@@ -476,11 +476,10 @@ TEST(Blobs3D, ExclusiveHandsKeepTwoModelHandsOffOneHandPoint) {
   EXPECT_FLOAT_EQ(*blobs3d_score(on_the_ends, m, false, true), 0.0f);
 }
 
-// A raised bare forearm makes one long blob, hand at the top end and elbow at the bottom. A
-// model palm at either end explains the blob's nearer end; with explain_far_end only the arm
-// that also runs along the other end explains the whole blob, so a palm parked at the elbow
-// end of the raised forearm (its own forearm hanging below) costs half the forearm's length.
-TEST(Blobs3D, ALongBlobIsExplainedByTheArmAlongBothItsEnds) {
+// A raised bare forearm makes one long blob, hand at the top end and elbow at the bottom: a
+// model palm at either end explains it, and so do two hands together, one on each end; a palm
+// away from both ends does not.
+TEST(Blobs3D, ALongBlobIsExplainedByAPalmAtEitherEnd) {
   const Eigen::Vector3d head(0.0, -0.45, 2.0), hand_l(0.3, 0.0, 2.0);
   const Eigen::Vector3d top(-0.3, -0.7, 2.0), bottom(-0.3, -0.45, 2.0);
   Blobs3DMeasurement m = head_and_hand_blobs(head, {0.5 * (top + bottom), hand_l});
@@ -501,11 +500,10 @@ TEST(Blobs3D, ALongBlobIsExplainedByTheArmAlongBothItsEnds) {
   parked.hand_r_W = bottom;
   // Head, two hands and two blobs to explain: five terms.
   EXPECT_FLOAT_EQ(*blobs3d_score(reaching, m, true), 0.0f);
-  EXPECT_NEAR(*blobs3d_score(parked, m, true), 0.5f * 0.25f / 5.0f, 1e-6);
-  m.explain_far_end = false;
   EXPECT_FLOAT_EQ(*blobs3d_score(parked, m, true), 0.0f);
-  // Two hands together in a long blob explain it with one on each end.
-  m.explain_far_end = true;
+  model::ModelView away = reaching;
+  away.hand_r_W = Eigen::Vector3d(-0.3, -0.1, 2.0);  // 0.35 m below the blob's lower end
+  EXPECT_GT(*blobs3d_score(away, m, true), 0.0f);
   model::ModelView together = reaching;
   together.hand_l_W = bottom;
   together.elbow_l_W = Eigen::Vector3d(0.1, -0.3, 2.0);

@@ -141,7 +141,6 @@ void Blobs3DPrepare::process(const PreprocessedFrame& in, Blobs3DMeasurement& ou
   out.valid = false;
   out.truncate_m = static_cast<float>(config_.truncate_m);
   out.hidden_part_m = static_cast<float>(config_.hidden_part_m);
-  out.explain_far_end = config_.explain_far_end;
   out.head_hand_area_m2 = static_cast<float>(config_.head_hand_area_m2);
   const cv::Mat* colour[2] = {&in.left, &in.right};
   for (int k = 0; k < 2; ++k) {
@@ -518,14 +517,6 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
   const auto dist = [t](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
     return std::min(t, static_cast<float>((a - b).norm()));
   };
-  // Distance from p to the segment a-b.
-  const auto segment_dist = [t](const Eigen::Vector3d& p, const Eigen::Vector3d& a,
-                                const Eigen::Vector3d& b) {
-    const Eigen::Vector3d ab = b - a;
-    const double len2 = ab.squaredNorm();
-    const double s = len2 > 0.0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-    return std::min(t, static_cast<float>((p - (a + s * ab)).norm()));
-  };
   // A model hand against a blob: the nearer of its hand points.
   const auto hand_dist = [&](const Eigen::Vector3d& hand, const Blob3D& blob) {
     float d = dist(hand, blob.hand_point(0));
@@ -620,26 +611,8 @@ std::optional<float> blobs3d_score(const model::ModelView& view, const Blobs3DMe
         const float dr = dist(view.hand_r_W, blob.hand_point(e));
         offer(l, dl, 2 * k + e);
         offer(r, dr, 2 * k + e);
-        if (blob.has_ends && m.explain_far_end) {
-          // The blob's other end lies on that arm (a bare forearm, or the whole arm), or on the
-          // other hand (hands together); otherwise a palm at the elbow end of a raised forearm
-          // explained it.
-          const Eigen::Vector3d& far = blob.hand_point(1 - e);
-          const auto far_cost = [&](const Eigen::Vector3d& shoulder, const Eigen::Vector3d& elbow,
-                                    const Eigen::Vector3d& hand, const Eigen::Vector3d& other) {
-            return std::min({segment_dist(far, elbow, hand), segment_dist(far, shoulder, elbow),
-                             dist(far, other)});
-          };
-          const float far_l =
-              far_cost(view.shoulder_l_W, view.elbow_l_W, view.hand_l_W, view.hand_r_W);
-          const float far_r =
-              far_cost(view.shoulder_r_W, view.elbow_r_W, view.hand_r_W, view.hand_l_W);
-          to_l = std::min(to_l, 0.5f * (dl + far_l));
-          to_r = std::min(to_r, 0.5f * (dr + far_r));
-        } else {
-          to_l = std::min(to_l, dl);
-          to_r = std::min(to_r, dr);
-        }
+        to_l = std::min(to_l, dl);
+        to_r = std::min(to_r, dr);
       }
       // A raised hand that no model hand reaches must cost something even when both model
       // hands rest on other skin; a hidden model hand explains nothing.

@@ -33,8 +33,7 @@
 // the head's, so a model hand may take it. With explain_blobs, and while the track is locked,
 // the mean also takes one term per hand candidate other than the model head's blob: its
 // distance to the nearer model hand, so a raised hand that neither model hand reaches costs
-// even when both rest on other skin (for a long blob, with explain_far_end, the mean of a model
-// palm's distance to one end and the other end's distance to that arm or the other hand).
+// even when both rest on other skin (for a long blob, the nearer of its two ends).
 // With no usable term the cue is absent: it returns no value and the likelihood leaves it out
 // (no penalty).
 //
@@ -166,11 +165,6 @@ struct Blobs3DConfig {
   /// blob) by its distance to the nearer model hand, so a blob no model hand explains costs,
   /// true/false.
   bool explain_blobs = true;
-  /// With explain_blobs, a long blob (hand_at_blob_ends) is explained by a model hand at one
-  /// end only with the other end on that arm's forearm (or on the other hand): its cost is the
-  /// mean of the two distances. A raised bare forearm is otherwise explained as well by a palm
-  /// at its elbow end as at its hand, true/false.
-  bool explain_far_end = true;
   /// While the track is locked (hand_nearest_candidate), a model hand may also take a blob of
   /// plausible area that has not moved (min_moving_fraction) and lies at least 0.25 m below
   /// the model head (W's y is down): a hand resting at the side is still, and without this
@@ -250,7 +244,6 @@ struct Blobs3DConfig {
     a("head_area_m2", head_area_m2, config::Range{0.0, 10.0});
     a("hand_nearest_candidate", hand_nearest_candidate);
     a("explain_blobs", explain_blobs);
-    a("explain_far_end", explain_far_end);
     a("static_hands_while_locked", static_hands_while_locked);
     a("face_on_skin_blobs_only", face_on_skin_blobs_only);
     a("face_candidates", face_candidates, config::Range{1, 16});
@@ -326,7 +319,6 @@ struct Blobs3DMeasurement {
   int static_hand_candidate_count = 0;
   float truncate_m = 0.5f;
   float hidden_part_m = 0.25f;     ///< Blobs3DConfig::hidden_part_m
-  bool explain_far_end = true;     ///< Blobs3DConfig::explain_far_end
   float head_hand_area_m2 = 0.0f;  ///< Blobs3DConfig::head_hand_area_m2
   /// Whether a blob of this metric area is large enough to be a face joined by a hand
   /// (Blobs3DConfig::head_hand_area_m2), m^2.
