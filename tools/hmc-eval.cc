@@ -135,10 +135,10 @@ LoadedRecording load_recording(const std::string& dir, const hmc::drivers::Repla
   return rec;
 }
 
-eval::TrackStatus parse_status(const std::string& s) {
-  if (s == "tracking") return eval::TrackStatus::kTracking;
-  if (s == "lost") return eval::TrackStatus::kLost;
-  return eval::TrackStatus::kSearching;
+hmc::pf::TrackStatus parse_status(const std::string& s) {
+  if (s == "tracking") return hmc::pf::TrackStatus::kTracking;
+  if (s == "lost") return hmc::pf::TrackStatus::kLost;
+  return hmc::pf::TrackStatus::kSearching;
 }
 
 double number_or_nan(const nlohmann::json& j) {

@@ -1,7 +1,8 @@
 // The per-frame work of the tracker's own pieces allocates nothing once warmed up: profiler,
 // histograms, RMS, the frame gate, the pose JSON formatter and the live view's push (DESIGN.md:
 // real-time code allocates nothing per frame). Counts every operator new made on the test's own
-// thread: the live view's server thread starts and logs on its own schedule and is not per-frame work.
+// thread: the live view's server thread starts and logs on its own schedule and is not per-frame
+// work.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -39,7 +40,7 @@ TEST(NoAllocationPerFrame, ProfilerGateRmsAndPoseJson) {
   JointRmsAccumulator::Joints joints;
   for (auto& j : joints) j.setConstant(0.1);
   PoseRecord record;
-  record.status = "tracking";
+  record.status = pf::TrackStatus::kTracking;
   fmt::memory_buffer json;
   StageTimes times;
   times.count = kStageCount;
@@ -69,7 +70,7 @@ TEST(NoAllocationPerFrame, LiveViewPush) {
   LiveView view(LiveViewAddress::parse("127.0.0.1:0"));
   cv::Mat frame(240, 320, CV_8UC3, cv::Scalar(10, 20, 30));
   LiveStatus status;
-  status.status = "tracking";
+  status.status = pf::TrackStatus::kTracking;
   view.push(status, &frame);  // warm-up: the slot's image is allocated once
   const long before = allocations.load();
   for (int i = 1; i <= 200; ++i) {

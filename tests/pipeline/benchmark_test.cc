@@ -12,7 +12,7 @@ namespace hmc::eval {
 namespace {
 
 // A frame whose every joint is `error_m` off along x, with the given status.
-FrameResult frame(int64_t seq, double error_m, TrackStatus status) {
+FrameResult frame(int64_t seq, double error_m, pf::TrackStatus status) {
   FrameResult f;
   f.seq = seq;
   f.status = status;
@@ -27,10 +27,10 @@ FrameResult frame(int64_t seq, double error_m, TrackStatus status) {
 // Ten frames: two searching at 1 m, then tracking at 0.15 .. 0.85 m (0.55 on gross).
 RunResult known_run() {
   RunResult run;
-  run.frames.push_back(frame(0, 1.0, TrackStatus::kSearching));
-  run.frames.push_back(frame(1, 1.0, TrackStatus::kSearching));
+  run.frames.push_back(frame(0, 1.0, pf::TrackStatus::kSearching));
+  run.frames.push_back(frame(1, 1.0, pf::TrackStatus::kSearching));
   for (int i = 0; i < 8; ++i) {
-    run.frames.push_back(frame(2 + i, 0.15 + 0.1 * i, TrackStatus::kTracking));
+    run.frames.push_back(frame(2 + i, 0.15 + 0.1 * i, pf::TrackStatus::kTracking));
   }
   return run;
 }
@@ -106,7 +106,7 @@ TEST(Benchmark, OutOfViewFramesAreNotScoredButTrackingThereIsFalseConfidence) {
 
 TEST(Benchmark, ANeverLockedRunHasNoLockFrame) {
   RunResult run;
-  for (int i = 0; i < 5; ++i) run.frames.push_back(frame(i, 2.0, TrackStatus::kSearching));
+  for (int i = 0; i < 5; ++i) run.frames.push_back(frame(i, 2.0, pf::TrackStatus::kSearching));
   const ClipScore c = score_clip(run, "x", {});
   EXPECT_EQ(c.frames_to_lock, -1);
   EXPECT_EQ(c.gross_frames, 5);

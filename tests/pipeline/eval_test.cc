@@ -20,9 +20,9 @@ RunResult make_run(const std::string& statuses, const Eigen::Vector3d& error) {
   for (size_t i = 0; i < statuses.size(); ++i) {
     FrameResult f;
     f.seq = static_cast<int64_t>(i);
-    f.status = statuses[i] == 't'   ? TrackStatus::kTracking
-               : statuses[i] == 'l' ? TrackStatus::kLost
-                                    : TrackStatus::kSearching;
+    f.status = statuses[i] == 't'   ? pf::TrackStatus::kTracking
+               : statuses[i] == 'l' ? pf::TrackStatus::kLost
+                                    : pf::TrackStatus::kSearching;
     f.has_truth = true;
     for (int j = 0; j < kJointCount; ++j) {
       f.truth[j] = Eigen::Vector3d::Zero();

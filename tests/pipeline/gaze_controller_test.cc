@@ -58,7 +58,7 @@ struct LoopRecord {
 };
 
 LoopRecord run_loop(GazeController& gaze, const std::function<Eigen::Vector3d(double)>& head_at,
-                    double seconds, GazeTrackStatus status = GazeTrackStatus::kTracking) {
+                    double seconds, pf::TrackStatus status = pf::TrackStatus::kTracking) {
   LoopRecord r;
   for (int i = 0; i < static_cast<int>(seconds * 30); ++i) {
     GazeInput in;
@@ -126,7 +126,7 @@ TEST(GazeController, FollowsAPersonWalkingSideways) {
   for (int i = 0; i < 150; ++i) {
     GazeInput in;
     in.t_ns = i * kFramePeriodNs;
-    in.status = GazeTrackStatus::kTracking;
+    in.status = pf::TrackStatus::kTracking;
     in.head_W = head_at(i * kFramePeriodS);
     in.pan_rad = r.plant.pan;
     in.tilt_rad = r.plant.tilt;
@@ -209,7 +209,7 @@ TEST(GazeController, HoldsWhileSearching) {
   GazeController gaze(config, {}, d46_limits());
   const LoopRecord r = run_loop(
       gaze, [](double) { return Eigen::Vector3d(2.0, 0.0, 2.0); }, 3.0,
-      GazeTrackStatus::kSearching);
+      pf::TrackStatus::kSearching);
   EXPECT_TRUE(r.commands.empty());
 }
 
@@ -217,7 +217,7 @@ TEST(GazeController, HoldsWhenLostWithoutSweep) {
   GazeConfig config;
   GazeController gaze(config, {}, d46_limits());
   const LoopRecord r = run_loop(
-      gaze, [](double) { return Eigen::Vector3d(2.0, 0.0, 2.0); }, 3.0, GazeTrackStatus::kLost);
+      gaze, [](double) { return Eigen::Vector3d(2.0, 0.0, 2.0); }, 3.0, pf::TrackStatus::kLost);
   EXPECT_TRUE(r.commands.empty());
 }
 
@@ -230,7 +230,7 @@ TEST(GazeController, SweepsSlowlyWhenLostStartingWhereThePersonWasLastSeen) {
   // Seen on the left first, so the pan target starts negative.
   GazeInput seen;
   seen.t_ns = 0;
-  seen.status = GazeTrackStatus::kTracking;
+  seen.status = pf::TrackStatus::kTracking;
   seen.head_W = Eigen::Vector3d(-1.0, 0.0, 3.0);
   ASSERT_TRUE(gaze.update(seen).has_value());
 
@@ -239,7 +239,7 @@ TEST(GazeController, SweepsSlowlyWhenLostStartingWhereThePersonWasLastSeen) {
   for (int i = 1; i < 30 * 12; ++i) {
     GazeInput in;
     in.t_ns = i * kFramePeriodNs;
-    in.status = GazeTrackStatus::kLost;
+    in.status = pf::TrackStatus::kLost;
     in.pan_rad = plant.pan;
     in.tilt_rad = plant.tilt;
     if (const auto cmd = gaze.update(in)) {
@@ -263,13 +263,13 @@ TEST(GazeController, StopsTheSweepWhenThePersonIsFoundAgain) {
   GazeController gaze(config, {}, d46_limits());
   GazeInput in;
   in.t_ns = 0;
-  in.status = GazeTrackStatus::kLost;
+  in.status = pf::TrackStatus::kLost;
   const auto sweep = gaze.update(in);
   ASSERT_TRUE(sweep.has_value());
   ASSERT_DOUBLE_EQ(std::abs(sweep->pan_rad), config.sweep_half_width_rad);
   // Found dead ahead of where the unit has got to: inside the deadband, yet the sweep must end.
   in.t_ns = 1'000'000'000;
-  in.status = GazeTrackStatus::kTracking;
+  in.status = pf::TrackStatus::kTracking;
   in.pan_rad = 0.3 * sweep->pan_rad;
   in.head_W = Eigen::Vector3d(3.0 * std::tan(in.pan_rad), 0.0, 3.0);
   const auto stop = gaze.update(in);

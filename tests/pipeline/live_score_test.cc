@@ -41,7 +41,7 @@ class LiveScoreTest : public testing::Test {
   }
 
   /// A pose line at `t_ns` with every joint at `p`.
-  static std::string pose_line(int64_t t_ns, const Eigen::Vector3d& p, const char* status) {
+  static std::string pose_line(int64_t t_ns, const Eigen::Vector3d& p, pf::TrackStatus status) {
     PoseRecord r;
     r.t_device_ns = t_ns;
     r.status = status;
@@ -66,10 +66,12 @@ TEST_F(LiveScoreTest, PosesAreScoredAgainstTheFrameServedAtTheirTime) {
                                         "1033000000,0,1,0,0,0,0\n"
                                         "1066000000,0,2,1,0,0,0\n";
   std::ofstream poses(dir_ / "poses.jsonl");
-  poses << pose_line(1'002'000'000, {2.0, 0.0, 2.5}, "tracking") << "\n"   // frame 2: exact
-        << pose_line(1'031'000'000, {0.1, 0.0, 2.5}, "tracking") << "\n"   // frame 0: 10 cm off
-        << pose_line(1'066'000'000, {5.0, 0.0, 2.5}, "searching") << "\n"  // not scored
-        << pose_line(1'200'000'000, {0.0, 0.0, 2.5}, "tracking") << "\n";  // nothing served
+  constexpr pf::TrackStatus kTracking = pf::TrackStatus::kTracking;
+  constexpr pf::TrackStatus kSearching = pf::TrackStatus::kSearching;
+  poses << pose_line(1'002'000'000, {2.0, 0.0, 2.5}, kTracking) << "\n"   // frame 2: exact
+        << pose_line(1'031'000'000, {0.1, 0.0, 2.5}, kTracking) << "\n"   // frame 0: 10 cm off
+        << pose_line(1'066'000'000, {5.0, 0.0, 2.5}, kSearching) << "\n"  // not scored
+        << pose_line(1'200'000'000, {0.0, 0.0, 2.5}, kTracking) << "\n";  // nothing served
   poses.close();
   const LiveScore s = score_live_run(dir_ / "rec", dir_ / "served.csv", dir_ / "poses.jsonl",
                                      model::default_stereo_calibration());
@@ -103,9 +105,10 @@ TEST_F(LiveScoreTest, LateFillsAreMatchedByTheirDeviceStamps) {
                                         "1053000000,0,1,1,6033000000,0,0\n"
                                         "1091000000,0,2,2,6066000000,0,0\n";
   std::ofstream poses(dir_ / "poses.jsonl");
-  poses << pose_line(1'000'500'000, {0.0, 0.0, 2.5}, "tracking") << "\n"   // frame 0
-        << pose_line(1'033'500'000, {1.0, 0.0, 2.5}, "tracking") << "\n"   // frame 1
-        << pose_line(1'066'500'000, {2.0, 0.0, 2.5}, "tracking") << "\n";  // frame 2
+  constexpr pf::TrackStatus kTracking = pf::TrackStatus::kTracking;
+  poses << pose_line(1'000'500'000, {0.0, 0.0, 2.5}, kTracking) << "\n"   // frame 0
+        << pose_line(1'033'500'000, {1.0, 0.0, 2.5}, kTracking) << "\n"   // frame 1
+        << pose_line(1'066'500'000, {2.0, 0.0, 2.5}, kTracking) << "\n";  // frame 2
   poses.close();
   const LiveScore s = score_live_run(dir_ / "rec", dir_ / "served.csv", dir_ / "poses.jsonl",
                                      model::default_stereo_calibration());

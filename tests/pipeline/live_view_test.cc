@@ -88,7 +88,7 @@ TEST(LiveView, ServesStatusJsonAndThePage) {
   EXPECT_FALSE(view.wants_frames());
   LiveStatus s;
   s.seq = 42;
-  s.status = "tracking";
+  s.status = pf::TrackStatus::kTracking;
   s.fps = 29.5;
   s.latency_p50_ms = 12.5;
   s.latency_p95_ms = 20.0;

@@ -87,8 +87,9 @@ TEST_F(OverlayTest, VideoDecodesToTheDrawnModelFrameByFrame) {
     model::ModelView view;
     for (std::size_t k = 0; k < offsets.size(); ++k) {
       const model::Pose pose = pose_at(offsets[k]);
-      writer.write(k, background_, pose, T_W_C, "tracking", 29.5);
-      want.push_back(centroid(drawn(painter.draw(k, background_, pose, T_W_C, "tracking", 29.5))));
+      writer.write(k, background_, pose, T_W_C, pf::TrackStatus::kTracking, 29.5);
+      want.push_back(centroid(
+          drawn(painter.draw(k, background_, pose, T_W_C, pf::TrackStatus::kTracking, 29.5))));
       projector_.project(pose, T_W_C, model::PartMask::kFullBody, view);
       heads.emplace_back(view.cameras[0].head.x(), view.cameras[0].head.y());
     }
@@ -137,14 +138,15 @@ TEST_F(OverlayTest, DirectoryHoldsThePaintersPicturesNamedBySeq) {
   OverlayPainter painter(projector_);
   const std::vector<uint64_t> seqs{7, 8, 123};
   for (const uint64_t seq : seqs) {
-    writer.write(seq, background_, pose_at(0.1), T_W_C, "searching", 12.0);
+    writer.write(seq, background_, pose_at(0.1), T_W_C, pf::TrackStatus::kSearching, 12.0);
   }
   writer.close();
   for (const uint64_t seq : seqs) {
     const std::filesystem::path png = dir / fmt::format("{:06d}.png", seq);
     const cv::Mat got = cv::imread(png.string(), cv::IMREAD_COLOR);
     ASSERT_FALSE(got.empty()) << png;
-    const cv::Mat& want = painter.draw(seq, background_, pose_at(0.1), T_W_C, "searching", 12.0);
+    const cv::Mat& want =
+        painter.draw(seq, background_, pose_at(0.1), T_W_C, pf::TrackStatus::kSearching, 12.0);
     EXPECT_EQ(cv::norm(got, want, cv::NORM_INF), 0.0) << png;
     EXPECT_GT(cv::countNonZero(drawn(got)), 100) << png;
   }
@@ -210,7 +212,7 @@ TEST(UdpPublisher, ARealSocketReceivesEveryDatagram) {
     PoseRecord r;
     r.seq = static_cast<uint64_t>(1000 + i);
     r.t_device_ns = 1'000'000'000LL + i * 33'333'333LL;
-    r.status = i % 3 == 0 ? "searching" : "tracking";
+    r.status = i % 3 == 0 ? pf::TrackStatus::kSearching : pf::TrackStatus::kTracking;
     r.pan_rad = 0.001 * i;
     for (int j = 0; j < model::kJointCount; ++j) r.joints[j] = Eigen::Vector3d(0.01 * i, j, 2.5);
     format_pose_json(r, json);

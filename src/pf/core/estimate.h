@@ -13,22 +13,14 @@
 #include <array>
 #include <cstdint>
 #include <span>
-#include <string_view>
 
-#include "core/config.h"
 #include "model/body_model.h"
 #include "model/state.h"
 #include "pf/core/particle_set.h"
 #include "pf/core/state_space.h"
+#include "pf/core/track_status.h"
 
 namespace hmc::pf {
-
-enum class TrackStatus { kSearching, kTracking, kLost };
-inline constexpr std::array<config::EnumName<TrackStatus>, 3> kTrackStatusNames{{
-    {"searching", TrackStatus::kSearching},
-    {"tracking", TrackStatus::kTracking},
-    {"lost", TrackStatus::kLost},
-}};
 
 struct Estimate {
   int dim = 0;

@@ -74,7 +74,7 @@ ClipScore score_clip(const RunResult& run, const std::string& name, const ClipFa
   std::vector<double> errors;
   for (std::size_t i = 0; i < run.frames.size(); ++i) {
     const FrameResult& f = run.frames[i];
-    const bool tracking = f.status == TrackStatus::kTracking;
+    const bool tracking = f.status == pf::TrackStatus::kTracking;
     if (tracking) {
       ++s.tracking_frames;
       if (s.frames_to_lock < 0) s.frames_to_lock = static_cast<int>(i);

@@ -13,7 +13,7 @@ RunMetrics score_run(const RunResult& run) {
   const int n = static_cast<int>(run.frames.size());
   int tracked = 0;
   for (int i = 0; i < n; ++i) {
-    if (run.frames[i].status == TrackStatus::kTracking) {
+    if (run.frames[i].status == pf::TrackStatus::kTracking) {
       if (m.frames_to_lock < 0) m.frames_to_lock = i;
       ++tracked;
     }
@@ -24,8 +24,8 @@ RunMetrics score_run(const RunResult& run) {
   int lost_at = -1;
   double recovery_sum = 0.0;
   for (int i = std::max(m.frames_to_lock, 0) + 1; m.frames_to_lock >= 0 && i < n; ++i) {
-    const bool tracking = run.frames[i].status == TrackStatus::kTracking;
-    const bool was_tracking = run.frames[i - 1].status == TrackStatus::kTracking;
+    const bool tracking = run.frames[i].status == pf::TrackStatus::kTracking;
+    const bool was_tracking = run.frames[i - 1].status == pf::TrackStatus::kTracking;
     if (was_tracking && !tracking) lost_at = i;
     if (!was_tracking && tracking && lost_at >= 0) {
       recovery_sum += i - lost_at;

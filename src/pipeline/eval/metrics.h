@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "model/body_model.h"
+#include "pf/core/track_status.h"
 
 namespace hmc::eval {
 
@@ -18,14 +19,12 @@ namespace hmc::eval {
 inline constexpr int kJointCount = model::kJointCount;
 inline constexpr const auto& kJointNames = model::kJointNames;
 
-enum class TrackStatus { kSearching, kTracking, kLost };
-
 using Joints = std::array<Eigen::Vector3d, kJointCount>;
 
 /// One processed frame of one run.
 struct FrameResult {
   int64_t seq = 0;
-  TrackStatus status = TrackStatus::kSearching;
+  pf::TrackStatus status = pf::TrackStatus::kSearching;
   Joints estimate{};  ///< estimated joints in W, m
   bool has_truth = false;
   Joints truth{};  ///< ground-truth joints in W, m (valid when has_truth)

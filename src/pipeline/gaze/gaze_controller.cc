@@ -98,13 +98,13 @@ std::optional<GazeCommand> GazeController::update(const GazeInput& in) {
   have_update_ = true;
   last_update_ns_ = in.t_ns;
   switch (in.status) {
-    case GazeTrackStatus::kTracking:
+    case pf::TrackStatus::kTracking:
       sweep_direction_ = 0.0;
       return tracking(in, dt_s);
-    case GazeTrackStatus::kLost:
+    case pf::TrackStatus::kLost:
       if (config_.sweep_when_lost) return sweeping(in);
       break;
-    case GazeTrackStatus::kSearching:
+    case pf::TrackStatus::kSearching:
       break;
   }
   // Hold: no new motion, and a later move starts slowly again.

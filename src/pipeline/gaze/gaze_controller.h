@@ -30,6 +30,7 @@
 #include "core/config.h"
 #include "drivers/ptu/pan_tilt.h"
 #include "model/calibration.h"
+#include "pf/core/track_status.h"
 
 namespace hmc::pipeline {
 
@@ -79,12 +80,13 @@ struct GazeConfig {
   void validate() const;
 };
 
-/// The tracker's view of the person, as far as the gaze cares.
-enum class GazeTrackStatus { kSearching, kTracking, kLost };
+/// The filter's status (pf/core/track_status.h). The old name stays only while
+/// tests/pipeline/gaze_loop_test.cc, which is being edited elsewhere, still spells it.
+using GazeTrackStatus = pf::TrackStatus;
 
 struct GazeInput {
   int64_t t_ns = 0;  ///< capture time of the frame the estimate is for, host monotonic ns
-  GazeTrackStatus status = GazeTrackStatus::kSearching;
+  pf::TrackStatus status = pf::TrackStatus::kSearching;
   Eigen::Vector3d head_W = Eigen::Vector3d::Zero();  ///< head centre in W, m (tracking only)
   double pan_rad = 0.0;                              ///< pan at capture time, rad
   double tilt_rad = 0.0;                             ///< tilt at capture time, rad

@@ -405,7 +405,7 @@ std::string LiveView::status_json() const {
   }
   const nlohmann::ordered_json j = {
       {"seq", s.seq},
-      {"status", std::string(s.status)},
+      {"status", std::string(pf::track_status_name(s.status))},
       {"fps", s.fps},
       {"latency_ms",
        {{"p50", s.latency_p50_ms}, {"p95", s.latency_p95_ms}, {"p99", s.latency_p99_ms}}},

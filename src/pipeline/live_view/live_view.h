@@ -40,6 +40,7 @@
 #include <thread>
 
 #include "model/body_model.h"
+#include "pf/core/track_status.h"
 
 namespace hmc::pipeline {
 
@@ -59,8 +60,8 @@ struct LiveViewAddress {
 /// What the page shows beside the image; plain values, copied into the slot on push().
 struct LiveStatus {
   uint64_t seq = 0;
-  std::string_view status = "searching";  ///< must point to static storage
-  double fps = 0.0;                       ///< output rate, 1/s
+  pf::TrackStatus status = pf::TrackStatus::kSearching;
+  double fps = 0.0;  ///< output rate, 1/s
   double latency_p50_ms = 0.0;
   double latency_p95_ms = 0.0;
   double latency_p99_ms = 0.0;

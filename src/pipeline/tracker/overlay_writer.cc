@@ -49,7 +49,7 @@ OverlayPainter::OverlayPainter(const model::Projector& projector)
     : projector_(projector), view_(std::make_unique<model::ModelView>()) {}
 
 const cv::Mat& OverlayPainter::draw(uint64_t seq, const cv::Mat& left, const model::Pose& pose,
-                                    const Eigen::Isometry3d& T_W_C, std::string_view status,
+                                    const Eigen::Isometry3d& T_W_C, pf::TrackStatus status,
                                     double fps) {
   if (left.empty()) {
     canvas_.release();
@@ -76,18 +76,20 @@ const cv::Mat& OverlayPainter::draw(uint64_t seq, const cv::Mat& left, const mod
   cv::circle(canvas_, cv::Point2f(cam.head.x(), cam.head.y()), 4, cv::Scalar(255, 255, 255), 1);
   cv::circle(canvas_, cv::Point2f(cam.hand_l.x(), cam.hand_l.y()), 3, cv::Scalar(0, 255, 0), 1);
   cv::circle(canvas_, cv::Point2f(cam.hand_r.x(), cam.hand_r.y()), 3, cv::Scalar(0, 0, 255), 1);
-  const std::string label = fmt::format("#{} {} {:.1f} fps", seq, status, fps);
+  const std::string label =
+      fmt::format("#{} {} {:.1f} fps", seq, pf::track_status_name(status), fps);
   const double scale = canvas_.cols >= 480 ? 0.5 : 0.35;
   cv::putText(canvas_, label, cv::Point(4, 14), cv::FONT_HERSHEY_SIMPLEX, scale,
               cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
-  cv::putText(canvas_, label, cv::Point(4, 14), cv::FONT_HERSHEY_SIMPLEX, scale,
-              status == "tracking" ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 200, 255), 1,
+  const cv::Scalar colour =
+      status == pf::TrackStatus::kTracking ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 200, 255);
+  cv::putText(canvas_, label, cv::Point(4, 14), cv::FONT_HERSHEY_SIMPLEX, scale, colour, 1,
               cv::LINE_AA);
   return canvas_;
 }
 
 void OverlayWriter::write(uint64_t seq, const cv::Mat& left, const model::Pose& pose,
-                          const Eigen::Isometry3d& T_W_C, std::string_view status, double fps) {
+                          const Eigen::Isometry3d& T_W_C, pf::TrackStatus status, double fps) {
   if (left.empty()) return;
   const cv::Mat& canvas = painter_.draw(seq, left, pose, T_W_C, status, fps);
   if (video_) {

@@ -13,10 +13,10 @@
 #include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
-#include <string_view>
 
 #include "model/body_model.h"
 #include "model/projector.h"
+#include "pf/core/track_status.h"
 
 namespace hmc::pipeline {
 
@@ -29,7 +29,7 @@ class OverlayPainter {
   /// Draws `pose` (seen with the head at T_W_C) over `left` (BGR or grey); returns the canvas,
   /// valid until the next call. An empty `left` gives an empty canvas.
   const cv::Mat& draw(uint64_t seq, const cv::Mat& left, const model::Pose& pose,
-                      const Eigen::Isometry3d& T_W_C, std::string_view status, double fps);
+                      const Eigen::Isometry3d& T_W_C, pf::TrackStatus status, double fps);
 
  private:
   const model::Projector& projector_;
@@ -45,7 +45,7 @@ class OverlayWriter {
 
   /// Draws `pose` (seen with the head at T_W_C) over `left` and writes the image.
   void write(uint64_t seq, const cv::Mat& left, const model::Pose& pose,
-             const Eigen::Isometry3d& T_W_C, std::string_view status, double fps);
+             const Eigen::Isometry3d& T_W_C, pf::TrackStatus status, double fps);
   void close();
 
  private:

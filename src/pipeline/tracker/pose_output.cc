@@ -31,7 +31,8 @@ void format_pose_json(const PoseRecord& r, fmt::memory_buffer& out) {
   fmt::format_to(it,
                  "{{\"seq\":{},\"t_device_ns\":{},\"t_capture_ns\":{},\"t_estimate_ns\":{},"
                  "\"status\":\"{}\",\"state\":[",
-                 r.seq, r.t_device_ns, r.t_capture_ns, r.t_estimate_ns, r.status);
+                 r.seq, r.t_device_ns, r.t_capture_ns, r.t_estimate_ns,
+                 pf::track_status_name(r.status));
   for (int i = 0; i < model::kStateDim; ++i) {
     if (i) out.push_back(',');
     number(out, r.state[i]);

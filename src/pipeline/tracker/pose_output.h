@@ -20,6 +20,7 @@
 
 #include "model/body_model.h"
 #include "model/state.h"
+#include "pf/core/track_status.h"
 
 namespace hmc::pipeline {
 
@@ -28,7 +29,7 @@ struct PoseRecord {
   int64_t t_device_ns = 0;
   int64_t t_capture_ns = 0;
   int64_t t_estimate_ns = 0;
-  std::string_view status = "searching";
+  pf::TrackStatus status = pf::TrackStatus::kSearching;
   model::State state = model::State::Zero();
   std::array<Eigen::Vector3d, model::kJointCount> joints{};
   std::array<double, model::kJointCount> spread{};

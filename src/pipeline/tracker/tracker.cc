@@ -84,10 +84,6 @@ class SpanScope {
   StageSpan& span_;
 };
 
-std::string_view status_name(pf::TrackStatus s) {
-  return config::enum_name(s, pf::kTrackStatusNames);
-}
-
 }  // namespace
 
 struct Tracker::Impl {
@@ -184,7 +180,7 @@ struct Tracker::Impl {
   uint64_t window_out = 0;
   uint64_t window_dropped = 0;
   double last_ess = 0.0;
-  std::string_view last_status = "searching";
+  pf::TrackStatus last_status = pf::TrackStatus::kSearching;
   uint64_t last_seq = 0;
   std::array<double, model::kJointCount> last_spread{};
 
@@ -484,7 +480,7 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   spdlog::debug(
       "frame {}: {} mean log-l {:.2f} max {:.2f}, position spread {:.3f} m, ESS {:.0f}, "
       "{} proposals, {} reinitialised, {} tracking proposals, {} faces",
-      s.raw.seq, status_name(e.status), e.mean_log_likelihood, e.max_log_likelihood,
+      s.raw.seq, pf::track_status_name(e.status), e.mean_log_likelihood, e.max_log_likelihood,
       e.position_spread, e.ess, proposal_count, e.reinitialised, tracking_proposal_count,
       s.blobs3d.faces.count);
 
@@ -492,7 +488,7 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   r.seq = s.raw.seq;
   r.t_device_ns = s.raw.t_left_ns;
   r.t_capture_ns = s.raw.t_capture_ns;
-  r.status = status_name(e.status);
+  r.status = e.status;
   r.state = e.state();
   pf::joint_estimate(*particles, filter->estimate_weights(), body, r.joints, r.spread);
   // A track whose upper body is on no person region for several frames follows something else.
@@ -506,7 +502,7 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   if (monitor.update(e.status == pf::TrackStatus::kTracking, verdict)) {
     filter->declare_lost();
     e.status = filter->status();
-    r.status = status_name(e.status);
+    r.status = e.status;
     spdlog::info("frame {}: the estimate has been off every person region for {} frames: lost",
                  s.raw.seq, config.monitor.off_person_frames);
   }
@@ -548,9 +544,7 @@ void Tracker::Impl::draw_overlay(FrameSlot& s) {
 void Tracker::Impl::steer_gaze(FrameSlot& s) {
   GazeInput in;
   in.t_ns = s.raw.t_capture_ns;
-  in.status = s.pose.status == "tracking" ? GazeTrackStatus::kTracking
-              : s.pose.status == "lost"   ? GazeTrackStatus::kLost
-                                          : GazeTrackStatus::kSearching;
+  in.status = s.pose.status;
   in.head_W = s.pose.joints[model::kHeadJoint];
   in.pan_rad = s.raw.pan_rad;
   in.tilt_rad = s.raw.tilt_rad;
@@ -641,7 +635,7 @@ void Tracker::Impl::finish(FrameSlot& s) {
         "ESS {:.0f}, {}",
         static_cast<double>(in - window_in) / window_s, fps_out, dropped - window_dropped,
         profiler.window_latency().percentile_ms(50), profiler.window_latency().percentile_ms(99),
-        last_ess, last_status);
+        last_ess, pf::track_status_name(last_status));
     profiler.reset_window();
     window_start_ns = now;
     window_in = in;
