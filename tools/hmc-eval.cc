@@ -61,6 +61,7 @@
 #include "pipeline/eval/benchmark.h"
 #include "pipeline/eval/grid.h"
 #include "pipeline/eval/metrics.h"
+#include "pipeline/eval/pose_reader.h"
 #include "pipeline/eval/report.h"
 #include "pipeline/tracker/tracker.h"
 #include "pipeline/tracker/tracker_config.h"
@@ -135,12 +136,6 @@ LoadedRecording load_recording(const std::string& dir, const hmc::drivers::Repla
   return rec;
 }
 
-hmc::pf::TrackStatus parse_status(const std::string& s) {
-  if (s == "tracking") return hmc::pf::TrackStatus::kTracking;
-  if (s == "lost") return hmc::pf::TrackStatus::kLost;
-  return hmc::pf::TrackStatus::kSearching;
-}
-
 double number_or_nan(const nlohmann::json& j) {
   return j.is_number() ? j.get<double>() : std::nan("");
 }
@@ -150,21 +145,12 @@ double number_or_nan(const nlohmann::json& j) {
 eval::RunResult read_run(const fs::path& poses, const std::vector<hmc::drivers::TruthRow>& truth) {
   std::map<uint64_t, const hmc::drivers::TruthRow*> by_seq;
   for (const auto& row : truth) by_seq[row.seq] = &row;
-  std::ifstream in(poses);
-  if (!in) throw std::runtime_error("cannot read " + poses.string());
   eval::RunResult run;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    const nlohmann::json j = nlohmann::json::parse(line);
+  for (const hmc::pipeline::PoseLine& p : hmc::pipeline::read_poses(poses)) {
     eval::FrameResult f;
-    f.seq = j.at("seq").get<int64_t>();
-    f.status = parse_status(j.at("status").get<std::string>());
-    const nlohmann::json& joints = j.at("joints");
-    for (int k = 0; k < eval::kJointCount; ++k) {
-      const nlohmann::json& p = joints.at(std::string(eval::kJointNames[k]));
-      f.estimate[k] = {number_or_nan(p.at(0)), number_or_nan(p.at(1)), number_or_nan(p.at(2))};
-    }
+    f.seq = static_cast<int64_t>(p.seq);
+    f.status = p.status;
+    f.estimate = p.joints;
     const auto t = by_seq.find(static_cast<uint64_t>(f.seq));
     if (t != by_seq.end()) {
       f.has_truth = true;

@@ -84,7 +84,7 @@ TEST(Oracle, ReadsTheStatesOfAPoseFile) {
   const std::filesystem::path file = dir.path() / "poses.jsonl";
   {
     std::ofstream out(file);
-    out << R"({"seq":3,"status":"tracking","state":[0,1,2,3,4,5,6,7,8,9,10,11,12,13],"joints":{}})"
+    out << R"({"seq":3,"status":"tracking","state":[0,1,2,3,4,5,6,7,8,9,10,11,12,13]})"
         << "\n"
         << R"({"seq":4,"status":"lost","state":[1,1,1,1,1,1,1,1,1,1,1,1,1,1]})"
         << "\n";

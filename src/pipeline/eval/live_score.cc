@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -13,6 +12,7 @@
 #include "drivers/recording/csv.h"
 #include "drivers/recording/frames_csv.h"
 #include "drivers/recording/truth_csv.h"
+#include "pipeline/eval/pose_reader.h"
 
 namespace hmc::pipeline {
 
@@ -103,21 +103,12 @@ LiveScore score_live_run(const fs::path& recording, const fs::path& served_log,
     for (ServedFill& f : left) f.t_mono_ns = f.t_device_ns - device_ahead_ns;
   }
 
-  std::istringstream in(read_file(poses_jsonl, "poses.jsonl"));
   LiveScore score;
   JointRmsAccumulator rms;
   int64_t first_t = 0, last_t = 0;
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    if (line.empty()) continue;
-    nlohmann::json pose;
-    try {
-      pose = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::exception& e) {
-      throw std::runtime_error(fmt::format("{}:{}: {}", poses_jsonl.string(), number, e.what()));
-    }
+  for (const PoseLine& pose : read_poses(poses_jsonl)) {
     ++score.poses;
-    const int64_t t = pose.at("t_device_ns").get<int64_t>();
+    const int64_t t = pose.t_device_ns;
     if (score.poses == 1) first_t = t;
     first_t = std::min(first_t, t);
     last_t = std::max(last_t, t);
@@ -134,20 +125,12 @@ LiveScore score_live_run(const fs::path& recording, const fs::path& served_log,
     if (best == nullptr || std::abs(best->t_mono_ns - t) > options.match_tolerance_ns) continue;
     ++score.matched;
     score.frames.push_back(best->index);
-    const bool tracking = pose.at("status").get<std::string>() == "tracking";
+    const bool tracking = pose.status == pf::TrackStatus::kTracking;
     if (tracking) ++score.tracking;
     if (options.tracking_only && !tracking) continue;
     const drivers::TruthRow* true_pose = truth_of(best->index);
     if (true_pose == nullptr) continue;
-    JointRmsAccumulator::Joints estimate;
-    const nlohmann::json& joints = pose.at("joints");
-    for (std::size_t j = 0; j < model::kJointCount; ++j) {
-      const nlohmann::json& p = joints.at(model::kJointNames[j]);
-      for (int k = 0; k < 3; ++k) {
-        estimate[j][k] = p.at(k).is_number() ? p.at(k).get<double>() : std::nan("");
-      }
-    }
-    rms.add(estimate, true_pose->joints_W);
+    rms.add(pose.joints, true_pose->joints_W);
   }
   score.rms = rms.report();
 

@@ -7,21 +7,18 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <limits>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <sstream>
 #include <stdexcept>
 
-#include "core/files.h"
 #include "cues/preprocess/sample.h"
 #include "drivers/recording/replay_source.h"
 #include "model/projector.h"
 #include "model/stereo_rig.h"
 #include "pf/filters/upright_prior.h"
+#include "pipeline/eval/pose_reader.h"
 #include "pipeline/tracker/cue_stages.h"
 #include "pipeline/tracker/skin_adaptation_loop.h"
 
@@ -261,35 +258,14 @@ JointFit TruthFitter::fit(const JointSet& target) {
 }
 
 TrackedPoses read_tracked_poses(const std::filesystem::path& file) {
-  std::istringstream in(read_file(file, "poses.jsonl"));
+  // The state is all the oracle scores; a record without a status (older files) is searching.
+  PoseFields required;
+  required.t_device_ns = required.status = required.joints = false;
   TrackedPoses out;
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.empty()) continue;
-    const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
-    if (j.is_discarded() || !j.contains("seq") || !j.contains("state") || !j["state"].is_array() ||
-        j["state"].size() != model::kStateDim) {
-      throw std::runtime_error(fmt::format("{}:{}: not a pose record with a {}-element state",
-                                           file.string(), line_no, model::kStateDim));
-    }
-    model::State x;
-    for (int i = 0; i < model::kStateDim; ++i) x[i] = j["state"][static_cast<std::size_t>(i)];
-    const uint64_t seq = j["seq"].get<uint64_t>();
-    out.states[seq] = x;
-    // A record without a status (older files) counts as searching.
-    pf::TrackStatus status = pf::TrackStatus::kSearching;
-    try {
-      if (j.contains("status")) {
-        status =
-            config::parse_enum(j["status"].get<std::string>(), pf::kTrackStatusNames, "status");
-      }
-    } catch (const std::exception& e) {
-      throw std::runtime_error(fmt::format("{}:{}: {}", file.string(), line_no, e.what()));
-    }
-    if (status == pf::TrackStatus::kTracking) out.tracking.insert(seq);
-    if (status == pf::TrackStatus::kLost) out.lost.insert(seq);
+  for (const PoseLine& p : read_poses(file, required)) {
+    out.states[p.seq] = p.state;
+    if (p.status == pf::TrackStatus::kTracking) out.tracking.insert(p.seq);
+    if (p.status == pf::TrackStatus::kLost) out.lost.insert(p.seq);
   }
   return out;
 }

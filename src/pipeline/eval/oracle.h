@@ -166,8 +166,8 @@ struct TrackedPoses {
   pf::TrackStatus status(uint64_t seq) const;
 };
 
-/// Poses of a tracker run (poses.jsonl). Throws std::runtime_error naming the file and line for
-/// one that cannot be read or parsed, or whose status is not one of pf::kTrackStatusNames.
+/// Poses of a tracker run (poses.jsonl, read by read_poses: seq and state needed, a missing
+/// status is searching). Throws std::runtime_error naming the file and line as read_poses does.
 TrackedPoses read_tracked_poses(const std::filesystem::path& poses_jsonl);
 
 /// Runs the oracle over a recording with truth.csv: the tracker's cue stages on every frame
