@@ -1,6 +1,6 @@
 hmc_test(model_test
   SOURCES body_model_test.cc calibration_test.cc stereo_rig_test.cc projector_test.cc
-          arm_reach_test.cc
+          arm_reach_test.cc joint_fit_test.cc
   DEPS hmc_model opencv_imgproc)
 # The dense reference renderer splats millions of surface points; optimise it even in Debug
 # so the suite stays fast.

@@ -1,4 +1,5 @@
-# The oracle's truth fit: joints made by the body model are fitted back to the state.
+# The oracle: a run's poses read back, and the tracker's skin adaptation replayed (the truth fit
+# itself, model/joint_fit.h, is tested with the model).
 hmc_test(pipeline_oracle_test SOURCES ${CMAKE_CURRENT_LIST_DIR}/oracle_test.cc
   DEPS hmc_pipeline_oracle hmc_model
   TIMEOUT 120)

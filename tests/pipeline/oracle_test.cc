@@ -1,11 +1,11 @@
+// The oracle (pipeline/eval/oracle.h): the states and statuses of a run read back, and the
+// tracker's skin adaptation replayed from them.
 #include "pipeline/eval/oracle.h"
 
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <limits>
 #include <stdexcept>
 
 #include "../common/synthetic_recording.h"
@@ -14,70 +14,6 @@
 
 namespace hmc::pipeline {
 namespace {
-
-model::State bent_state() {
-  model::State x = model::State::Zero();
-  x << 0.1, 0.3, 2.4, 0.3, 0.15, -0.1, 0.9, 0.4, 0.3, 0.2, 1.1, -0.4, 1.2, 0.7;
-  return x;
-}
-
-JointSet joints_of(const model::BodyModel& body, const model::State& x) {
-  return body.pose(x).joints;
-}
-
-TEST(Oracle, FitsModelJointsBackToTheState) {
-  const model::BodyModel body;
-  const model::State truth = bent_state();
-  const JointSet target = joints_of(body, truth);
-  const JointFit fit = fit_state_to_joints(body, target, analytic_state_from_joints(body, target));
-  EXPECT_LT(fit.rms_m, 1e-3);
-  for (int j = 0; j < model::kJointCount; ++j) EXPECT_LT(fit.residual_m[j], 1e-3) << j;
-  // With both elbows bent every state component is determined by the joints.
-  for (int i = 0; i < model::kStateDim; ++i) EXPECT_NEAR(fit.state[i], truth[i], 1e-3) << i;
-}
-
-TEST(Oracle, AnalyticStartRecoversTheStateOfModelJoints) {
-  const model::BodyModel body;
-  const model::State truth = bent_state();
-  const model::State x = analytic_state_from_joints(body, joints_of(body, truth));
-  for (int i = 0; i < model::kStateDim; ++i) EXPECT_NEAR(x[i], truth[i], 1e-6) << i;
-}
-
-TEST(Oracle, TrackerFitsASequenceFromThePreviousFrame) {
-  const model::BodyModel body;
-  TruthFitter fitter(body);
-  model::State x = bent_state();
-  for (int k = 0; k < 20; ++k) {
-    x[model::kShoulderLFlex] += 0.05;
-    x[model::kElbowR] += 0.03;
-    x[model::kTorsoYaw] -= 0.02;
-    const JointFit fit = fitter.fit(joints_of(body, x));
-    ASSERT_LT(fit.rms_m, 1e-3) << k;
-    EXPECT_NEAR(fit.state[model::kShoulderLFlex], x[model::kShoulderLFlex], 1e-3);
-  }
-}
-
-TEST(Oracle, StatesOutsideTheLimitsLeaveAFloor) {
-  const model::BodyModel body;
-  JointSet target = joints_of(body, bent_state());
-  // A wrist 20 cm further from its elbow than the forearm reaches.
-  target[model::kWristL] +=
-      0.2 * (target[model::kWristL] - target[model::kElbowLJoint]).normalized();
-  const JointFit fit = fit_state_to_joints(body, target, analytic_state_from_joints(body, target));
-  EXPECT_GT(fit.residual_m[model::kWristL], 0.05);
-  EXPECT_TRUE(body.limits().contains(fit.state));
-}
-
-TEST(Oracle, UnknownJointsAreIgnored) {
-  const model::BodyModel body;
-  const model::State truth = bent_state();
-  JointSet target = joints_of(body, truth);
-  target[model::kHeadJoint].setConstant(std::numeric_limits<double>::quiet_NaN());
-  TruthFitter fitter(body);
-  const JointFit fit = fitter.fit(target);
-  EXPECT_LT(fit.rms_m, 1e-3);
-  EXPECT_TRUE(std::isnan(fit.residual_m[model::kHeadJoint]));
-}
 
 TEST(Oracle, ReadsTheStatesOfAPoseFile) {
   const test_support::TempDir dir("hmc_oracle_");

@@ -3,7 +3,7 @@
 //
 //   model floor  fit the 14-DOF state to each truth frame's joints (least squares through the
 //                body model's forward kinematics, within the joint limits); the fit's residual is
-//                the least error any tracker with this body model can reach.
+//                the least error any tracker with this body model can reach (model/joint_fit.h).
 //   likelihood   score the fitted truth state and the tracker's estimate with the tracker's own
 //                likelihood on that frame (the same cue stages, pipeline/tracker/cue_stages.h,
 //                plus the filter's upright prior).
@@ -26,67 +26,19 @@
 
 #include "cues/combined/cue_likelihood.h"
 #include "model/body_model.h"
+#include "model/joint_fit.h"
 #include "pf/core/estimate.h"
 #include "pipeline/runtime/joint_rms.h"
 #include "pipeline/tracker/tracker_config.h"
 
 namespace hmc::pipeline {
 
-using JointSet = std::array<Eigen::Vector3d, model::kJointCount>;
-
-struct JointFitOptions {
-  int max_iterations = 60;
-  /// Stop when a step lowers the cost by less than this fraction.
-  double relative_tolerance = 1e-10;
-  /// Forward-difference step of the numeric Jacobian, m or rad.
-  double jacobian_step = 1e-6;
-  /// Weak pull towards the start state per unit of residual weight, unitless. Keeps the
-  /// components the joints do not determine (shoulder rotation of a straight arm) where the
-  /// previous frame left them instead of drifting.
-  double start_pull = 1e-4;
-};
-
-struct JointFit {
-  model::State state = model::State::Zero();
-  /// Per joint distance between the fitted model's joint and the target (NaN: no target), m.
-  std::array<double, model::kJointCount> residual_m{};
-  /// RMS over the targets of the residual, m.
-  double rms_m = 0.0;
-  int iterations = 0;
-};
-
-/// Least-squares fit of the state to `target` joints (non-finite targets ignored), by projected
-/// Levenberg-Marquardt with a numeric Jacobian from `start` clamped to the limits.
-JointFit fit_state_to_joints(const model::BodyModel& body, const JointSet& target,
-                             const model::State& start, const JointFitOptions& options = {});
-
-/// A closed-form state whose torso frame and arm directions match `target` (pelvis at the torso
-/// joint, torso axes from the shoulders, arm angles from the elbow and wrist directions),
-/// clamped to the limits: the start of the first frame's fit. Needs every target joint but the
-/// head finite.
-model::State analytic_state_from_joints(const model::BodyModel& body, const JointSet& target);
-
-/// Fits every frame, starting from the previous frame's fit, and also from the analytic state,
-/// keeping the better of the two.
-class TruthFitter {
- public:
-  explicit TruthFitter(const model::BodyModel& body, const JointFitOptions& options = {});
-  JointFit fit(const JointSet& target);
-  void reset() { has_previous_ = false; }
-
- private:
-  const model::BodyModel& body_;
-  JointFitOptions options_;
-  model::State previous_ = model::State::Zero();
-  bool has_previous_ = false;
-};
-
 /// One frame of the oracle.
 struct OracleFrame {
   uint64_t seq = 0;
   /// The skin cues scored this frame with the person's learnt skin model (replayed adaptation).
   bool skin_adapted = false;
-  JointFit truth_fit;
+  model::JointFit truth_fit;
   bool has_estimate = false;
   model::State estimate = model::State::Zero();
   /// Mean over joints of the distance to truth, m: of the fit and of pose(estimate).
