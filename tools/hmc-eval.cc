@@ -71,7 +71,7 @@
 namespace {
 
 namespace fs = std::filesystem;
-namespace eval = hmc::eval;
+namespace eval = hmc::pipeline;  // the study: src/pipeline/eval/
 
 using hmc::cli::kExitInput;
 using hmc::cli::kExitRuntime;

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <regex>
 
-namespace hmc::eval {
+namespace hmc::pipeline {
 namespace {
 
 // A frame whose every joint is `error_m` off along x, with the given status.
@@ -188,4 +188,4 @@ TEST(Benchmark, QuantileInterpolatesBetweenOrderStatistics) {
 }
 
 }  // namespace
-}  // namespace hmc::eval
+}  // namespace hmc::pipeline

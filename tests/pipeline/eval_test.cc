@@ -9,7 +9,7 @@
 #include "pipeline/eval/metrics.h"
 #include "pipeline/eval/report.h"
 
-namespace hmc::eval {
+namespace hmc::pipeline {
 namespace {
 
 // A run over `n` frames whose truth is the origin for every joint and whose estimate is
@@ -309,4 +309,4 @@ TEST(EvalReport, NeverLockedCellsAreShownAsSuchAndLeftOutOfTheLockTime) {
 }
 
 }  // namespace
-}  // namespace hmc::eval
+}  // namespace hmc::pipeline

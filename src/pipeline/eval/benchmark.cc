@@ -8,7 +8,7 @@
 #include <map>
 #include <stdexcept>
 
-namespace hmc::eval {
+namespace hmc::pipeline {
 namespace {
 
 bool finite(const Joints& joints) {
@@ -287,4 +287,4 @@ std::string benchmark_csv(const std::vector<ClipScore>& clips) {
   return out;
 }
 
-}  // namespace hmc::eval
+}  // namespace hmc::pipeline

@@ -23,7 +23,7 @@
 #include "model/calibration.h"
 #include "pipeline/eval/metrics.h"
 
-namespace hmc::eval {
+namespace hmc::pipeline {
 
 /// A frame is a gross failure when its mean joint error exceeds this, m.
 inline constexpr double kGrossErrorM = 0.5;
@@ -121,4 +121,4 @@ std::string summary_line(const std::string& split, const BenchmarkSummary& summa
 /// One CSV row per clip (header first), for plots.
 std::string benchmark_csv(const std::vector<ClipScore>& clips);
 
-}  // namespace hmc::eval
+}  // namespace hmc::pipeline

@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <system_error>
 
-namespace hmc::eval {
+namespace hmc::pipeline {
 namespace {
 
 using nlohmann::json;
@@ -264,4 +264,4 @@ void CellCache::store(const Cell& cell, const CellRecord& record) const {
   std::filesystem::rename(tmp, final_path);  // atomic: a shard never reads half a file
 }
 
-}  // namespace hmc::eval
+}  // namespace hmc::pipeline

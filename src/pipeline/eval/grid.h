@@ -14,7 +14,7 @@
 
 #include "pipeline/eval/metrics.h"
 
-namespace hmc::eval {
+namespace hmc::pipeline {
 
 /// One configuration evaluated on one recording with `runs` seeded runs.
 struct Cell {
@@ -96,4 +96,4 @@ class CellCache {
   std::filesystem::path dir_;
 };
 
-}  // namespace hmc::eval
+}  // namespace hmc::pipeline

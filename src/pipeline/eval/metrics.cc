@@ -6,7 +6,7 @@
 
 #include "pipeline/runtime/joint_rms.h"
 
-namespace hmc::eval {
+namespace hmc::pipeline {
 
 RunMetrics score_run(const RunResult& run) {
   RunMetrics m;
@@ -150,4 +150,4 @@ CellMetrics aggregate(const std::vector<RunResult>& runs, const std::vector<RunM
   return c;
 }
 
-}  // namespace hmc::eval
+}  // namespace hmc::pipeline

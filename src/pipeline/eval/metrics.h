@@ -13,7 +13,7 @@
 #include "model/body_model.h"
 #include "pf/core/track_status.h"
 
-namespace hmc::eval {
+namespace hmc::pipeline {
 
 /// The scored joints, in the order and with the names of DESIGN.md ("Outputs").
 inline constexpr int kJointCount = model::kJointCount;
@@ -87,4 +87,4 @@ struct CellMetrics {
 /// over the same recording (same seq sequence), or std::invalid_argument is thrown.
 CellMetrics aggregate(const std::vector<RunResult>& runs, const std::vector<RunMetrics>& metrics);
 
-}  // namespace hmc::eval
+}  // namespace hmc::pipeline

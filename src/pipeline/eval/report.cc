@@ -9,7 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
-namespace hmc::eval {
+namespace hmc::pipeline {
 namespace {
 
 // Averages cells over recordings; NaN RMS (a cell that never locked) is skipped.
@@ -289,4 +289,4 @@ std::filesystem::path write_report(const std::filesystem::path& dir, const GridC
   return md;
 }
 
-}  // namespace hmc::eval
+}  // namespace hmc::pipeline

@@ -9,7 +9,7 @@
 
 #include "pipeline/eval/grid.h"
 
-namespace hmc::eval {
+namespace hmc::pipeline {
 
 struct CellResult {
   Cell cell;
@@ -36,4 +36,4 @@ std::filesystem::path write_report(const std::filesystem::path& dir, const GridC
                                    const std::vector<CellResult>& results,
                                    const std::string& title_note);
 
-}  // namespace hmc::eval
+}  // namespace hmc::pipeline
