@@ -2,9 +2,9 @@
 #   cmake --build --preset release --target package   ->   build/release/hmc_<version>_amd64.deb
 # Under the prefix: the tools in bin/ (hmc_tool installs each), the shared data in
 # share/hmc/config (the tools find it relative to themselves, core/data_dir.h), plot-benchmark.py
-# in share/hmc/tools, the docs in share/doc/hmc. Outside it, at absolute paths (stage them with
-# DESTDIR): the default config /etc/hmc/tracker.yaml (a conffile), the systemd unit and the udev
-# rule. deploy/debian/ holds the maintainer scripts: the user hmc, purge.
+# and plot-study.py in share/hmc/tools, the docs in share/doc/hmc. Outside it, at absolute paths
+# (stage them with DESTDIR): the default config /etc/hmc/tracker.yaml (a conffile), the systemd
+# unit and the udev rule. deploy/debian/ holds the maintainer scripts: the user hmc, purge.
 include(GNUInstallDirs)
 
 set(HMC_INSTALL_SYSCONFDIR "/etc/hmc" CACHE PATH "Where the default tracker.yaml is installed")
@@ -13,6 +13,7 @@ set(HMC_INSTALL_UDEV_RULESDIR "/lib/udev/rules.d" CACHE PATH "Where the udev rul
 
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/hmc/config)
 install(PROGRAMS ${CMAKE_SOURCE_DIR}/tools/plot-benchmark.py
+                 ${CMAKE_SOURCE_DIR}/tools/plot-study.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/hmc/tools)
 install(FILES ${CMAKE_SOURCE_DIR}/README.md ${CMAKE_SOURCE_DIR}/docs/robot-setup.md
         DESTINATION ${CMAKE_INSTALL_DOCDIR})

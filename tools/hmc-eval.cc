@@ -18,9 +18,10 @@
 // to `--jobs` worker threads; each run is deterministic for its seed, so results do not depend
 // on the scheduling. Finished cells are cached in DIR/cache/ by the hash of their whole
 // configuration (a rerun resumes; cached cells are not rerun), `--shard i/n` runs only the cells
-// with index % n == i, and the report (report.md, runs.csv, fig_*.png) is written into DIR from
-// every cell found in the cache — so the last shard to finish on a shared DIR writes the whole
-// report, and any shard can rewrite it later.
+// with index % n == i, and the report (report.md, runs.csv, studies.csv and the fig_*.png that
+// tools/plot-study.py draws from it) is written into DIR from every cell found in the cache —
+// so the last shard to finish on a shared DIR writes the whole report, and any shard can
+// rewrite it later.
 //
 // Exit codes: 0 done; 1 a run failed (the other cells still ran and are cached); 2 bad command
 // line or config; 3 unreadable input (a recording without truth.csv, hmc-synth failing).
@@ -903,6 +904,15 @@ int main(int argc, char** argv) {
     const fs::path report = eval::write_report(out_dir, grid, results, note);
     fmt::print("hmc-eval: {} of {} cells in the report {} ({} ran in {})\n", results.size(),
                cells.size(), report.string(), done, fmt_duration(total));
+    // The figures, from studies.csv by matplotlib (tools/ beside config/, as for --plot).
+    const fs::path script = shared_config.parent_path() / "tools" / "plot-study.py";
+    const std::string cmd = fmt::format("/usr/bin/python3 '{}' '{}' '{}'", script.string(),
+                                        (out_dir / "studies.csv").string(), out_dir.string());
+    if (shared_config.empty() || std::system(cmd.c_str()) != 0) {
+      std::fprintf(stderr,
+                   "hmc-eval: the figures were not drawn (command: %s); the report stands\n",
+                   cmd.c_str());
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hmc-eval: cannot write the report: %s\n", e.what());
     return kExitRuntime;

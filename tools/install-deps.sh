@@ -17,7 +17,7 @@ packages=(
   python3-yaml python3-jsonschema
   # tools/ci-under-load.sh: the whole ctest beside a CPU hog
   stress-ng
-  # tools/plot-benchmark.py
+  # tools/plot-benchmark.py and tools/plot-study.py
   python3-matplotlib
   # data: Viola-Jones cascades and OpenCV's real example images
   opencv-data opencv-doc

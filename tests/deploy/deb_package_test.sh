@@ -47,7 +47,8 @@ for f in usr/share/hmc/config/default.yaml usr/share/hmc/config/skin/default.yam
   usr/share/hmc/config/skeletons/procedural.yaml usr/share/hmc/config/body/average.yaml \
   usr/share/hmc/config/scenes/plain.yaml usr/share/hmc/config/subjects/subject1.yaml \
   usr/share/hmc/config/rigs/bumblebee-like.yaml usr/share/hmc/config/benchmark/test.yaml \
-  usr/share/hmc/tools/plot-benchmark.py usr/share/doc/hmc/robot-setup.md \
+  usr/share/hmc/tools/plot-benchmark.py usr/share/hmc/tools/plot-study.py \
+  usr/share/doc/hmc/robot-setup.md \
   etc/hmc/tracker.yaml lib/systemd/system/hmc-track.service lib/udev/rules.d/60-hmc.rules; do
   [[ -f "$tmp/root/$f" ]] || fail "the package has no /$f"
 done

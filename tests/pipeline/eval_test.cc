@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <string>
+#include <vector>
 
 #include "pipeline/eval/grid.h"
 #include "pipeline/eval/metrics.h"
@@ -259,8 +261,16 @@ TEST(EvalReport, StudiesAverageOverRecordingsAndTheReportIsWritten) {
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("| ed | 6.0 |"), std::string::npos) << text;
   EXPECT_NE(text.find("| ed,sd | 3.0 |"), std::string::npos) << text;
-  EXPECT_TRUE(std::filesystem::file_size(dir / "fig_filters.png") > 1000);
-  EXPECT_TRUE(std::filesystem::file_size(dir / "fig_budgets.png") > 1000);
+  EXPECT_NE(text.find("](fig_filters.png)"), std::string::npos) << text;
+  // The studies' rows, for tools/plot-study.py: header, two cue sets, one filter, one budget.
+  std::ifstream studies(dir / "studies.csv");
+  std::vector<std::string> rows;
+  for (std::string line; std::getline(studies, line);) rows.push_back(line);
+  ASSERT_EQ(rows.size(), 5u);
+  EXPECT_EQ(rows[0].rfind("study,label,cues,filter,particles,recordings,runs,rms_m,", 0), 0u);
+  EXPECT_EQ(rows[1].rfind("cues,\"ed\",\"ed\",sir,100,2,2,0.06", 0), 0u) << rows[1];
+  EXPECT_EQ(rows[3].rfind("filters,\"sir\",\"ed,sd\",sir,100,2,2,0.03", 0), 0u) << rows[3];
+  EXPECT_EQ(rows[4].rfind("budgets,\"sir@100\",\"ed,sd\",sir,100,2,2,0.03", 0), 0u) << rows[4];
   std::ifstream csv(dir / "runs.csv");
   int lines = 0;
   for (std::string line; std::getline(csv, line);) ++lines;

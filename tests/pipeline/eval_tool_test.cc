@@ -110,8 +110,11 @@ TEST(EvalTool, WritesTheReportAndReusesTheCache) {
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_EQ(cells_ran(r.out).size(), static_cast<size_t>(kCells)) << r.out;
   EXPECT_TRUE(fs::exists(out / "report.md"));
-  EXPECT_TRUE(fs::exists(out / "fig_filters.png"));
-  EXPECT_TRUE(fs::exists(out / "fig_budgets.png"));
+  // The figures, drawn by tools/plot-study.py from studies.csv.
+  EXPECT_TRUE(fs::exists(out / "studies.csv"));
+  EXPECT_TRUE(fs::exists(out / "fig_cues.png")) << r.err;
+  EXPECT_TRUE(fs::exists(out / "fig_filters.png")) << r.err;
+  EXPECT_TRUE(fs::exists(out / "fig_budgets.png")) << r.err;
   const std::vector<std::string> rows = lines_of(out / "runs.csv");
   ASSERT_EQ(rows.size(), 1u + kCells * kRuns) << slurp(out / "runs.csv");
   EXPECT_EQ(rows[0].rfind("recording,cues,filter,particles,run,seed", 0), 0u) << rows[0];

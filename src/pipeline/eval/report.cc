@@ -5,8 +5,6 @@
 #include <cmath>
 #include <fstream>
 #include <map>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 namespace hmc::pipeline {
@@ -94,111 +92,13 @@ void table(std::ostream& out, const std::string& first_column, const std::vector
   }
 }
 
-// A small plotting canvas: data coordinates to pixels, axes with ticks.
-struct Plot {
-  cv::Mat img;
-  cv::Rect area;
-  double x0, x1, y0, y1;
-  bool log_x;
-  Plot(const std::string& title, const std::string& y_label, double x_min, double x_max,
-       double y_max, bool logarithmic_x)
-      : img(480, 720, CV_8UC3, cv::Scalar(255, 255, 255)),
-        area(80, 50, 600, 360),
-        x0(logarithmic_x ? std::log10(x_min) : x_min),
-        x1(logarithmic_x ? std::log10(x_max) : x_max),
-        y0(0.0),
-        y1(y_max),
-        log_x(logarithmic_x) {
-    cv::rectangle(img, area, cv::Scalar(0, 0, 0), 1);
-    cv::putText(img, title, {80, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.6, {0, 0, 0}, 1, cv::LINE_AA);
-    cv::putText(img, y_label, {5, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0}, 1, cv::LINE_AA);
-    for (int i = 0; i <= 5; ++i) {
-      const double y = y0 + (y1 - y0) * i / 5;
-      const cv::Point p = to_px(x_min, y);
-      cv::line(img, {area.x - 5, p.y}, {area.x, p.y}, {0, 0, 0});
-      cv::putText(img, fmt::format("{:.1f}", y), {area.x - 55, p.y + 5}, cv::FONT_HERSHEY_SIMPLEX,
-                  0.4, {0, 0, 0}, 1, cv::LINE_AA);
-    }
-  }
-  cv::Point to_px(double x, double y) const {
-    const double xv = log_x ? std::log10(x) : x;
-    const double u = area.x + area.width * (xv - x0) / (x1 - x0);
-    const double v = area.y + area.height * (1.0 - (y - y0) / (y1 - y0));
-    return {static_cast<int>(std::lround(u)), static_cast<int>(std::lround(v))};
-  }
-  void x_tick(double x, const std::string& label) {
-    const cv::Point p = to_px(x, y0);
-    cv::line(img, p, {p.x, p.y + 5}, {0, 0, 0});
-    cv::putText(img, label, {p.x - 25, p.y + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {0, 0, 0}, 1,
-                cv::LINE_AA);
-  }
-};
-
-const std::array<cv::Scalar, 6> kColours{cv::Scalar(200, 80, 30),  cv::Scalar(30, 30, 200),
-                                         cv::Scalar(40, 150, 40),  cv::Scalar(160, 40, 160),
-                                         cv::Scalar(20, 140, 200), cv::Scalar(90, 90, 90)};
-
-double max_value(const std::vector<StudyRow>& rows) {
-  double m = 0.01;
-  for (const StudyRow& r : rows) {
-    if (!std::isnan(r.mean.rms_mean_m))
-      m = std::max(m, 100.0 * (r.mean.rms_mean_m + r.mean.rms_std_m));
-  }
-  return m * 1.15;
-}
-
-void plot_filters(const std::filesystem::path& file, const std::vector<StudyRow>& rows) {
-  const int n = static_cast<int>(rows.size());
-  Plot plot("RMS (bars, +-1 sd over runs), dispersion (dots)", "cm", 0.0, std::max(n, 1),
-            max_value(rows), false);
-  for (int i = 0; i < n; ++i) {
-    const CellMetrics& m = rows[i].mean;
-    const double x = i + 0.5;
-    plot.x_tick(x, rows[i].label);
-    if (std::isnan(m.rms_mean_m)) continue;
-    const cv::Point top = plot.to_px(x - 0.3, 100.0 * m.rms_mean_m);
-    const cv::Point bottom = plot.to_px(x + 0.3, 0.0);
-    cv::rectangle(plot.img, top, bottom, kColours[i % kColours.size()], cv::FILLED);
-    const cv::Point hi = plot.to_px(x, 100.0 * (m.rms_mean_m + m.rms_std_m));
-    const cv::Point lo = plot.to_px(x, 100.0 * std::max(0.0, m.rms_mean_m - m.rms_std_m));
-    cv::line(plot.img, hi, lo, {0, 0, 0}, 2);
-    cv::circle(plot.img, plot.to_px(x, 100.0 * m.dispersion_m), 6, {0, 0, 0}, cv::FILLED);
-  }
-  cv::imwrite(file.string(), plot.img);
-}
-
-void plot_budgets(const std::filesystem::path& file, const GridConfig& grid,
-                  const std::vector<CellResult>& results) {
-  if (grid.budgets.empty()) return;
-  std::vector<StudyRow> all;
-  std::map<std::string, std::vector<std::pair<int, StudyRow>>> lines;
-  for (const std::string& f : grid.budget_study_filters) {
-    for (int n : grid.budgets) {
-      StudyRow row = average(f, matching(results, grid.budget_study_cues, f, n));
-      if (row.recordings == 0) continue;
-      all.push_back(row);
-      lines[f].emplace_back(n, row);
-    }
-  }
-  const auto [lo, hi] = std::minmax_element(grid.budgets.begin(), grid.budgets.end());
-  Plot plot("RMS error vs particles per frame (equal likelihood evaluations)", "cm", *lo * 0.8,
-            *hi * 1.25, max_value(all), true);
-  for (int n : grid.budgets) plot.x_tick(n, std::to_string(n));
-  int colour = 0;
-  for (const std::string& f : grid.budget_study_filters) {
-    const cv::Scalar c = kColours[colour++ % kColours.size()];
-    cv::Point previous(-1, -1);
-    for (const auto& [n, row] : lines[f]) {
-      if (std::isnan(row.mean.rms_mean_m)) continue;
-      const cv::Point p = plot.to_px(n, 100.0 * row.mean.rms_mean_m);
-      if (previous.x >= 0) cv::line(plot.img, previous, p, c, 2, cv::LINE_AA);
-      cv::circle(plot.img, p, 4, c, cv::FILLED);
-      previous = p;
-    }
-    cv::putText(plot.img, f, {plot.area.x + 10, plot.area.y + 20 * colour},
-                cv::FONT_HERSHEY_SIMPLEX, 0.5, c, 1, cv::LINE_AA);
-  }
-  cv::imwrite(file.string(), plot.img);
+/// One row of studies.csv: a study's row with the configuration it averaged.
+void study_csv_row(std::ostream& out, const std::string& study, const std::string& cues,
+                   const std::string& filter, int particles, const StudyRow& r) {
+  const CellMetrics& m = r.mean;
+  out << fmt::format("{},\"{}\",\"{}\",{},{},{},{},{},{},{},{},{}\n", study, r.label, cues, filter,
+                     particles, r.recordings, m.runs, m.rms_mean_m, m.rms_std_m, m.dispersion_m,
+                     m.tracked_share_mean, m.fps_mean);
 }
 
 }  // namespace
@@ -254,9 +154,28 @@ std::filesystem::path write_report(const std::filesystem::path& dir, const GridC
     }
     if (!csv) throw std::runtime_error("cannot write " + (dir / "runs.csv").string());
   }
+  const std::vector<StudyRow> cues = cue_study(grid, results);
   const std::vector<StudyRow> filters = filter_study(grid, results);
-  plot_filters(dir / "fig_filters.png", filters);
-  plot_budgets(dir / "fig_budgets.png", grid, results);
+  const std::vector<StudyRow> budgets = budget_study(grid, results);
+  {
+    // What tools/plot-study.py draws the figures from.
+    std::ofstream csv(dir / "studies.csv");
+    csv << "study,label,cues,filter,particles,recordings,runs,rms_m,rms_sd_m,dispersion_m,"
+           "tracked_share,fps\n";
+    for (const StudyRow& r : cues) {
+      study_csv_row(csv, "cues", r.label, grid.cue_study_filter, grid.cue_study_particles, r);
+    }
+    for (const StudyRow& r : filters) {
+      study_csv_row(csv, "filters", grid.filter_study_cues, r.label, grid.filter_study_particles,
+                    r);
+    }
+    std::size_t k = 0;  // budget_study's rows: filters outer, budgets inner
+    for (const std::string& f : grid.budget_study_filters) {
+      for (int n : grid.budgets)
+        study_csv_row(csv, "budgets", grid.budget_study_cues, f, n, budgets[k++]);
+    }
+    if (!csv) throw std::runtime_error("cannot write " + (dir / "studies.csv").string());
+  }
 
   const std::filesystem::path md = dir / "report.md";
   std::ofstream out(md);
@@ -267,13 +186,14 @@ std::filesystem::path write_report(const std::filesystem::path& dir, const GridC
          "rec. = recordings averaged.\n\n";
   out << fmt::format("## Cues ({} filter, {} particles)\n\n", grid.cue_study_filter,
                      grid.cue_study_particles);
-  table(out, "cues", cue_study(grid, results));
+  table(out, "cues", cues);
+  out << "\n![RMS and dispersion per cue set](fig_cues.png)\n";
   out << fmt::format("\n## Filters (cues {}, {} likelihood evaluations per frame)\n\n",
                      grid.filter_study_cues, grid.filter_study_particles);
   table(out, "filter", filters);
   out << "\n![RMS and dispersion per filter](fig_filters.png)\n";
   out << fmt::format("\n## Budgets (cues {})\n\n", grid.budget_study_cues);
-  table(out, "filter@particles", budget_study(grid, results));
+  table(out, "filter@particles", budgets);
   out << "\n![RMS vs particles](fig_budgets.png)\n";
   out << "\n## Per joint (filter study, cm)\n\n| filter |";
   for (const auto& name : kJointNames) out << ' ' << name << " |";
