@@ -12,6 +12,8 @@
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -99,6 +101,17 @@ void write_frames_csv(const OracleReport& r, const fs::path& file) {
   if (!out) throw std::runtime_error(file.string() + ": cannot write");
 }
 
+/// Writes the dump's images as DIR/SEQ_NAME.png and prints its lines.
+void write_dump(const hmc::pipeline::OracleDump& dump, const fs::path& dir) {
+  for (const auto& [name, image] : dump.images) {
+    const fs::path file = dir / fmt::format("{:06d}_{}.png", dump.seq, name);
+    if (!cv::imwrite(file.string(), image)) {
+      throw std::runtime_error(file.string() + ": cannot write");
+    }
+  }
+  for (const std::string& line : dump.lines) std::printf("%s\n", line.c_str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -138,8 +151,10 @@ int main(int argc, char** argv) {
     hmc::cues::resolve_skin_model(config.cues, config_dir, shared);
     hmc::pipeline::TrackedPoses estimates;
     if (!poses.empty()) estimates = hmc::pipeline::read_tracked_poses(poses);
-    const OracleReport report =
-        hmc::pipeline::run_oracle(config, config_dir, replay, estimates, dump_dir, dump_seq);
+    const OracleReport report = hmc::pipeline::run_oracle(
+        config, config_dir, replay, estimates,
+        dump_dir.empty() ? std::nullopt : std::optional<uint64_t>(dump_seq));
+    if (report.dump) write_dump(*report.dump, dump_dir);
     std::fputs(hmc::pipeline::format_oracle_report(report).c_str(), stdout);
     if (!json_file.empty()) write_json(report, json_file);
     if (!frames_csv.empty()) write_frames_csv(report, frames_csv);

@@ -3,4 +3,4 @@
 hmc_tool(hmc-oracle
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/hmc-oracle.cc
   DEPS hmc_pipeline_oracle hmc_pipeline_tracker CLI11::CLI11 fmt::fmt spdlog::spdlog
-       nlohmann_json::nlohmann_json)
+       nlohmann_json::nlohmann_json opencv_imgcodecs)

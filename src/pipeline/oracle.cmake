@@ -3,5 +3,5 @@
 hmc_library(hmc_pipeline_oracle
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/eval/oracle.cc
   DEPS hmc_pipeline_tracker hmc_pipeline_eval hmc_pipeline_runtime hmc_drivers_recording hmc_model Eigen3::Eigen
-       fmt::fmt nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)
+       fmt::fmt nlohmann_json::nlohmann_json opencv_imgproc)
 target_link_libraries(hmc_pipeline INTERFACE hmc_pipeline_oracle)

@@ -2,11 +2,14 @@
 // tracker's skin adaptation replayed from them.
 #include "pipeline/eval/oracle.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <string>
 
 #include "../common/synthetic_recording.h"
 #include "../common/temp_dir.h"
@@ -63,8 +66,20 @@ TEST(Oracle, ReplaysTheTrackersSkinAdaptationFromTheRunsStatuses) {
   }
   TrackedPoses without_statuses;
   without_statuses.states = poses.states;
-  const OracleReport generic = run_oracle(config, config_dir, recording, without_statuses);
+  const uint64_t dumped = floor_only.per_frame[5].seq;
+  const OracleReport generic = run_oracle(config, config_dir, recording, without_statuses, dumped);
   const OracleReport adapted = run_oracle(config, config_dir, recording, poses);
+  // The dump is handed back, not written: the marked left image and the blob list.
+  EXPECT_FALSE(floor_only.dump.has_value());
+  ASSERT_TRUE(generic.dump.has_value());
+  EXPECT_EQ(generic.dump->seq, dumped);
+  ASSERT_FALSE(generic.dump->images.empty());
+  EXPECT_EQ(generic.dump->images.back().first, "left");
+  EXPECT_EQ(generic.dump->images.back().second.type(), CV_8UC3);
+  ASSERT_GE(generic.dump->lines.size(), 2u);
+  const std::string header = fmt::format("frame {}: ", dumped);
+  EXPECT_TRUE(std::any_of(generic.dump->lines.begin(), generic.dump->lines.end(),
+                          [&](const std::string& l) { return l.rfind(header, 0) == 0; }));
   EXPECT_TRUE(generic.skin_adaptation_not_replayed);
   EXPECT_FALSE(generic.skin_adaptation_replayed);
   EXPECT_TRUE(adapted.skin_adaptation_replayed);

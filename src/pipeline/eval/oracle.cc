@@ -5,10 +5,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <memory>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
@@ -89,6 +87,75 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+/// OracleReport::dump for frame `frame_seq`: its 3d-cue masks, the left image marked with the
+/// truth joints, the truth fit `pose`, the blobs and the estimate, and the blob list.
+OracleDump dump_frame(uint64_t frame_seq, const CueFrame& frame, const model::StereoRig& rig,
+                      const model::BodyModel& body, const model::JointSet& truth,
+                      const model::Pose& pose, const TrackedPoses& estimates) {
+  const cues::Blobs3DMeasurement& b = frame.blobs3d;
+  OracleDump dump;
+  dump.seq = frame_seq;
+  // Clones: the stages reuse their buffers on the next frame.
+  if (!b.mask[0].empty()) dump.images.emplace_back("skin_l", b.mask[0].clone());
+  if (!b.mask[1].empty()) dump.images.emplace_back("skin_r", b.mask[1].clone());
+  if (!b.motion.empty()) dump.images.emplace_back("motion", b.motion.clone());
+  // The person regions, brighter by rank (the best brightest).
+  const cues::PersonMeasurement& people = frame.person;
+  if (!people.labels.empty()) {
+    cv::Mat shown(people.labels.size(), CV_8U, cv::Scalar(0));
+    for (std::size_t k = 0; k < people.candidates.size(); ++k) {
+      shown.setTo(cv::Scalar(255 - 30 * static_cast<int>(k)),
+                  people.labels == people.candidates[k].label);
+    }
+    dump.images.emplace_back("person", shown);
+    // The metric depth the regions were found in: nearer brighter, 8 m and no match black.
+    cv::Mat depth8;
+    people.depth.convertTo(depth8, CV_8U, -255.0 / 8.0, 255.0);
+    depth8.setTo(cv::Scalar(0), people.depth <= 0.0f);
+    dump.images.emplace_back("depth", depth8);
+  }
+  for (const cues::PersonCandidate& c : people.candidates) {
+    dump.lines.push_back(fmt::format(
+        "  person region {}: box {}x{} at ({}, {}), {:.2f} m away, top {:.2f} m high, width "
+        "{:.2f} m, depth extent {:.2f} m, score {:.2f}{}",
+        c.label, c.box.width, c.box.height, c.box.x, c.box.y, c.distance_m, c.height_m, c.width_m,
+        c.depth_extent_m, c.score, c.face ? " (face)" : ""));
+  }
+  // The truth fit's head and palm centres (green) and joints (yellow) on the left image.
+  cv::Mat marked = frame.pre.left.clone();
+  const Eigen::Isometry3d T_C_W = frame.pre.T_W_C.inverse();
+  const auto mark = [&](const Eigen::Vector3d& p_W, const cv::Scalar& colour) {
+    const Eigen::Vector2d uv = rig.project_left(T_C_W * p_W);
+    cv::circle(marked, cv::Point(cvRound(uv.x()), cvRound(uv.y())), 3, colour, 1);
+  };
+  for (const Eigen::Vector3d& j : truth) mark(j, cv::Scalar(0, 255, 255));
+  mark(pose.joints[model::kHeadJoint], cv::Scalar(0, 255, 0));
+  mark(pose.hand_centre_l, cv::Scalar(0, 255, 0));
+  mark(pose.hand_centre_r, cv::Scalar(0, 255, 0));
+  for (int k = 0; k < b.point_count; ++k) mark(b.points[k].p_W, cv::Scalar(255, 0, 255));
+  // The tracker's estimate, if any, in red.
+  if (const auto e = estimates.states.find(frame_seq); e != estimates.states.end()) {
+    const model::Pose estimate_pose = body.pose(e->second);
+    for (const Eigen::Vector3d& j : estimate_pose.joints) mark(j, cv::Scalar(0, 0, 255));
+  }
+  dump.images.emplace_back("left", marked);
+  dump.lines.push_back(fmt::format("frame {}: {} left blobs, {} right, {} triangulated", frame_seq,
+                                   b.blobs[0].count, b.blobs[1].count, b.point_count));
+  for (int k = 0; k < b.point_count; ++k) {
+    const cues::Blob3D& p = b.points[k];
+    dump.lines.push_back(fmt::format(
+        "  blob {} W ({:.3f} {:.3f} {:.3f}) area {:.4f} m2 moving {:.2f}{}", k, p.p_W.x(),
+        p.p_W.y(), p.p_W.z(), p.metric_area_m2, p.moving_fraction, k == b.head ? " head" : ""));
+  }
+  const auto xyz = [](const Eigen::Vector3d& v) {
+    return fmt::format("({:.3f} {:.3f} {:.3f})", v.x(), v.y(), v.z());
+  };
+  dump.lines.push_back(fmt::format("  truth fit head {} hand l {} hand r {}",
+                                   xyz(pose.joints[model::kHeadJoint]), xyz(pose.hand_centre_l),
+                                   xyz(pose.hand_centre_r)));
+  return dump;
+}
+
 }  // namespace
 
 TrackedPoses read_tracked_poses(const std::filesystem::path& file) {
@@ -112,7 +179,7 @@ pf::TrackStatus TrackedPoses::status(uint64_t seq) const {
 
 OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path& config_dir,
                         const std::filesystem::path& recording, const TrackedPoses& estimates,
-                        const std::filesystem::path& dump_dir, uint64_t dump_seq) {
+                        std::optional<uint64_t> dump_seq) {
   drivers::ReplayConfig replay_config = config.replay;
   replay_config.realtime = false;
   drivers::ReplaySource source(recording, replay_config);
@@ -203,68 +270,9 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
       f.skin_distance_fit_px = skin_distances(pose, rig, frame.pre, frame.sd);
     }
     if (stages.blobs3d() != nullptr) {
-      const cues::Blobs3DMeasurement& b = frame.blobs3d;
-      blob_gaps(pose, b, f);
-      if (!dump_dir.empty() && raw.seq == dump_seq) {
-        const std::string stem = (dump_dir / fmt::format("{:06d}", raw.seq)).string();
-        if (!b.mask[0].empty()) cv::imwrite(stem + "_skin_l.png", b.mask[0]);
-        if (!b.mask[1].empty()) cv::imwrite(stem + "_skin_r.png", b.mask[1]);
-        if (!b.motion.empty()) cv::imwrite(stem + "_motion.png", b.motion);
-        // The person regions, brighter by rank (the best brightest).
-        const cues::PersonMeasurement& people = frame.person;
-        if (!people.labels.empty()) {
-          cv::Mat shown(people.labels.size(), CV_8U, cv::Scalar(0));
-          for (std::size_t k = 0; k < people.candidates.size(); ++k) {
-            shown.setTo(cv::Scalar(255 - 30 * static_cast<int>(k)),
-                        people.labels == people.candidates[k].label);
-          }
-          cv::imwrite(stem + "_person.png", shown);
-          // The metric depth the regions were found in: nearer brighter, 8 m and no match black.
-          cv::Mat depth8;
-          people.depth.convertTo(depth8, CV_8U, -255.0 / 8.0, 255.0);
-          depth8.setTo(cv::Scalar(0), people.depth <= 0.0f);
-          cv::imwrite(stem + "_depth.png", depth8);
-        }
-        for (const cues::PersonCandidate& c : people.candidates) {
-          std::printf(
-              "  person region %d: box %dx%d at (%d, %d), %.2f m away, top %.2f m high, width "
-              "%.2f m, depth extent %.2f m, score %.2f%s\n",
-              c.label, c.box.width, c.box.height, c.box.x, c.box.y, c.distance_m, c.height_m,
-              c.width_m, c.depth_extent_m, c.score, c.face ? " (face)" : "");
-        }
-        // The truth fit's head and palm centres (green) and joints (yellow) on the left image.
-        cv::Mat marked = frame.pre.left.clone();
-        const Eigen::Isometry3d T_C_W = frame.pre.T_W_C.inverse();
-        const auto mark = [&](const Eigen::Vector3d& p_W, const cv::Scalar& colour) {
-          const Eigen::Vector2d uv = rig.project_left(T_C_W * p_W);
-          cv::circle(marked, cv::Point(cvRound(uv.x()), cvRound(uv.y())), 3, colour, 1);
-        };
-        for (const Eigen::Vector3d& j : truth) mark(j, cv::Scalar(0, 255, 255));
-        mark(pose.joints[model::kHeadJoint], cv::Scalar(0, 255, 0));
-        mark(pose.hand_centre_l, cv::Scalar(0, 255, 0));
-        mark(pose.hand_centre_r, cv::Scalar(0, 255, 0));
-        for (int k = 0; k < b.point_count; ++k) mark(b.points[k].p_W, cv::Scalar(255, 0, 255));
-        // The tracker's estimate, if any, in red.
-        if (const auto e = estimates.states.find(raw.seq); e != estimates.states.end()) {
-          const model::Pose estimate_pose = body.pose(e->second);
-          for (const Eigen::Vector3d& j : estimate_pose.joints) mark(j, cv::Scalar(0, 0, 255));
-        }
-        cv::imwrite(stem + "_left.png", marked);
-        std::printf("frame %llu: %d left blobs, %d right, %d triangulated\n",
-                    static_cast<unsigned long long>(raw.seq), b.blobs[0].count, b.blobs[1].count,
-                    b.point_count);
-        for (int k = 0; k < b.point_count; ++k) {
-          const cues::Blob3D& p = b.points[k];
-          std::printf("  blob %d W (%.3f %.3f %.3f) area %.4f m2 moving %.2f%s\n", k, p.p_W.x(),
-                      p.p_W.y(), p.p_W.z(), p.metric_area_m2, p.moving_fraction,
-                      k == b.head ? " head" : "");
-        }
-        std::printf(
-            "  truth fit head (%.3f %.3f %.3f) hand l (%.3f %.3f %.3f) hand r (%.3f %.3f %.3f)\n",
-            pose.joints[model::kHeadJoint].x(), pose.joints[model::kHeadJoint].y(),
-            pose.joints[model::kHeadJoint].z(), pose.hand_centre_l.x(), pose.hand_centre_l.y(),
-            pose.hand_centre_l.z(), pose.hand_centre_r.x(), pose.hand_centre_r.y(),
-            pose.hand_centre_r.z());
+      blob_gaps(pose, frame.blobs3d, f);
+      if (dump_seq && raw.seq == *dump_seq) {
+        report.dump = dump_frame(raw.seq, frame, rig, body, truth, pose, estimates);
       }
     }
     stages.likelihood().evaluate(f.truth_fit.state, model::PartMask::kFullBody, &f.fit_terms);

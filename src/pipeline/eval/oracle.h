@@ -20,8 +20,11 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <opencv2/core.hpp>
+#include <optional>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cues/combined/cue_likelihood.h"
@@ -75,6 +78,21 @@ struct OracleFrame {
   std::array<double, 3> skin_distance_estimate_px{};
 };
 
+/// One frame's debugging detail, for the caller to write (hmc-oracle --dump-dir).
+struct OracleDump {
+  uint64_t seq = 0;
+  /// Images by name: "skin_l", "skin_r", "motion" (the 3d cue's 8-bit masks, each only if the
+  /// cue made it), "person" (the person regions, brighter by rank) and "depth" (their metric
+  /// depth, nearer brighter, 8 m and none black), both only with the person stage on, and
+  /// "left" (the processed left image, BGR, marked with the truth joints in yellow, the truth
+  /// fit's head and palm centres in green, the triangulated skin blobs in magenta and the
+  /// estimate's joints in red).
+  std::vector<std::pair<std::string, cv::Mat>> images;
+  /// Text lines, no newline: the person regions (px, m), the blobs of either image, the
+  /// triangulated ones (W, m, m²) and the truth fit's head and palm centres (W, m).
+  std::vector<std::string> lines;
+};
+
 struct OracleReport {
   std::string recording;
   /// The tracker adapts its skin model to the person while tracking (cues.skin_adapt). With the
@@ -107,6 +125,9 @@ struct OracleReport {
   std::array<double, 3> mean_skin_distance_fit_px{};
   std::array<double, 3> mean_skin_distance_estimate_px{};
   std::vector<OracleFrame> per_frame;
+  /// The frame run_oracle was asked to dump, if the recording has it with truth and the 3d cue
+  /// is on.
+  std::optional<OracleDump> dump;
 };
 
 /// A tracker run's poses: the state per seq, and the seqs whose status was "tracking" or "lost".
@@ -129,11 +150,11 @@ TrackedPoses read_tracked_poses(const std::filesystem::path& poses_jsonl);
 /// from the estimate's head on its tracking frames and forgotten on its lost ones, each frame's
 /// chroma used run.max_in_flight frames later and only while that frame was tracking. Throws
 /// std::runtime_error for a recording without truth, config::ConfigError for a bad config. With
-/// `dump_dir` set, frame `dump_seq`'s 3d-cue masks (skin blobs left / right, motion) are written
-/// there as PNGs and its triangulated blobs listed on stdout.
+/// `dump_seq` set, that frame's masks, marked image and blob list are in OracleReport::dump; it
+/// prints and writes nothing itself.
 OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path& config_dir,
                         const std::filesystem::path& recording, const TrackedPoses& estimates,
-                        const std::filesystem::path& dump_dir = {}, uint64_t dump_seq = 0);
+                        std::optional<uint64_t> dump_seq = std::nullopt);
 
 /// The report as text (per joint floor and estimate RMS, the shares, the per-cue distances).
 std::string format_oracle_report(const OracleReport& report);
