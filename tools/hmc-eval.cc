@@ -18,9 +18,10 @@
 // to `--jobs` worker threads; each run is deterministic for its seed, so results do not depend
 // on the scheduling. Finished cells are cached in DIR/cache/ by the hash of their whole
 // configuration (a rerun resumes; cached cells are not rerun), `--shard i/n` runs only the cells
-// with index % n == i, and the report (report.md, runs.csv, fig_*.png) is written into DIR from
-// every cell found in the cache — so the last shard to finish on a shared DIR writes the whole
-// report, and any shard can rewrite it later.
+// with index % n == i, and the report (report.md, runs.csv, studies.csv and the fig_*.png that
+// tools/plot-study.py draws from it) is written into DIR from every cell found in the cache —
+// so the last shard to finish on a shared DIR writes the whole report, and any shard can
+// rewrite it later.
 //
 // Exit codes: 0 done; 1 a run failed (the other cells still ran and are cached); 2 bad command
 // line or config; 3 unreadable input (a recording without truth.csv, hmc-synth failing).
@@ -61,6 +62,7 @@
 #include "pipeline/eval/benchmark.h"
 #include "pipeline/eval/grid.h"
 #include "pipeline/eval/metrics.h"
+#include "pipeline/eval/pose_reader.h"
 #include "pipeline/eval/report.h"
 #include "pipeline/tracker/tracker.h"
 #include "pipeline/tracker/tracker_config.h"
@@ -70,7 +72,7 @@
 namespace {
 
 namespace fs = std::filesystem;
-namespace eval = hmc::eval;
+namespace eval = hmc::pipeline;  // the study: src/pipeline/eval/
 
 using hmc::cli::kExitInput;
 using hmc::cli::kExitRuntime;
@@ -135,12 +137,6 @@ LoadedRecording load_recording(const std::string& dir, const hmc::drivers::Repla
   return rec;
 }
 
-eval::TrackStatus parse_status(const std::string& s) {
-  if (s == "tracking") return eval::TrackStatus::kTracking;
-  if (s == "lost") return eval::TrackStatus::kLost;
-  return eval::TrackStatus::kSearching;
-}
-
 double number_or_nan(const nlohmann::json& j) {
   return j.is_number() ? j.get<double>() : std::nan("");
 }
@@ -150,21 +146,12 @@ double number_or_nan(const nlohmann::json& j) {
 eval::RunResult read_run(const fs::path& poses, const std::vector<hmc::drivers::TruthRow>& truth) {
   std::map<uint64_t, const hmc::drivers::TruthRow*> by_seq;
   for (const auto& row : truth) by_seq[row.seq] = &row;
-  std::ifstream in(poses);
-  if (!in) throw std::runtime_error("cannot read " + poses.string());
   eval::RunResult run;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    const nlohmann::json j = nlohmann::json::parse(line);
+  for (const hmc::pipeline::PoseLine& p : hmc::pipeline::read_poses(poses)) {
     eval::FrameResult f;
-    f.seq = j.at("seq").get<int64_t>();
-    f.status = parse_status(j.at("status").get<std::string>());
-    const nlohmann::json& joints = j.at("joints");
-    for (int k = 0; k < eval::kJointCount; ++k) {
-      const nlohmann::json& p = joints.at(std::string(eval::kJointNames[k]));
-      f.estimate[k] = {number_or_nan(p.at(0)), number_or_nan(p.at(1)), number_or_nan(p.at(2))};
-    }
+    f.seq = static_cast<int64_t>(p.seq);
+    f.status = p.status;
+    f.estimate = p.joints;
     const auto t = by_seq.find(static_cast<uint64_t>(f.seq));
     if (t != by_seq.end()) {
       f.has_truth = true;
@@ -917,6 +904,15 @@ int main(int argc, char** argv) {
     const fs::path report = eval::write_report(out_dir, grid, results, note);
     fmt::print("hmc-eval: {} of {} cells in the report {} ({} ran in {})\n", results.size(),
                cells.size(), report.string(), done, fmt_duration(total));
+    // The figures, from studies.csv by matplotlib (tools/ beside config/, as for --plot).
+    const fs::path script = shared_config.parent_path() / "tools" / "plot-study.py";
+    const std::string cmd = fmt::format("/usr/bin/python3 '{}' '{}' '{}'", script.string(),
+                                        (out_dir / "studies.csv").string(), out_dir.string());
+    if (shared_config.empty() || std::system(cmd.c_str()) != 0) {
+      std::fprintf(stderr,
+                   "hmc-eval: the figures were not drawn (command: %s); the report stands\n",
+                   cmd.c_str());
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hmc-eval: cannot write the report: %s\n", e.what());
     return kExitRuntime;

@@ -1,12 +1,15 @@
+// The oracle (pipeline/eval/oracle.h): the states and statuses of a run read back, and the
+// tracker's skin adaptation replayed from them.
 #include "pipeline/eval/oracle.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include <cmath>
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
-#include <limits>
 #include <stdexcept>
+#include <string>
 
 #include "../common/synthetic_recording.h"
 #include "../common/temp_dir.h"
@@ -15,76 +18,12 @@
 namespace hmc::pipeline {
 namespace {
 
-model::State bent_state() {
-  model::State x = model::State::Zero();
-  x << 0.1, 0.3, 2.4, 0.3, 0.15, -0.1, 0.9, 0.4, 0.3, 0.2, 1.1, -0.4, 1.2, 0.7;
-  return x;
-}
-
-JointSet joints_of(const model::BodyModel& body, const model::State& x) {
-  return body.pose(x).joints;
-}
-
-TEST(Oracle, FitsModelJointsBackToTheState) {
-  const model::BodyModel body;
-  const model::State truth = bent_state();
-  const JointSet target = joints_of(body, truth);
-  const JointFit fit = fit_state_to_joints(body, target, analytic_state_from_joints(body, target));
-  EXPECT_LT(fit.rms_m, 1e-3);
-  for (int j = 0; j < model::kJointCount; ++j) EXPECT_LT(fit.residual_m[j], 1e-3) << j;
-  // With both elbows bent every state component is determined by the joints.
-  for (int i = 0; i < model::kStateDim; ++i) EXPECT_NEAR(fit.state[i], truth[i], 1e-3) << i;
-}
-
-TEST(Oracle, AnalyticStartRecoversTheStateOfModelJoints) {
-  const model::BodyModel body;
-  const model::State truth = bent_state();
-  const model::State x = analytic_state_from_joints(body, joints_of(body, truth));
-  for (int i = 0; i < model::kStateDim; ++i) EXPECT_NEAR(x[i], truth[i], 1e-6) << i;
-}
-
-TEST(Oracle, TrackerFitsASequenceFromThePreviousFrame) {
-  const model::BodyModel body;
-  TruthFitter fitter(body);
-  model::State x = bent_state();
-  for (int k = 0; k < 20; ++k) {
-    x[model::kShoulderLFlex] += 0.05;
-    x[model::kElbowR] += 0.03;
-    x[model::kTorsoYaw] -= 0.02;
-    const JointFit fit = fitter.fit(joints_of(body, x));
-    ASSERT_LT(fit.rms_m, 1e-3) << k;
-    EXPECT_NEAR(fit.state[model::kShoulderLFlex], x[model::kShoulderLFlex], 1e-3);
-  }
-}
-
-TEST(Oracle, StatesOutsideTheLimitsLeaveAFloor) {
-  const model::BodyModel body;
-  JointSet target = joints_of(body, bent_state());
-  // A wrist 20 cm further from its elbow than the forearm reaches.
-  target[model::kWristL] +=
-      0.2 * (target[model::kWristL] - target[model::kElbowLJoint]).normalized();
-  const JointFit fit = fit_state_to_joints(body, target, analytic_state_from_joints(body, target));
-  EXPECT_GT(fit.residual_m[model::kWristL], 0.05);
-  EXPECT_TRUE(body.limits().contains(fit.state));
-}
-
-TEST(Oracle, UnknownJointsAreIgnored) {
-  const model::BodyModel body;
-  const model::State truth = bent_state();
-  JointSet target = joints_of(body, truth);
-  target[model::kHeadJoint].setConstant(std::numeric_limits<double>::quiet_NaN());
-  TruthFitter fitter(body);
-  const JointFit fit = fitter.fit(target);
-  EXPECT_LT(fit.rms_m, 1e-3);
-  EXPECT_TRUE(std::isnan(fit.residual_m[model::kHeadJoint]));
-}
-
 TEST(Oracle, ReadsTheStatesOfAPoseFile) {
   const test_support::TempDir dir("hmc_oracle_");
   const std::filesystem::path file = dir.path() / "poses.jsonl";
   {
     std::ofstream out(file);
-    out << R"({"seq":3,"status":"tracking","state":[0,1,2,3,4,5,6,7,8,9,10,11,12,13],"joints":{}})"
+    out << R"({"seq":3,"status":"tracking","state":[0,1,2,3,4,5,6,7,8,9,10,11,12,13]})"
         << "\n"
         << R"({"seq":4,"status":"lost","state":[1,1,1,1,1,1,1,1,1,1,1,1,1,1]})"
         << "\n";
@@ -127,8 +66,20 @@ TEST(Oracle, ReplaysTheTrackersSkinAdaptationFromTheRunsStatuses) {
   }
   TrackedPoses without_statuses;
   without_statuses.states = poses.states;
-  const OracleReport generic = run_oracle(config, config_dir, recording, without_statuses);
+  const uint64_t dumped = floor_only.per_frame[5].seq;
+  const OracleReport generic = run_oracle(config, config_dir, recording, without_statuses, dumped);
   const OracleReport adapted = run_oracle(config, config_dir, recording, poses);
+  // The dump is handed back, not written: the marked left image and the blob list.
+  EXPECT_FALSE(floor_only.dump.has_value());
+  ASSERT_TRUE(generic.dump.has_value());
+  EXPECT_EQ(generic.dump->seq, dumped);
+  ASSERT_FALSE(generic.dump->images.empty());
+  EXPECT_EQ(generic.dump->images.back().first, "left");
+  EXPECT_EQ(generic.dump->images.back().second.type(), CV_8UC3);
+  ASSERT_GE(generic.dump->lines.size(), 2u);
+  const std::string header = fmt::format("frame {}: ", dumped);
+  EXPECT_TRUE(std::any_of(generic.dump->lines.begin(), generic.dump->lines.end(),
+                          [&](const std::string& l) { return l.rfind(header, 0) == 0; }));
   EXPECT_TRUE(generic.skin_adaptation_not_replayed);
   EXPECT_FALSE(generic.skin_adaptation_replayed);
   EXPECT_TRUE(adapted.skin_adaptation_replayed);

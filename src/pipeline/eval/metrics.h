@@ -11,21 +11,20 @@
 #include <vector>
 
 #include "model/body_model.h"
+#include "pf/core/track_status.h"
 
-namespace hmc::eval {
+namespace hmc::pipeline {
 
 /// The scored joints, in the order and with the names of DESIGN.md ("Outputs").
 inline constexpr int kJointCount = model::kJointCount;
 inline constexpr const auto& kJointNames = model::kJointNames;
-
-enum class TrackStatus { kSearching, kTracking, kLost };
 
 using Joints = std::array<Eigen::Vector3d, kJointCount>;
 
 /// One processed frame of one run.
 struct FrameResult {
   int64_t seq = 0;
-  TrackStatus status = TrackStatus::kSearching;
+  pf::TrackStatus status = pf::TrackStatus::kSearching;
   Joints estimate{};  ///< estimated joints in W, m
   bool has_truth = false;
   Joints truth{};  ///< ground-truth joints in W, m (valid when has_truth)
@@ -88,4 +87,4 @@ struct CellMetrics {
 /// over the same recording (same seq sequence), or std::invalid_argument is thrown.
 CellMetrics aggregate(const std::vector<RunResult>& runs, const std::vector<RunMetrics>& metrics);
 
-}  // namespace hmc::eval
+}  // namespace hmc::pipeline

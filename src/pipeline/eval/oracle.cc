@@ -2,51 +2,26 @@
 
 #include <fmt/format.h>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <fstream>
 #include <limits>
 #include <memory>
-#include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <sstream>
 #include <stdexcept>
 
-#include "core/files.h"
 #include "cues/preprocess/sample.h"
 #include "drivers/recording/replay_source.h"
 #include "model/projector.h"
 #include "model/stereo_rig.h"
 #include "pf/filters/upright_prior.h"
+#include "pipeline/eval/pose_reader.h"
 #include "pipeline/tracker/cue_stages.h"
 #include "pipeline/tracker/skin_adaptation_loop.h"
 
 namespace hmc::pipeline {
 
 namespace {
-
-constexpr int kResidualJoints = 3 * model::kJointCount;
-constexpr int kResiduals = kResidualJoints + model::kStateDim;
-using Residual = Eigen::Matrix<double, kResiduals, 1>;
-using Jacobian = Eigen::Matrix<double, kResiduals, model::kStateDim>;
-using Normal = Eigen::Matrix<double, model::kStateDim, model::kStateDim>;
-
-bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
-
-/// Joint residuals (zero for unknown targets) then the weak pull towards the start.
-void residual(const model::BodyModel& body, const JointSet& target, const model::State& start,
-              double pull, const model::State& x, model::Pose& scratch, Residual& r) {
-  body.pose(x, scratch);
-  for (int j = 0; j < model::kJointCount; ++j) {
-    r.segment<3>(3 * j) = finite(target[j]) ? Eigen::Vector3d(scratch.joints[j] - target[j])
-                                            : Eigen::Vector3d::Zero();
-  }
-  r.tail<model::kStateDim>() = pull * (x - start);
-}
 
 /// The points the skin cues look for on `pose`: face skin, left and right palm centre, W, m.
 std::array<Eigen::Vector3d, 3> skin_points(const model::Pose& pose) {
@@ -112,184 +87,86 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+/// OracleReport::dump for frame `frame_seq`: its 3d-cue masks, the left image marked with the
+/// truth joints, the truth fit `pose`, the blobs and the estimate, and the blob list.
+OracleDump dump_frame(uint64_t frame_seq, const CueFrame& frame, const model::StereoRig& rig,
+                      const model::BodyModel& body, const model::JointSet& truth,
+                      const model::Pose& pose, const TrackedPoses& estimates) {
+  const cues::Blobs3DMeasurement& b = frame.blobs3d;
+  OracleDump dump;
+  dump.seq = frame_seq;
+  // Clones: the stages reuse their buffers on the next frame.
+  if (!b.mask[0].empty()) dump.images.emplace_back("skin_l", b.mask[0].clone());
+  if (!b.mask[1].empty()) dump.images.emplace_back("skin_r", b.mask[1].clone());
+  if (!b.motion.empty()) dump.images.emplace_back("motion", b.motion.clone());
+  // The person regions, brighter by rank (the best brightest).
+  const cues::PersonMeasurement& people = frame.person;
+  if (!people.labels.empty()) {
+    cv::Mat shown(people.labels.size(), CV_8U, cv::Scalar(0));
+    for (std::size_t k = 0; k < people.candidates.size(); ++k) {
+      shown.setTo(cv::Scalar(255 - 30 * static_cast<int>(k)),
+                  people.labels == people.candidates[k].label);
+    }
+    dump.images.emplace_back("person", shown);
+    // The metric depth the regions were found in: nearer brighter, 8 m and no match black.
+    cv::Mat depth8;
+    people.depth.convertTo(depth8, CV_8U, -255.0 / 8.0, 255.0);
+    depth8.setTo(cv::Scalar(0), people.depth <= 0.0f);
+    dump.images.emplace_back("depth", depth8);
+  }
+  for (const cues::PersonCandidate& c : people.candidates) {
+    dump.lines.push_back(fmt::format(
+        "  person region {}: box {}x{} at ({}, {}), {:.2f} m away, top {:.2f} m high, width "
+        "{:.2f} m, depth extent {:.2f} m, score {:.2f}{}",
+        c.label, c.box.width, c.box.height, c.box.x, c.box.y, c.distance_m, c.height_m, c.width_m,
+        c.depth_extent_m, c.score, c.face ? " (face)" : ""));
+  }
+  // The truth fit's head and palm centres (green) and joints (yellow) on the left image.
+  cv::Mat marked = frame.pre.left.clone();
+  const Eigen::Isometry3d T_C_W = frame.pre.T_W_C.inverse();
+  const auto mark = [&](const Eigen::Vector3d& p_W, const cv::Scalar& colour) {
+    const Eigen::Vector2d uv = rig.project_left(T_C_W * p_W);
+    cv::circle(marked, cv::Point(cvRound(uv.x()), cvRound(uv.y())), 3, colour, 1);
+  };
+  for (const Eigen::Vector3d& j : truth) mark(j, cv::Scalar(0, 255, 255));
+  mark(pose.joints[model::kHeadJoint], cv::Scalar(0, 255, 0));
+  mark(pose.hand_centre_l, cv::Scalar(0, 255, 0));
+  mark(pose.hand_centre_r, cv::Scalar(0, 255, 0));
+  for (int k = 0; k < b.point_count; ++k) mark(b.points[k].p_W, cv::Scalar(255, 0, 255));
+  // The tracker's estimate, if any, in red.
+  if (const auto e = estimates.states.find(frame_seq); e != estimates.states.end()) {
+    const model::Pose estimate_pose = body.pose(e->second);
+    for (const Eigen::Vector3d& j : estimate_pose.joints) mark(j, cv::Scalar(0, 0, 255));
+  }
+  dump.images.emplace_back("left", marked);
+  dump.lines.push_back(fmt::format("frame {}: {} left blobs, {} right, {} triangulated", frame_seq,
+                                   b.blobs[0].count, b.blobs[1].count, b.point_count));
+  for (int k = 0; k < b.point_count; ++k) {
+    const cues::Blob3D& p = b.points[k];
+    dump.lines.push_back(fmt::format(
+        "  blob {} W ({:.3f} {:.3f} {:.3f}) area {:.4f} m2 moving {:.2f}{}", k, p.p_W.x(),
+        p.p_W.y(), p.p_W.z(), p.metric_area_m2, p.moving_fraction, k == b.head ? " head" : ""));
+  }
+  const auto xyz = [](const Eigen::Vector3d& v) {
+    return fmt::format("({:.3f} {:.3f} {:.3f})", v.x(), v.y(), v.z());
+  };
+  dump.lines.push_back(fmt::format("  truth fit head {} hand l {} hand r {}",
+                                   xyz(pose.joints[model::kHeadJoint]), xyz(pose.hand_centre_l),
+                                   xyz(pose.hand_centre_r)));
+  return dump;
+}
 
 }  // namespace
 
-JointFit fit_state_to_joints(const model::BodyModel& body, const JointSet& target,
-                             const model::State& start_in, const JointFitOptions& options) {
-  const model::JointLimits& limits = body.limits();
-  model::State start = start_in;
-  limits.clamp(start);
-  const double pull = std::sqrt(options.start_pull);
-  model::Pose scratch;
-  Residual r;
-  Residual r_probe;
-  Jacobian jac;
-  model::State x = start;
-  residual(body, target, start, pull, x, scratch, r);
-  double cost = r.squaredNorm();
-  double lambda = 1e-3;
-  int it = 0;
-  for (; it < options.max_iterations; ++it) {
-    for (int k = 0; k < model::kStateDim; ++k) {
-      model::State probe = x;
-      // Step away from a bound that the probe would cross, so the derivative is one-sided inside.
-      const double h = probe[k] + options.jacobian_step > limits.max[static_cast<std::size_t>(k)]
-                           ? -options.jacobian_step
-                           : options.jacobian_step;
-      probe[k] += h;
-      residual(body, target, start, pull, probe, scratch, r_probe);
-      jac.col(k) = (r_probe - r) / h;
-    }
-    const Normal jtj = jac.transpose() * jac;
-    const model::State g = jac.transpose() * r;
-    bool improved = false;
-    for (int attempt = 0; attempt < 12 && !improved; ++attempt) {
-      Normal a = jtj;
-      a.diagonal() += lambda * (jtj.diagonal().array() + 1e-9).matrix();
-      const model::State dx = a.ldlt().solve(-g);
-      model::State candidate = x + dx;
-      limits.clamp(candidate);
-      Residual rc;
-      residual(body, target, start, pull, candidate, scratch, rc);
-      const double c = rc.squaredNorm();
-      if (c < cost) {
-        const double gain = (cost - c) / std::max(cost, 1e-30);
-        x = candidate;
-        r = rc;
-        cost = c;
-        lambda = std::max(lambda * 0.3, 1e-9);
-        improved = true;
-        if (gain < options.relative_tolerance) it = options.max_iterations;
-      } else {
-        lambda *= 10.0;
-      }
-    }
-    if (!improved) break;
-  }
-
-  JointFit fit;
-  fit.state = x;
-  fit.iterations = it;
-  body.pose(x, scratch);
-  double sum_sq = 0.0;
-  int n = 0;
-  for (int j = 0; j < model::kJointCount; ++j) {
-    if (!finite(target[j])) {
-      fit.residual_m[static_cast<std::size_t>(j)] = std::numeric_limits<double>::quiet_NaN();
-      continue;
-    }
-    const double d = (scratch.joints[j] - target[j]).norm();
-    fit.residual_m[static_cast<std::size_t>(j)] = d;
-    sum_sq += d * d;
-    ++n;
-  }
-  fit.rms_m = n > 0 ? std::sqrt(sum_sq / n) : 0.0;
-  return fit;
-}
-
-model::State analytic_state_from_joints(const model::BodyModel& body, const JointSet& t) {
-  using model::State;
-  State x = body.neutral_state();
-  const Eigen::Vector3d pelvis = t[model::kTorsoJoint];
-  const Eigen::Vector3d shoulder_mid = 0.5 * (t[model::kShoulderL] + t[model::kShoulderR]);
-  // B's y axis points down the spine, its x axis to the person's left (state.h).
-  const Eigen::Vector3d y = (pelvis - shoulder_mid).normalized();
-  Eigen::Vector3d left = t[model::kShoulderL] - t[model::kShoulderR];
-  const Eigen::Vector3d xb = (left - left.dot(y) * y).normalized();
-  const Eigen::Vector3d zb = xb.cross(y);
-  Eigen::Matrix3d R;
-  R.col(0) = xb;
-  R.col(1) = y;
-  R.col(2) = zb;
-  // R = Ry(yaw) Rx(pitch) Rz(roll): R(1,2) = -sin(pitch), R(0,2) / R(2,2) = tan(yaw),
-  // R(1,0) / R(1,1) = tan(roll).
-  x[model::kTorsoPitch] = std::asin(std::clamp(-R(1, 2), -1.0, 1.0));
-  x[model::kTorsoYaw] = std::atan2(R(0, 2), R(2, 2));
-  x[model::kTorsoRoll] = std::atan2(R(1, 0), R(1, 1));
-  x.head<3>() = pelvis;
-
-  // Arms: with U = Rx(-flex) Rz(-side abd) Ry(side rot) and the bone along U's y, the upper-arm
-  // direction in B is (side sin abd, cos abd cos flex, -cos abd sin flex); the forearm
-  // direction in the rotated frame is Ry(side rot) (0, cos e, -sin e).
-  const Eigen::Matrix3d R_B_W = R.transpose();
-  const auto arm = [&](double side, int shoulder_j, int elbow_j, int wrist_j, int flex_i, int abd_i,
-                       int rot_i, int elbow_i) {
-    const Eigen::Vector3d d = (R_B_W * (t[elbow_j] - t[shoulder_j])).normalized();
-    const double abd = std::asin(std::clamp(side * d.x(), -1.0, 1.0));
-    const double flex = std::atan2(-d.z(), d.y());
-    const Eigen::Matrix3d U = model::rot_x(-flex) * model::rot_z(-side * abd);
-    const Eigen::Vector3d v = (U.transpose() * R_B_W * (t[wrist_j] - t[elbow_j])).normalized();
-    const double e = std::acos(std::clamp(v.y(), -1.0, 1.0));
-    const double phi = e > 1e-3 ? std::atan2(-v.x(), -v.z()) : 0.0;
-    x[flex_i] = wrap(flex);
-    x[abd_i] = abd;
-    x[rot_i] = wrap(side * phi);
-    x[elbow_i] = e;
-  };
-  arm(+1.0, model::kShoulderL, model::kElbowLJoint, model::kWristL, model::kShoulderLFlex,
-      model::kShoulderLAbd, model::kShoulderLRot, model::kElbowL);
-  arm(-1.0, model::kShoulderR, model::kElbowRJoint, model::kWristR, model::kShoulderRFlex,
-      model::kShoulderRAbd, model::kShoulderRRot, model::kElbowR);
-  body.limits().clamp(x);
-  return x;
-}
-
-TruthFitter::TruthFitter(const model::BodyModel& body, const JointFitOptions& options)
-    : body_(body), options_(options) {}
-
-JointFit TruthFitter::fit(const JointSet& target) {
-  // The analytic start uses every joint but the head.
-  bool all_finite = true;
-  for (int j = 0; j < model::kJointCount; ++j) {
-    if (j != model::kHeadJoint) all_finite = all_finite && finite(target[j]);
-  }
-  JointFit best;
-  best.rms_m = std::numeric_limits<double>::infinity();
-  if (all_finite)
-    best = fit_state_to_joints(body_, target, analytic_state_from_joints(body_, target), options_);
-  if (has_previous_) {
-    JointFit from_previous = fit_state_to_joints(body_, target, previous_, options_);
-    if (from_previous.rms_m <= best.rms_m + 1e-6) best = from_previous;
-  } else if (!all_finite) {
-    best = fit_state_to_joints(body_, target, body_.neutral_state(), options_);
-  }
-  previous_ = best.state;
-  has_previous_ = true;
-  return best;
-}
-
 TrackedPoses read_tracked_poses(const std::filesystem::path& file) {
-  std::istringstream in(read_file(file, "poses.jsonl"));
+  // The state is all the oracle scores; a record without a status (older files) is searching.
+  PoseFields required;
+  required.t_device_ns = required.status = required.joints = false;
   TrackedPoses out;
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.empty()) continue;
-    const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
-    if (j.is_discarded() || !j.contains("seq") || !j.contains("state") || !j["state"].is_array() ||
-        j["state"].size() != model::kStateDim) {
-      throw std::runtime_error(fmt::format("{}:{}: not a pose record with a {}-element state",
-                                           file.string(), line_no, model::kStateDim));
-    }
-    model::State x;
-    for (int i = 0; i < model::kStateDim; ++i) x[i] = j["state"][static_cast<std::size_t>(i)];
-    const uint64_t seq = j["seq"].get<uint64_t>();
-    out.states[seq] = x;
-    // A record without a status (older files) counts as searching.
-    pf::TrackStatus status = pf::TrackStatus::kSearching;
-    try {
-      if (j.contains("status")) {
-        status =
-            config::parse_enum(j["status"].get<std::string>(), pf::kTrackStatusNames, "status");
-      }
-    } catch (const std::exception& e) {
-      throw std::runtime_error(fmt::format("{}:{}: {}", file.string(), line_no, e.what()));
-    }
-    if (status == pf::TrackStatus::kTracking) out.tracking.insert(seq);
-    if (status == pf::TrackStatus::kLost) out.lost.insert(seq);
+  for (const PoseLine& p : read_poses(file, required)) {
+    out.states[p.seq] = p.state;
+    if (p.status == pf::TrackStatus::kTracking) out.tracking.insert(p.seq);
+    if (p.status == pf::TrackStatus::kLost) out.lost.insert(p.seq);
   }
   return out;
 }
@@ -302,7 +179,7 @@ pf::TrackStatus TrackedPoses::status(uint64_t seq) const {
 
 OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path& config_dir,
                         const std::filesystem::path& recording, const TrackedPoses& estimates,
-                        const std::filesystem::path& dump_dir, uint64_t dump_seq) {
+                        std::optional<uint64_t> dump_seq) {
   drivers::ReplayConfig replay_config = config.replay;
   replay_config.realtime = false;
   drivers::ReplaySource source(recording, replay_config);
@@ -314,7 +191,7 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
   CueStages stages(config, body, rig, projector, config_dir);
   CueFrame frame;
   stages.allocate(frame);
-  TruthFitter fitter(body);
+  model::TruthFitter fitter(body);
   JointRmsAccumulator floor;
   JointRmsAccumulator estimate_rms;
   OracleReport report;
@@ -355,7 +232,7 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
     }
     const std::ptrdiff_t row = drivers::find_truth(source.truth(), raw.seq);
     if (row < 0) continue;
-    const JointSet& truth = source.truth()[static_cast<std::size_t>(row)].joints_W;
+    const model::JointSet& truth = source.truth()[static_cast<std::size_t>(row)].joints_W;
     stages.process_serial(raw, frame);
     if (skin_adaptation) {
       const auto e = estimates.states.find(raw.seq);
@@ -369,11 +246,11 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
     f.truth_fit = fitter.fit(truth);
     body.pose(f.truth_fit.state, pose);
     floor.add(pose.joints, truth);
-    const auto mean_error = [&](const JointSet& joints) {
+    const auto mean_error = [&](const model::JointSet& joints) {
       double sum = 0.0;
       int n = 0;
       for (int j = 0; j < model::kJointCount; ++j) {
-        if (!finite(truth[j])) continue;
+        if (!truth[j].allFinite()) continue;
         sum += (joints[j] - truth[j]).norm();
         ++n;
       }
@@ -393,68 +270,9 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
       f.skin_distance_fit_px = skin_distances(pose, rig, frame.pre, frame.sd);
     }
     if (stages.blobs3d() != nullptr) {
-      const cues::Blobs3DMeasurement& b = frame.blobs3d;
-      blob_gaps(pose, b, f);
-      if (!dump_dir.empty() && raw.seq == dump_seq) {
-        const std::string stem = (dump_dir / fmt::format("{:06d}", raw.seq)).string();
-        if (!b.mask[0].empty()) cv::imwrite(stem + "_skin_l.png", b.mask[0]);
-        if (!b.mask[1].empty()) cv::imwrite(stem + "_skin_r.png", b.mask[1]);
-        if (!b.motion.empty()) cv::imwrite(stem + "_motion.png", b.motion);
-        // The person regions, brighter by rank (the best brightest).
-        const cues::PersonMeasurement& people = frame.person;
-        if (!people.labels.empty()) {
-          cv::Mat shown(people.labels.size(), CV_8U, cv::Scalar(0));
-          for (std::size_t k = 0; k < people.candidates.size(); ++k) {
-            shown.setTo(cv::Scalar(255 - 30 * static_cast<int>(k)),
-                        people.labels == people.candidates[k].label);
-          }
-          cv::imwrite(stem + "_person.png", shown);
-          // The metric depth the regions were found in: nearer brighter, 8 m and no match black.
-          cv::Mat depth8;
-          people.depth.convertTo(depth8, CV_8U, -255.0 / 8.0, 255.0);
-          depth8.setTo(cv::Scalar(0), people.depth <= 0.0f);
-          cv::imwrite(stem + "_depth.png", depth8);
-        }
-        for (const cues::PersonCandidate& c : people.candidates) {
-          std::printf(
-              "  person region %d: box %dx%d at (%d, %d), %.2f m away, top %.2f m high, width "
-              "%.2f m, depth extent %.2f m, score %.2f%s\n",
-              c.label, c.box.width, c.box.height, c.box.x, c.box.y, c.distance_m, c.height_m,
-              c.width_m, c.depth_extent_m, c.score, c.face ? " (face)" : "");
-        }
-        // The truth fit's head and palm centres (green) and joints (yellow) on the left image.
-        cv::Mat marked = frame.pre.left.clone();
-        const Eigen::Isometry3d T_C_W = frame.pre.T_W_C.inverse();
-        const auto mark = [&](const Eigen::Vector3d& p_W, const cv::Scalar& colour) {
-          const Eigen::Vector2d uv = rig.project_left(T_C_W * p_W);
-          cv::circle(marked, cv::Point(cvRound(uv.x()), cvRound(uv.y())), 3, colour, 1);
-        };
-        for (const Eigen::Vector3d& j : truth) mark(j, cv::Scalar(0, 255, 255));
-        mark(pose.joints[model::kHeadJoint], cv::Scalar(0, 255, 0));
-        mark(pose.hand_centre_l, cv::Scalar(0, 255, 0));
-        mark(pose.hand_centre_r, cv::Scalar(0, 255, 0));
-        for (int k = 0; k < b.point_count; ++k) mark(b.points[k].p_W, cv::Scalar(255, 0, 255));
-        // The tracker's estimate, if any, in red.
-        if (const auto e = estimates.states.find(raw.seq); e != estimates.states.end()) {
-          const model::Pose estimate_pose = body.pose(e->second);
-          for (const Eigen::Vector3d& j : estimate_pose.joints) mark(j, cv::Scalar(0, 0, 255));
-        }
-        cv::imwrite(stem + "_left.png", marked);
-        std::printf("frame %llu: %d left blobs, %d right, %d triangulated\n",
-                    static_cast<unsigned long long>(raw.seq), b.blobs[0].count, b.blobs[1].count,
-                    b.point_count);
-        for (int k = 0; k < b.point_count; ++k) {
-          const cues::Blob3D& p = b.points[k];
-          std::printf("  blob %d W (%.3f %.3f %.3f) area %.4f m2 moving %.2f%s\n", k, p.p_W.x(),
-                      p.p_W.y(), p.p_W.z(), p.metric_area_m2, p.moving_fraction,
-                      k == b.head ? " head" : "");
-        }
-        std::printf(
-            "  truth fit head (%.3f %.3f %.3f) hand l (%.3f %.3f %.3f) hand r (%.3f %.3f %.3f)\n",
-            pose.joints[model::kHeadJoint].x(), pose.joints[model::kHeadJoint].y(),
-            pose.joints[model::kHeadJoint].z(), pose.hand_centre_l.x(), pose.hand_centre_l.y(),
-            pose.hand_centre_l.z(), pose.hand_centre_r.x(), pose.hand_centre_r.y(),
-            pose.hand_centre_r.z());
+      blob_gaps(pose, frame.blobs3d, f);
+      if (dump_seq && raw.seq == *dump_seq) {
+        report.dump = dump_frame(raw.seq, frame, rig, body, truth, pose, estimates);
       }
     }
     stages.likelihood().evaluate(f.truth_fit.state, model::PartMask::kFullBody, &f.fit_terms);

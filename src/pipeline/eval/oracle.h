@@ -3,7 +3,7 @@
 //
 //   model floor  fit the 14-DOF state to each truth frame's joints (least squares through the
 //                body model's forward kinematics, within the joint limits); the fit's residual is
-//                the least error any tracker with this body model can reach.
+//                the least error any tracker with this body model can reach (model/joint_fit.h).
 //   likelihood   score the fitted truth state and the tracker's estimate with the tracker's own
 //                likelihood on that frame (the same cue stages, pipeline/tracker/cue_stages.h,
 //                plus the filter's upright prior).
@@ -20,73 +20,28 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <opencv2/core.hpp>
+#include <optional>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cues/combined/cue_likelihood.h"
 #include "model/body_model.h"
+#include "model/joint_fit.h"
 #include "pf/core/estimate.h"
 #include "pipeline/runtime/joint_rms.h"
 #include "pipeline/tracker/tracker_config.h"
 
 namespace hmc::pipeline {
 
-using JointSet = std::array<Eigen::Vector3d, model::kJointCount>;
-
-struct JointFitOptions {
-  int max_iterations = 60;
-  /// Stop when a step lowers the cost by less than this fraction.
-  double relative_tolerance = 1e-10;
-  /// Forward-difference step of the numeric Jacobian, m or rad.
-  double jacobian_step = 1e-6;
-  /// Weak pull towards the start state per unit of residual weight, unitless. Keeps the
-  /// components the joints do not determine (shoulder rotation of a straight arm) where the
-  /// previous frame left them instead of drifting.
-  double start_pull = 1e-4;
-};
-
-struct JointFit {
-  model::State state = model::State::Zero();
-  /// Per joint distance between the fitted model's joint and the target (NaN: no target), m.
-  std::array<double, model::kJointCount> residual_m{};
-  /// RMS over the targets of the residual, m.
-  double rms_m = 0.0;
-  int iterations = 0;
-};
-
-/// Least-squares fit of the state to `target` joints (non-finite targets ignored), by projected
-/// Levenberg-Marquardt with a numeric Jacobian from `start` clamped to the limits.
-JointFit fit_state_to_joints(const model::BodyModel& body, const JointSet& target,
-                             const model::State& start, const JointFitOptions& options = {});
-
-/// A closed-form state whose torso frame and arm directions match `target` (pelvis at the torso
-/// joint, torso axes from the shoulders, arm angles from the elbow and wrist directions),
-/// clamped to the limits: the start of the first frame's fit. Needs every target joint but the
-/// head finite.
-model::State analytic_state_from_joints(const model::BodyModel& body, const JointSet& target);
-
-/// Fits every frame, starting from the previous frame's fit, and also from the analytic state,
-/// keeping the better of the two.
-class TruthFitter {
- public:
-  explicit TruthFitter(const model::BodyModel& body, const JointFitOptions& options = {});
-  JointFit fit(const JointSet& target);
-  void reset() { has_previous_ = false; }
-
- private:
-  const model::BodyModel& body_;
-  JointFitOptions options_;
-  model::State previous_ = model::State::Zero();
-  bool has_previous_ = false;
-};
-
 /// One frame of the oracle.
 struct OracleFrame {
   uint64_t seq = 0;
   /// The skin cues scored this frame with the person's learnt skin model (replayed adaptation).
   bool skin_adapted = false;
-  JointFit truth_fit;
+  model::JointFit truth_fit;
   bool has_estimate = false;
   model::State estimate = model::State::Zero();
   /// Mean over joints of the distance to truth, m: of the fit and of pose(estimate).
@@ -123,6 +78,21 @@ struct OracleFrame {
   std::array<double, 3> skin_distance_estimate_px{};
 };
 
+/// One frame's debugging detail, for the caller to write (hmc-oracle --dump-dir).
+struct OracleDump {
+  uint64_t seq = 0;
+  /// Images by name: "skin_l", "skin_r", "motion" (the 3d cue's 8-bit masks, each only if the
+  /// cue made it), "person" (the person regions, brighter by rank) and "depth" (their metric
+  /// depth, nearer brighter, 8 m and none black), both only with the person stage on, and
+  /// "left" (the processed left image, BGR, marked with the truth joints in yellow, the truth
+  /// fit's head and palm centres in green, the triangulated skin blobs in magenta and the
+  /// estimate's joints in red).
+  std::vector<std::pair<std::string, cv::Mat>> images;
+  /// Text lines, no newline: the person regions (px, m), the blobs of either image, the
+  /// triangulated ones (W, m, m²) and the truth fit's head and palm centres (W, m).
+  std::vector<std::string> lines;
+};
+
 struct OracleReport {
   std::string recording;
   /// The tracker adapts its skin model to the person while tracking (cues.skin_adapt). With the
@@ -155,6 +125,9 @@ struct OracleReport {
   std::array<double, 3> mean_skin_distance_fit_px{};
   std::array<double, 3> mean_skin_distance_estimate_px{};
   std::vector<OracleFrame> per_frame;
+  /// The frame run_oracle was asked to dump, if the recording has it with truth and the 3d cue
+  /// is on.
+  std::optional<OracleDump> dump;
 };
 
 /// A tracker run's poses: the state per seq, and the seqs whose status was "tracking" or "lost".
@@ -166,8 +139,8 @@ struct TrackedPoses {
   pf::TrackStatus status(uint64_t seq) const;
 };
 
-/// Poses of a tracker run (poses.jsonl). Throws std::runtime_error naming the file and line for
-/// one that cannot be read or parsed, or whose status is not one of pf::kTrackStatusNames.
+/// Poses of a tracker run (poses.jsonl, read by read_poses: seq and state needed, a missing
+/// status is searching). Throws std::runtime_error naming the file and line as read_poses does.
 TrackedPoses read_tracked_poses(const std::filesystem::path& poses_jsonl);
 
 /// Runs the oracle over a recording with truth.csv: the tracker's cue stages on every frame
@@ -177,11 +150,11 @@ TrackedPoses read_tracked_poses(const std::filesystem::path& poses_jsonl);
 /// from the estimate's head on its tracking frames and forgotten on its lost ones, each frame's
 /// chroma used run.max_in_flight frames later and only while that frame was tracking. Throws
 /// std::runtime_error for a recording without truth, config::ConfigError for a bad config. With
-/// `dump_dir` set, frame `dump_seq`'s 3d-cue masks (skin blobs left / right, motion) are written
-/// there as PNGs and its triangulated blobs listed on stdout.
+/// `dump_seq` set, that frame's masks, marked image and blob list are in OracleReport::dump; it
+/// prints and writes nothing itself.
 OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path& config_dir,
                         const std::filesystem::path& recording, const TrackedPoses& estimates,
-                        const std::filesystem::path& dump_dir = {}, uint64_t dump_seq = 0);
+                        std::optional<uint64_t> dump_seq = std::nullopt);
 
 /// The report as text (per joint floor and estimate RMS, the shares, the per-cue distances).
 std::string format_oracle_report(const OracleReport& report);
