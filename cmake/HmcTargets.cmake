@@ -10,6 +10,15 @@ if(HMC_SANITIZE)
                                                 -fno-sanitize-recover=undefined)
   target_link_options(hmc_warnings INTERFACE -fsanitize=address,undefined -fno-sanitize=vptr)
 endif()
+if(HMC_FUZZ)
+  # Coverage-guided fuzzing (fuzz/, tools/fuzz.sh): every hmc library is instrumented for
+  # libFuzzer and built with ASan + UBSan; the fuzz targets themselves link -fsanitize=fuzzer.
+  # No vptr check, as for HMC_SANITIZE. Clang-only warnings in existing sources stay warnings.
+  target_compile_options(hmc_warnings INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+                                                -fno-sanitize=vptr -fno-omit-frame-pointer
+                                                -fno-sanitize-recover=undefined -Wno-error)
+  target_link_options(hmc_warnings INTERFACE -fsanitize=address,undefined -fno-sanitize=vptr)
+endif()
 
 # hmc_library(NAME SOURCES ... DEPS ...): a library target for one src/ folder.
 function(hmc_library name)
