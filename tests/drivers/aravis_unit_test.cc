@@ -102,6 +102,22 @@ TEST(PixelConvert, ShortBufferIsRejected) {
   EXPECT_EQ(pixel_format_from_name("RGB8Packed"), CameraPixelFormat::kRGB8);
 }
 
+// Found by fuzz/fuzz_pixel_convert.cc: a zero width reached cv::cvtColor, whose cv::Exception is
+// not the documented error.
+TEST(PixelConvert, EmptyOrNegativeSizeIsRejected) {
+  std::vector<uint8_t> raw(64);
+  cv::Mat out;
+  for (const auto format : {CameraPixelFormat::kMono8, CameraPixelFormat::kRGB8,
+                            CameraPixelFormat::kBGR8, CameraPixelFormat::kBayerRG8}) {
+    EXPECT_THROW(convert_to_processing(raw.data(), raw.size(), 0, 4, format, out),
+                 std::invalid_argument);
+    EXPECT_THROW(convert_to_processing(raw.data(), raw.size(), 4, 0, format, out),
+                 std::invalid_argument);
+    EXPECT_THROW(convert_to_processing(raw.data(), raw.size(), -4, 0, format, out),
+                 std::invalid_argument);
+  }
+}
+
 std::string message_of(const std::string& yaml) {
   try {
     parse_aravis_rig(yaml, "rig.yaml");

@@ -95,6 +95,12 @@ int demosaic_code(CameraPixelFormat f) {
 
 void convert_to_processing(const uint8_t* data, std::size_t size, int width, int height,
                            CameraPixelFormat format, cv::Mat& out) {
+  // An empty or negative size would reach OpenCV, which throws cv::Exception (cvtColor of an
+  // empty image) or reads a negative extent; found by fuzz/fuzz_pixel_convert.cc.
+  if (width <= 0 || height <= 0) {
+    throw std::invalid_argument("image size " + std::to_string(width) + "x" +
+                                std::to_string(height) + " is not positive");
+  }
   const std::size_t need = static_cast<std::size_t>(width) * height * pixel_format_bytes(format);
   if (data == nullptr || size < need) {
     throw std::invalid_argument("image buffer holds " + std::to_string(size) + " bytes, " +

@@ -29,8 +29,8 @@ int processing_type(CameraPixelFormat format);
 
 /// Converts a raw image (tightly packed rows) into `out` (BGR8, or grey for Mono8), which is
 /// reallocated only if its size or type differ, so a pool of preallocated Mats is reused. Bayer
-/// is demosaiced bilinearly. Throws std::invalid_argument if `size` is too small for
-/// width x height. Thread-safe.
+/// is demosaiced bilinearly. Throws std::invalid_argument if width or height is not positive
+/// or `size` is too small for width x height. Thread-safe.
 void convert_to_processing(const uint8_t* data, std::size_t size, int width, int height,
                            CameraPixelFormat format, cv::Mat& out);
 
