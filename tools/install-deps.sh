@@ -15,6 +15,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev liborocos-bfl-dev
   umockdev libumockdev-dev iproute2 util-linux procps python3 python3-scipy python3-numpy
   python3-yaml python3-jsonschema
+  # tools/fuzz.sh: the libFuzzer targets of fuzz/ (clang with its sanitizer and fuzzer runtimes)
+  clang libclang-rt-14-dev
   # tools/ci-under-load.sh: the whole ctest beside a CPU hog
   stress-ng
   # tools/plot-benchmark.py and tools/plot-study.py
