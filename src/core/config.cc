@@ -104,6 +104,9 @@ std::set<std::string> apply_overrides(YAML::Node& root, const std::vector<std::s
   std::set<std::string> paths;
   for (const auto& s : sets) {
     const Override o = parse_override(s);
+    if (!root.IsMap() && !root.IsNull()) {
+      throw ConfigError("--set '" + s + "': the config's top level is not a map of keys");
+    }
     const YAML::Node value = parse_yaml(o.text, "--set '" + s + "'");
     // Walk with fresh handles: yaml-cpp node assignment rebinds, so copy-and-descend is safe
     // only through operator[] on a map we own.

@@ -128,6 +128,29 @@ TEST(Config, OverridesApplyAndUnknownOverrideIsNamed) {
   EXPECT_THROW(load<Outer>(dir / "missing.yaml"), ConfigError);
 }
 
+// Found by fuzz/fuzz_config.cc: --set on a config whose top level is a scalar or a list threw
+// YAML::BadSubscript (not a ConfigError), which ended the tools with abort().
+TEST(Config, OverrideOnAConfigThatIsNotAMapIsNamed) {
+  const auto dir = std::filesystem::temp_directory_path() / "hmc_config_test";
+  std::filesystem::create_directories(dir);
+  for (const char* text : {"just words\n", "[1, 2]\n", "- a\n- b\n"}) {
+    const auto file = dir / "notmap.yaml";
+    std::ofstream(file) << text;
+    for (const char* set : {"particles=20", "inner.gain=2"}) {
+      try {
+        load<Outer>(file, {set});
+        ADD_FAILURE() << "loaded " << text;
+      } catch (const ConfigError& e) {
+        EXPECT_NE(std::string(e.what()).find("the config's top level is not a map of keys"),
+                  std::string::npos)
+            << e.what();
+      }
+    }
+    YAML::Node root = YAML::Load(text);
+    EXPECT_THROW(apply_overrides(root, {"particles=20"}), ConfigError) << text;
+  }
+}
+
 // yaml-cpp keeps the first of two equal keys: a second `inner:` block was dropped silently.
 TEST(Config, KeyGivenTwiceInOneMapIsNamedWithItsLine) {
   const std::string e = error_of("particles: 5\ninner:\n  gain: 2\nname: x\ninner:\n  gain: 3\n");

@@ -201,6 +201,13 @@ TEST(Bvh, FrameCountBeyondTheFileIsAnErrorBeforeAllocating) {
   EXPECT_NE(e.find("declares 100000000 frames of 12 channels, more than the rest of the file"),
             std::string::npos)
       << e;
+  // Found by fuzz/fuzz_bvh.cc: a count beyond a long was cast to one for the message (UBSan).
+  text = read_text(fixture("chain.bvh"));
+  replace_first(text, "Frames: 2", "Frames: 1e31");
+  const std::string huge = error_of_text(text);
+  EXPECT_NE(huge.find("declares 9999999999999999635896294965248 frames of 12 channels"),
+            std::string::npos)
+      << huge;
 }
 
 // A root that declares 3 channels where the rows hold 6 was blamed on the file's last line

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 #include <stdexcept>
 
@@ -460,9 +461,12 @@ Bvh parse_bvh(const std::string& text, const std::string& source) {
   // an error before memory for it is taken (Frames: 100000000 in a small file took 2.4 GB).
   const double values_left = static_cast<double>(end - p) / 2 + 1;
   if (n_frames * std::max(channels, 1) > values_left) {
+    // As a double: Frames: 1e31 does not fit a long (UBSan, found by fuzz/fuzz_bvh.cc).
+    std::ostringstream count;
+    count << std::fixed << std::setprecision(0) << n_frames;
     fail(source, line,
-         "declares " + std::to_string(static_cast<long>(n_frames)) + " frames of " +
-             std::to_string(channels) + " channels, more than the rest of the file can hold");
+         "declares " + count.str() + " frames of " + std::to_string(channels) +
+             " channels, more than the rest of the file can hold");
   }
   std::vector<std::vector<double>> frames(static_cast<std::size_t>(n_frames));
   for (auto& f : frames) {
