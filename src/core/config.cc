@@ -52,6 +52,12 @@ void Loader::check_range(const YAML::Node& node, const std::string& path, double
 
 void Loader::reject_unknown_keys() const {
   for (auto it = node_.begin(); it != node_.end(); ++it) {
+    // A complex key (`? level: info`, `[a, b]: 1`) threw YAML::TypedBadConversion from as<>,
+    // which aborted the tools (found by fuzz/fuzz_config.cc).
+    if (!it->first.IsScalar()) {
+      fail(it->first, prefix_.empty() ? "<top level>" : prefix_,
+           "holds a key that is a list or map, not a name");
+    }
     const std::string key = it->first.as<std::string>();
     if (std::find(claimed_.begin(), claimed_.end(), key) != claimed_.end()) continue;
     std::string allowed;

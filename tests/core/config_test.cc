@@ -128,6 +128,18 @@ TEST(Config, OverridesApplyAndUnknownOverrideIsNamed) {
   EXPECT_THROW(load<Outer>(dir / "missing.yaml"), ConfigError);
 }
 
+// Found by fuzz/fuzz_config.cc: a key that is a map or a list threw YAML::TypedBadConversion.
+TEST(Config, KeyThatIsAMapOrListIsNamed) {
+  const std::string nested = error_of("inner:\n  gain: 2\n  ? level: info\n");
+  EXPECT_NE(nested.find("key 'inner' (line 3) holds a key that is a list or map"),
+            std::string::npos)
+      << nested;
+  const std::string top = error_of("particles: 5\n[a, b]: 1\n");
+  EXPECT_NE(top.find("key '<top level>' (line 2) holds a key that is a list or map"),
+            std::string::npos)
+      << top;
+}
+
 // Found by fuzz/fuzz_config.cc: --set on a config whose top level is a scalar or a list threw
 // YAML::BadSubscript (not a ConfigError), which ended the tools with abort().
 TEST(Config, OverrideOnAConfigThatIsNotAMapIsNamed) {
