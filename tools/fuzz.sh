@@ -2,8 +2,10 @@
 # Builds the libFuzzer targets of fuzz/ with clang (ASan + UBSan, HMC_FUZZ=ON) in its own build
 # folder and runs each for N seconds on a copy of its seed corpus (fuzz/corpus/<target>/).
 # Crash, leak, timeout and out-of-memory inputs are saved under <build>/crashes/<target>/ and
-# listed. Ends with the line `fuzz: T targets, S s, C crashes`; exits 1 when C > 0, 2 for a
-# usage or build error.
+# listed (libFuzzer stops a target at its first finding, so C counts at most one per target;
+# replay one with `<build>/fuzz/fuzz_<target> FILE`). Ends with the line
+# `fuzz: T targets, S s, C crashes` (S: the fuzzing time, build excluded); exits 1 when C > 0,
+# 2 for a usage or build error.
 #
 #   tools/fuzz.sh [--seconds N] [--build DIR] [--only NAME[,NAME...]]
 #
@@ -21,7 +23,7 @@ only=""
 all_targets=(config rig frames_csv truth_csv bvh poses_jsonl ptu_reply pixel_convert)
 
 usage() {
-  sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
+  sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
   exit 2
 }
 while (($#)); do
