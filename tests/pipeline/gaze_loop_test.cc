@@ -73,7 +73,7 @@ TEST(GazeLoop, KeepsAPersonWalkingSidewaysInView) {
     if (in_view(gaze_error(mount, head_W, 0.0, 0.0))) ++frames_in_fixed_view;
     GazeInput in;
     in.t_ns = s.t_ns;
-    in.status = GazeTrackStatus::kTracking;
+    in.status = pf::TrackStatus::kTracking;
     in.head_W = head_W;
     in.pan_rad = at->pan_rad;
     in.tilt_rad = at->tilt_rad;

@@ -80,10 +80,6 @@ struct GazeConfig {
   void validate() const;
 };
 
-/// The filter's status (pf/core/track_status.h). The old name stays only while
-/// tests/pipeline/gaze_loop_test.cc, which is being edited elsewhere, still spells it.
-using GazeTrackStatus = pf::TrackStatus;
-
 struct GazeInput {
   int64_t t_ns = 0;  ///< capture time of the frame the estimate is for, host monotonic ns
   pf::TrackStatus status = pf::TrackStatus::kSearching;
