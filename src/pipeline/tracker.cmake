@@ -22,6 +22,8 @@ hmc_library(hmc_pipeline_tracker
           ${CMAKE_CURRENT_LIST_DIR}/tracker/pose_output.cc
           ${CMAKE_CURRENT_LIST_DIR}/tracker/overlay_writer.cc
           ${CMAKE_CURRENT_LIST_DIR}/tracker/tracking_proposals.cc
+          ${CMAKE_CURRENT_LIST_DIR}/tracker/proposal_stage.cc
+          ${CMAKE_CURRENT_LIST_DIR}/tracker/appearance_stage.cc
           ${CMAKE_CURRENT_LIST_DIR}/tracker/skin_adaptation_loop.cc
           ${CMAKE_CURRENT_LIST_DIR}/tracker/track_monitor.cc
           ${CMAKE_CURRENT_LIST_DIR}/tracker/tracker.cc

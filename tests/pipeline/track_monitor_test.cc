@@ -100,9 +100,9 @@ TEST(TrackMonitor, OffPersonForSeveralTrackingFramesIsLost) {
 }
 
 TEST(TrackMonitor, TheFaceOfARegionIsBelowItsTop) {
-  const TrackMonitor monitor(TrackMonitorConfig{});
   const cues::PersonMeasurement m = scene();
-  const Eigen::Vector3d face = monitor.face_of(m.candidates[0], Eigen::Isometry3d::Identity());
+  const Eigen::Vector3d face =
+      face_of(m.candidates[0], TrackMonitorConfig{}, Eigen::Isometry3d::Identity());
   EXPECT_NEAR(face.y(), -0.9 + TrackMonitorConfig{}.face_below_top_m, 1e-12);
   EXPECT_NEAR(face.z(), 2.5, 1e-12);
 }

@@ -28,15 +28,20 @@ enum StageId : int {
   kStageSkin,
   kStageBlobs3D,
   kStagePerson,
+  kStageColour,
+  kStageProposals,
   kStageFilter,
+  kStageAppearance,
   kStagePoseWriter,
   kStageOverlay,
   kStageGaze,
+  kStageTruth,
   kStageCount
 };
 inline constexpr std::array<const char*, kStageCount> kStageNames{
-    "source", "preprocess_l", "preprocess_r", "cue_ed",  "cue_sd", "cue_3d",
-    "person", "filter",       "pose_writer",  "overlay", "gaze"};
+    "source",     "preprocess_l", "preprocess_r", "cue_ed",    "cue_sd",
+    "cue_3d",     "person",       "cue_c",        "proposals", "filter",
+    "appearance", "pose_writer",  "overlay",      "gaze",      "truth"};
 static_assert(kStageCount <= StageTimes::kCapacity);
 
 /// Thread id used in spans for threads outside the TBB arena (the capture thread).

@@ -10,10 +10,11 @@ SkinAdaptationLoop::SkinAdaptationLoop(const cues::SkinModel& generic, const mod
       lag_(lag),
       entries_(static_cast<std::size_t>(lag) + 1) {}
 
-void SkinAdaptationLoop::update(uint64_t ordinal, pf::TrackStatus status,
-                                const model::BodyModel& body, const model::State& x,
-                                model::Pose& scratch, const cues::PreprocessedFrame& pre,
-                                const cues::Blobs3DMeasurement& blobs3d) {
+cues::SkinChroma SkinAdaptationLoop::update(uint64_t ordinal, pf::TrackStatus status,
+                                            const model::BodyModel& body, const model::State& x,
+                                            model::Pose& scratch,
+                                            const cues::PreprocessedFrame& pre,
+                                            const cues::Blobs3DMeasurement& blobs3d) {
   const bool tracking = status == pf::TrackStatus::kTracking;
   if (tracking) {
     // Only the face is needed: forward kinematics and one pinhole projection.
@@ -34,6 +35,7 @@ void SkinAdaptationLoop::update(uint64_t ordinal, pf::TrackStatus status,
   Entry& e = entries_[ordinal % entries_.size()];
   e.ordinal = ordinal;
   e.chroma = chroma;
+  return chroma;
 }
 
 cues::SkinChroma SkinAdaptationLoop::for_frame(uint64_t ordinal) const {

@@ -32,10 +32,11 @@ class SkinAdaptationLoop {
   /// `scratch` while tracking): learns from the face around the estimate's head in `pre`'s left
   /// image (gated by `blobs3d`'s disparity map when it has one) while tracking, forgets the
   /// person when lost, and publishes the chroma frame ordinal + lag uses (invalid unless
-  /// tracking).
-  void update(uint64_t ordinal, pf::TrackStatus status, const model::BodyModel& body,
-              const model::State& x, model::Pose& scratch, const cues::PreprocessedFrame& pre,
-              const cues::Blobs3DMeasurement& blobs3d);
+  /// tracking), which it returns.
+  cues::SkinChroma update(uint64_t ordinal, pf::TrackStatus status, const model::BodyModel& body,
+                          const model::State& x, model::Pose& scratch,
+                          const cues::PreprocessedFrame& pre,
+                          const cues::Blobs3DMeasurement& blobs3d);
 
   /// The chroma frame `ordinal`'s prepare stages use: invalid for the first `lag` frames, and
   /// for a frame whose source frame's update was skipped (a failed filter step).

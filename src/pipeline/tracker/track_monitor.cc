@@ -54,10 +54,10 @@ bool TrackMonitor::update(bool tracking, PersonVerdict verdict) {
   return true;
 }
 
-Eigen::Vector3d TrackMonitor::face_of(const cues::PersonCandidate& candidate,
-                                      const Eigen::Isometry3d& T_W_C) const {
+Eigen::Vector3d face_of(const cues::PersonCandidate& candidate, const TrackMonitorConfig& config,
+                        const Eigen::Isometry3d& T_W_C) {
   // C's y points down: the face is below the region's top.
-  return T_W_C * (candidate.top_C + Eigen::Vector3d(0.0, config_.face_below_top_m, 0.0));
+  return T_W_C * (candidate.top_C + Eigen::Vector3d(0.0, config.face_below_top_m, 0.0));
 }
 
 }  // namespace hmc::pipeline

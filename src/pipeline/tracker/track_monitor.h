@@ -71,13 +71,14 @@ class TrackMonitor {
   int off_frames() const { return off_frames_; }
   const TrackMonitorConfig& config() const { return config_; }
 
-  /// Where the face of the person region `candidate` is expected, W: below the region's top.
-  Eigen::Vector3d face_of(const cues::PersonCandidate& candidate,
-                          const Eigen::Isometry3d& T_W_C) const;
-
  private:
   TrackMonitorConfig config_;
   int off_frames_ = 0;
 };
+
+/// Where the face of the person region `candidate` is expected, W: `config.face_below_top_m`
+/// below the region's top, with T_W_C the frame's camera pose.
+Eigen::Vector3d face_of(const cues::PersonCandidate& candidate, const TrackMonitorConfig& config,
+                        const Eigen::Isometry3d& T_W_C);
 
 }  // namespace hmc::pipeline

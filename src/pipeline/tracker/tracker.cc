@@ -26,12 +26,12 @@
 #include "pipeline/runtime/frame_gate.h"
 #include "pipeline/runtime/joint_rms.h"
 #include "pipeline/runtime/profiler.h"
+#include "pipeline/tracker/appearance_stage.h"
 #include "pipeline/tracker/cue_stages.h"
 #include "pipeline/tracker/overlay_writer.h"
 #include "pipeline/tracker/pose_output.h"
-#include "pipeline/tracker/skin_adaptation_loop.h"
+#include "pipeline/tracker/proposal_stage.h"
 #include "pipeline/tracker/track_monitor.h"
-#include "pipeline/tracker/tracking_proposals.h"
 
 namespace hmc::pipeline {
 
@@ -51,8 +51,10 @@ struct FrameSlot {
   cues::ColourMeasurement colour;
   cues::PersonMeasurement person;
   cues::Silhouette silhouette;  ///< of `person`'s best region
+  ProposalSet proposals;
   model::Pose body_pose;
   PoseRecord pose;
+  AppearanceUpdate appearance;
   StageTimes stages;
   /// Set by the first stage that fails; parallel siblings may race to set it.
   std::atomic<bool> failed{false};
@@ -111,14 +113,16 @@ struct Tracker::Impl {
     }
   }
 
+  /// Points the likelihood at the frame's measurements and makes the frame's proposals.
+  void propose(FrameSlot& slot);
   void filter_step(FrameSlot& slot);
+  void learn_appearance(FrameSlot& slot);
   void write_pose(FrameSlot& slot);
   void draw_overlay(FrameSlot& slot);
   void steer_gaze(FrameSlot& slot);
   void publish_view(FrameSlot& slot);
+  void score_truth(FrameSlot& slot);
   void finish(FrameSlot& slot);
-  /// The neutral posture with its face skin at `face_W` (a triangulated head blob), W.
-  pf::Proposal head_proposal(const Eigen::Vector3d& face_W) const;
 
   TrackerConfig config;
   TrackerOptions options;
@@ -129,23 +133,19 @@ struct Tracker::Impl {
   model::BodyModel body;
   model::StereoRig rig;
   model::Projector projector;
-  Eigen::Vector3d face_to_pelvis_B = Eigen::Vector3d::Zero();  ///< neutral posture, m
 
-  // Stages (plain classes from the cues and pf modules).
+  // Stages (plain classes from the cues and pf modules and beside this file).
   CueStages stages;
+  ProposalStage proposal_stage;
   std::unique_ptr<pf::Filter> filter;
   std::unique_ptr<pf::ParticleSet> particles;
   pf::Proposal prior;
-  std::array<pf::Proposal, cues::Blobs3DMeasurement::kMaxPoints> proposals{};
-  TrackingProposer proposer;
-  std::array<pf::Proposal, TrackingProposer::kMaxProposals> tracking_proposals{};
   // Checks that the estimate stands on one of the person regions (CueStages::process_person).
   TrackMonitor monitor;
   model::State last_state = model::State::Zero();
   bool filter_initialised = false;
-  std::unique_ptr<model::ModelView> colour_view;
-  // Per-person skin adaptation (cues/skin/skin_adaptation.h): learnt in the filter step.
-  std::unique_ptr<SkinAdaptationLoop> skin_adaptation;
+  // The colour reference and the person's skin, learnt from the estimates.
+  AppearanceStage appearance;
 
   // Outputs.
   std::unique_ptr<PoseFileWriter> pose_file;
@@ -203,15 +203,11 @@ Tracker::Impl::Impl(const TrackerConfig& cfg, std::unique_ptr<drivers::StereoSou
       rig(source->calibration(), cv::Size(cfg.run.processing_width, cfg.run.processing_height)),
       projector(body, rig, cfg.projector),
       stages(cfg, body, rig, projector, opts.config_dir),
-      proposer(body, config.init),
+      proposal_stage(body, config),
       monitor(cfg.monitor),
+      appearance(body, projector, rig, stages.colour(), stages.skin_model(), cfg.cues.skin_adapt,
+                 cfg.run.max_in_flight),
       profiler(options.trace_file.empty() ? 0 : cfg.run.trace_max_frames) {
-  if (stages.colour()) colour_view = std::make_unique<model::ModelView>();
-  if (cfg.cues.skin_adapt.enabled && stages.skin_model() != nullptr) {
-    skin_adaptation = std::make_unique<SkinAdaptationLoop>(
-        *stages.skin_model(), rig, cfg.cues.skin_adapt, cfg.run.max_in_flight);
-  }
-
   filter = pf::make_filter(cfg.filter, pf::body_space(cfg.filter, body.limits()));
   particles = std::make_unique<pf::ParticleSet>(model::kStateDim, filter->particles());
 
@@ -220,8 +216,6 @@ Tracker::Impl::Impl(const TrackerConfig& cfg, std::unique_ptr<drivers::StereoSou
   model::State spread = model::State::Constant(cfg.init.prior_angle_spread_rad);
   for (int i = 0; i < 3; ++i) spread[i] = cfg.init.prior_position_spread_m[i];
   prior = pf::Proposal::from_state(neutral, spread);
-  const model::Pose neutral_pose = body.pose(neutral);
-  face_to_pelvis_B = neutral_pose.joints[model::kTorsoJoint] - neutral_pose.face_skin;
 
   pose_file = std::make_unique<PoseFileWriter>(options.out_dir / "poses.jsonl");
   // The trace is written after the run; a path that cannot take it must fail before.
@@ -273,7 +267,6 @@ void Tracker::Impl::build_graph() {
   const auto tag_of = [](Slot s) -> flow::tag_value { return s->ordinal; };
   using Pair = std::tuple<Slot, Slot>;
   using Triple = std::tuple<Slot, Slot, Slot>;
-  using Quad = std::tuple<Slot, Slot, Slot, Slot>;
   const auto first_of = [](const auto& t) -> std::size_t { return std::get<0>(t)->ordinal; };
 
   entry = std::make_unique<flow::sequencer_node<Slot>>(g, ordinal_of);
@@ -303,7 +296,7 @@ void Tracker::Impl::build_graph() {
   auto cue_sd = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
     if (cues::SkinPrepare* skin = stages.skin()) {
       run_stage(*s, kStageSkin, [&] {
-        if (skin_adaptation) skin->set_skin_chroma(skin_adaptation->for_frame(s->ordinal));
+        if (appearance.adapts_skin()) skin->set_skin_chroma(appearance.skin_for_frame(s->ordinal));
         skin->process(s->pre, s->sd);
       });
     }
@@ -312,7 +305,8 @@ void Tracker::Impl::build_graph() {
   auto cue_3d = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
     if (cues::Blobs3DPrepare* blobs3d = stages.blobs3d()) {
       run_stage(*s, kStageBlobs3D, [&] {
-        if (skin_adaptation) blobs3d->set_skin_chroma(skin_adaptation->for_frame(s->ordinal));
+        if (appearance.adapts_skin())
+          blobs3d->set_skin_chroma(appearance.skin_for_frame(s->ordinal));
         blobs3d->process(s->pre, s->blobs3d);
       });
       if (stages.person() != nullptr) {
@@ -325,17 +319,38 @@ void Tracker::Impl::build_graph() {
   auto cue_join =
       std::make_unique<flow::join_node<Triple, flow::tag_matching>>(g, tag_of, tag_of, tag_of);
   auto cue_order = std::make_unique<flow::sequencer_node<Triple>>(g, first_of);
-  auto filter_node =
+  // The estimation section, from the colour cue to the appearance stage, holds one frame at a
+  // time: each frame's colour cue, proposals and filter step start from the previous frame's
+  // estimate and learnt appearance. The back edge below opens it for the next frame.
+  auto section_gate = std::make_unique<flow::limiter_node<Triple>>(g, 1);
+  auto cue_c =
       std::make_unique<flow::function_node<Triple, Slot>>(g, flow::serial, [this](const Triple& t) {
         Slot s = std::get<0>(t);
+        if (cues::ColourPrepare* colour = stages.colour()) {
+          run_stage(*s, kStageColour, [&] { colour->process(s->pre, s->colour); });
+        }
+        return s;
+      });
+  auto propose_node =
+      std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
+        run_stage(*s, kStageProposals, [&] { propose(*s); });
+        return s;
+      });
+  auto filter_node =
+      std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
         run_stage(*s, kStageFilter, [&] { filter_step(*s); });
         return s;
       });
-  // A serial function_node may hand two finished messages on in either order: the sinks
-  // (poses.jsonl, the overlay video, the gaze, the live view) get them back in frame order.
-  auto filter_order = std::make_unique<flow::sequencer_node<Slot>>(g, ordinal_of);
-  // A sequencer hands each message to one successor; all four sinks need every frame.
+  // The estimate goes to the sinks and to the appearance stage, which reads the slot beside
+  // them; every frame's estimate is in order because the section holds one frame.
   auto filter_done = std::make_unique<flow::broadcast_node<Slot>>(g);
+  auto appearance_node =
+      std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
+        run_stage(*s, kStageAppearance, [&] { learn_appearance(*s); });
+        return s;
+      });
+  auto section_done = std::make_unique<flow::function_node<Slot, flow::continue_msg>>(
+      g, flow::serial, [](Slot) { return flow::continue_msg(); });
   auto pose_sink =
       std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
         run_stage(*s, kStagePoseWriter, [&] { write_pose(*s); });
@@ -356,14 +371,36 @@ void Tracker::Impl::build_graph() {
         if (live_view) publish_view(*s);
         return s;
       });
-  auto sink_join = std::make_unique<flow::join_node<Quad, flow::tag_matching>>(g, tag_of, tag_of,
-                                                                               tag_of, tag_of);
-  auto sink_order = std::make_unique<flow::sequencer_node<Quad>>(g, first_of);
-  auto finish_node = std::make_unique<flow::function_node<Quad, flow::continue_msg>>(
-      g, flow::serial, [this](const Quad& t) {
-        finish(*std::get<0>(t));
-        return flow::continue_msg();
-      });
+  // The optional observer: the estimate against the ground truth, only with truth rows.
+  std::unique_ptr<flow::function_node<Slot, Slot>> truth_sink;
+  if (truth != nullptr) {
+    truth_sink = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
+      run_stage(*s, kStageTruth, [&] { score_truth(*s); });
+      return s;
+    });
+  }
+  // A frame is finished, in frame order, once the appearance stage and every sink are done with
+  // its slot. The join's arity follows the sinks present.
+  const auto join_and_finish = [&]<typename... Nodes>(Nodes&... done) {
+    using Tuple = std::tuple<decltype((void)done, Slot{})...>;
+    auto join =
+        std::make_unique<flow::join_node<Tuple, flow::tag_matching>>(g, ((void)done, tag_of)...);
+    auto order = std::make_unique<flow::sequencer_node<Tuple>>(g, first_of);
+    auto finish_node = std::make_unique<flow::function_node<Tuple, flow::continue_msg>>(
+        g, flow::serial, [this](const Tuple& t) {
+          finish(*std::get<0>(t));
+          return flow::continue_msg();
+        });
+    [&]<std::size_t... I>(std::index_sequence<I...>) {
+      (flow::make_edge(done, flow::input_port<I>(*join)), ...);
+    }
+    (std::index_sequence_for<Nodes...>{});
+    flow::make_edge(*join, *order);
+    flow::make_edge(*order, *finish_node);
+    nodes.push_back(std::move(join));
+    nodes.push_back(std::move(order));
+    nodes.push_back(std::move(finish_node));
+  };
 
   // Every edge of the graph.
   flow::make_edge(*entry, *fan_out);
@@ -380,19 +417,28 @@ void Tracker::Impl::build_graph() {
   flow::make_edge(*cue_sd, flow::input_port<1>(*cue_join));
   flow::make_edge(*cue_3d, flow::input_port<2>(*cue_join));
   flow::make_edge(*cue_join, *cue_order);
-  flow::make_edge(*cue_order, *filter_node);
-  flow::make_edge(*filter_node, *filter_order);
-  flow::make_edge(*filter_order, *filter_done);
+  flow::make_edge(*cue_order, *section_gate);
+  flow::make_edge(*section_gate, *cue_c);
+  flow::make_edge(*cue_c, *propose_node);
+  flow::make_edge(*propose_node, *filter_node);
+  flow::make_edge(*filter_node, *filter_done);
+  flow::make_edge(*filter_done, *appearance_node);
   flow::make_edge(*filter_done, *pose_sink);
   flow::make_edge(*filter_done, *overlay_sink);
   flow::make_edge(*filter_done, *gaze_sink);
   flow::make_edge(*filter_done, *view_sink);
-  flow::make_edge(*pose_sink, flow::input_port<0>(*sink_join));
-  flow::make_edge(*overlay_sink, flow::input_port<1>(*sink_join));
-  flow::make_edge(*gaze_sink, flow::input_port<2>(*sink_join));
-  flow::make_edge(*view_sink, flow::input_port<3>(*sink_join));
-  flow::make_edge(*sink_join, *sink_order);
-  flow::make_edge(*sink_order, *finish_node);
+  // The one back edge: the learnt appearance is in place, the next frame's colour cue may run.
+  // (The skin stages of frame o use frame o - run.max_in_flight's skin, which the frame gate
+  // admits o only after; appearance_stage.h.)
+  flow::make_edge(*appearance_node, *section_done);
+  flow::make_edge(*section_done, section_gate->decrementer());
+  if (truth_sink) {
+    flow::make_edge(*filter_done, *truth_sink);
+    join_and_finish(*appearance_node, *pose_sink, *overlay_sink, *gaze_sink, *view_sink,
+                    *truth_sink);
+  } else {
+    join_and_finish(*appearance_node, *pose_sink, *overlay_sink, *gaze_sink, *view_sink);
+  }
 
   nodes.push_back(std::move(fan_out));
   nodes.push_back(std::move(pre_l));
@@ -405,83 +451,54 @@ void Tracker::Impl::build_graph() {
   nodes.push_back(std::move(cue_3d));
   nodes.push_back(std::move(cue_join));
   nodes.push_back(std::move(cue_order));
+  nodes.push_back(std::move(section_gate));
+  nodes.push_back(std::move(cue_c));
+  nodes.push_back(std::move(propose_node));
   nodes.push_back(std::move(filter_node));
-  nodes.push_back(std::move(filter_order));
   nodes.push_back(std::move(filter_done));
+  nodes.push_back(std::move(appearance_node));
+  nodes.push_back(std::move(section_done));
   nodes.push_back(std::move(pose_sink));
   nodes.push_back(std::move(overlay_sink));
   nodes.push_back(std::move(gaze_sink));
   nodes.push_back(std::move(view_sink));
-  nodes.push_back(std::move(sink_join));
-  nodes.push_back(std::move(sink_order));
-  nodes.push_back(std::move(finish_node));
+  if (truth_sink) nodes.push_back(std::move(truth_sink));
 }
 
-pf::Proposal Tracker::Impl::head_proposal(const Eigen::Vector3d& face_W) const {
-  model::State mean = body.neutral_state(std::max(face_W.z(), 0.5));
-  mean.head<3>() = face_W + face_to_pelvis_B;
-  const InitConfig& c = config.init;
-  model::State spread = model::State::Constant(c.proposal_arm_spread_rad);
-  spread.head<3>().setConstant(c.proposal_position_spread_m);
-  spread[model::kTorsoYaw] = c.proposal_yaw_spread_rad;
-  spread[model::kTorsoPitch] = c.proposal_lean_spread_rad;
-  spread[model::kTorsoRoll] = c.proposal_lean_spread_rad;
-  return pf::Proposal::from_state(mean, spread);
+void Tracker::Impl::propose(FrameSlot& s) {
+  cues::CueLikelihood& likelihood = stages.likelihood();
+  const pf::TrackStatus status = filter->status();
+  cues::FrameMeasurements measurements =
+      stages.measurements(s.pre, s.ed, s.sd, s.blobs3d, &s.colour, &s.silhouette);
+  measurements.mode =
+      status == pf::TrackStatus::kTracking ? cues::ScoringMode::kTrack : cues::ScoringMode::kSearch;
+  likelihood.set_frame(measurements);
+  const cues::Detections detections = likelihood.detections();
+  ProposalInput in;
+  in.status = status;
+  in.last = last_state;
+  in.detections = &detections;
+  in.person = &s.person;
+  in.T_W_C = s.pre.T_W_C;
+  proposal_stage.process(in, s.proposals);
 }
 
 void Tracker::Impl::filter_step(FrameSlot& s) {
-  cues::ColourPrepare* colour = stages.colour();
-  if (colour) colour->process(s.pre, s.colour);
-  cues::CueLikelihood& likelihood = stages.likelihood();
-  const bool locked = filter->status() == pf::TrackStatus::kTracking;
-  cues::FrameMeasurements measurements =
-      stages.measurements(s.pre, s.ed, s.sd, s.blobs3d, &s.colour, &s.silhouette);
-  measurements.mode = locked ? cues::ScoringMode::kTrack : cues::ScoringMode::kSearch;
-  likelihood.set_frame(measurements);
-
-  int proposal_count = 0;
-  if (config.init.use_detections && filter->status() != pf::TrackStatus::kTracking) {
-    const cues::Detections d = likelihood.detections();
-    if (d.head_W && (d.head_from_face || !config.init.proposal_needs_face)) {
-      const int n = std::min(d.head_candidate_count, config.init.max_head_proposals);
-      for (int i = 0; i < n; ++i)
-        proposals[proposal_count++] = head_proposal(d.head_candidates_W[i]);
-      if (proposal_count == 0) proposals[proposal_count++] = head_proposal(*d.head_W);
-    }
-  }
-  if (config.monitor.enabled && filter->status() != pf::TrackStatus::kTracking) {
-    // The body under each person region's head, whatever the skin model saw.
-    int added = 0;
-    for (const cues::PersonCandidate& c : s.person.candidates) {
-      if (added >= config.monitor.max_person_proposals ||
-          proposal_count >= static_cast<int>(proposals.size()))
-        break;
-      if (c.score < config.monitor.min_person_score) continue;
-      proposals[proposal_count++] = head_proposal(monitor.face_of(c, s.pre.T_W_C));
-      ++added;
-    }
-  }
   if (!filter_initialised) {
     filter->initialize(*particles, prior, s.raw.seq);
     filter_initialised = true;
   }
   pf::StepContext context;
   context.frame = s.raw.seq;
-  context.proposals = std::span<const pf::Proposal>(proposals.data(), proposal_count);
-  int tracking_proposal_count = 0;
-  if (filter->status() == pf::TrackStatus::kTracking) {
-    tracking_proposal_count = proposer.propose(last_state, likelihood.detections(),
-                                               s.pre.T_W_C.translation(), tracking_proposals);
-  }
-  context.tracking_proposals =
-      std::span<const pf::Proposal>(tracking_proposals.data(), tracking_proposal_count);
-  pf::Estimate e = filter->step(*particles, likelihood, context);
+  context.proposals = s.proposals.heads();
+  context.tracking_proposals = s.proposals.tracking_moves();
+  pf::Estimate e = filter->step(*particles, stages.likelihood(), context);
   last_state = e.state();
   spdlog::debug(
       "frame {}: {} mean log-l {:.2f} max {:.2f}, position spread {:.3f} m, ESS {:.0f}, "
       "{} proposals, {} reinitialised, {} tracking proposals, {} faces",
       s.raw.seq, pf::track_status_name(e.status), e.mean_log_likelihood, e.max_log_likelihood,
-      e.position_spread, e.ess, proposal_count, e.reinitialised, tracking_proposal_count,
+      e.position_spread, e.ess, s.proposals.head_count, e.reinitialised, s.proposals.tracking_count,
       s.blobs3d.faces.count);
 
   PoseRecord& r = s.pose;
@@ -509,24 +526,19 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   r.ess = e.ess;
   r.pan_rad = s.raw.pan_rad;
   r.tilt_rad = s.raw.tilt_rad;
-
-  if (colour) {
-    // Learn the colour reference on the first locked frame; forget it once the track is lost.
-    if (e.status == pf::TrackStatus::kTracking && !colour->has_reference()) {
-      body.pose(r.state, s.body_pose);
-      projector.project(s.body_pose, s.pre.T_W_C, model::PartMask::kFullBody, *colour_view);
-      colour->learn_reference(*colour_view, s.colour);
-    } else if (e.status == pf::TrackStatus::kLost && colour->has_reference()) {
-      colour->clear_reference();
-    }
-  }
-  // Learn the person's skin from the tracked face; forget it once the track is lost, and use
-  // the generic model whenever the track is not locked.
-  if (skin_adaptation) {
-    skin_adaptation->update(s.ordinal, e.status, body, r.state, s.body_pose, s.pre, s.blobs3d);
-  }
   if (options.filter_hook) options.filter_hook(r.seq);
   r.t_estimate_ns = monotonic_now_ns();
+}
+
+void Tracker::Impl::learn_appearance(FrameSlot& s) {
+  AppearanceInput in;
+  in.ordinal = s.ordinal;
+  in.status = s.pose.status;
+  in.state = s.pose.state;
+  in.pre = &s.pre;
+  in.blobs3d = &s.blobs3d;
+  in.colour = &s.colour;
+  appearance.process(in, s.appearance);
 }
 
 void Tracker::Impl::write_pose(FrameSlot& s) {
@@ -585,6 +597,11 @@ void Tracker::Impl::publish_view(FrameSlot& s) {
   }
 }
 
+void Tracker::Impl::score_truth(FrameSlot& s) {
+  const std::ptrdiff_t row = drivers::find_truth(*truth, s.raw.seq);
+  if (row >= 0) rms.add(s.pose.joints, (*truth)[static_cast<std::size_t>(row)].joints_W);
+}
+
 void Tracker::Impl::finish(FrameSlot& s) {
   if (s.failed.load(std::memory_order_acquire)) {
     ++frames_failed;
@@ -605,10 +622,6 @@ void Tracker::Impl::finish(FrameSlot& s) {
     last_status = s.pose.status;
     last_seq = s.pose.seq;
     last_spread = s.pose.spread;
-    if (truth != nullptr) {
-      const std::ptrdiff_t row = drivers::find_truth(*truth, s.raw.seq);
-      if (row >= 0) rms.add(s.pose.joints, (*truth)[static_cast<std::size_t>(row)].joints_W);
-    }
   }
   if (live_view) {
     std::lock_guard<std::mutex> lock(view_status_mutex);
