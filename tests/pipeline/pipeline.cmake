@@ -41,3 +41,13 @@ hmc_test(pipeline_outputs_test
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/outputs_test.cc
   DEPS hmc_pipeline_tracker opencv_videoio opencv_imgcodecs nlohmann_json::nlohmann_json
   TIMEOUT 60)
+# The proposal stage: the proposals the filter gets for each track status.
+hmc_test(pipeline_proposal_stage_test
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/proposal_stage_test.cc
+  DEPS hmc_pipeline_tracker
+  TIMEOUT 30)
+# The appearance stage: the colour reference and the skin learnt on tracking frames only.
+hmc_test(pipeline_appearance_stage_test
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/appearance_stage_test.cc
+  DEPS hmc_pipeline_tracker hmc_cues_test_scene
+  TIMEOUT 30)

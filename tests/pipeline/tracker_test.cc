@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -257,6 +258,36 @@ TEST_F(TrackerTest, EveryFrameOutputIsIdenticalForOneAndTwoThreads) {
     for (const char* key : {"seq", "status", "state", "joints", "spread", "ess"}) {
       EXPECT_EQ(one.poses[i][key], two.poses[i][key]) << "frame " << i << " key " << key;
     }
+  }
+}
+
+// With the colour cue, each frame's colour cue uses the reference the previous frame's
+// appearance stage learnt (the graph's back edge), and its proposals the previous estimate:
+// with two workers the next frame's cues run beside the filter, and must still see exactly that.
+TEST_F(TrackerTest, TheAppearanceBackEdgeKeepsTheColourCueDeterministic) {
+  TrackerConfig c = base_config();
+  c.cues.cues = {"ed", "sd", "3d", "c"};
+  c.run.max_frames = 20;
+  c.run.threads = 1;
+  const RunResult one = run_tracker(c, temp_root() / "colour1");
+  c.run.threads = 2;
+  const RunResult two = run_tracker(c, temp_root() / "colour2");
+  ASSERT_EQ(one.poses.size(), 20u);
+  ASSERT_EQ(two.poses.size(), one.poses.size());
+  int tracking = 0;
+  for (std::size_t i = 0; i < one.poses.size(); ++i) {
+    tracking += one.poses[i]["status"] == "tracking";
+    for (const char* key : {"seq", "status", "state", "joints", "spread", "ess"}) {
+      EXPECT_EQ(one.poses[i][key], two.poses[i][key]) << "frame " << i << " key " << key;
+    }
+  }
+  EXPECT_GT(tracking, 5) << "the colour reference is learnt only once tracking";
+  // The colour cue, the proposals and the appearance stage ran as their own stages.
+  for (const char* stage : {"cue_c", "proposals", "filter", "appearance", "truth"}) {
+    const auto it = std::find_if(two.summary.stages.begin(), two.summary.stages.end(),
+                                 [&](const StageSummary& st) { return st.name == stage; });
+    ASSERT_NE(it, two.summary.stages.end()) << stage;
+    EXPECT_EQ(it->ms.count, 20) << stage;
   }
 }
 
