@@ -243,22 +243,29 @@ TEST_F(TrackerTest, GazeStageSteersTheHeadUpTowardsTheFace) {
   EXPECT_EQ(static_cast<uint64_t>(moves), tracker.gaze_commands());
 }
 
-TEST_F(TrackerTest, EveryFrameOutputIsIdenticalForOneAndTwoThreads) {
-  TrackerConfig c = base_config();
-  c.run.max_frames = 15;
+// Runs `c` for `frames` frames with one worker, then two, and expects the same poses in frame
+// order; returns the two-worker run.
+RunResult expect_same_for_one_and_two_threads(TrackerConfig c, int frames,
+                                              const std::string& name) {
+  c.run.max_frames = frames;
   c.run.threads = 1;
-  const RunResult one = run_tracker(c, temp_root() / "det1");
+  const RunResult one = run_tracker(c, temp_root() / (name + "1"));
   c.run.threads = 2;
-  const RunResult two = run_tracker(c, temp_root() / "det2");
-  ASSERT_EQ(one.poses.size(), 15u);
-  ASSERT_EQ(two.poses.size(), one.poses.size());
-  for (std::size_t i = 0; i < one.poses.size(); ++i) {
+  RunResult two = run_tracker(c, temp_root() / (name + "2"));
+  EXPECT_EQ(one.poses.size(), static_cast<std::size_t>(frames));
+  EXPECT_EQ(two.poses.size(), one.poses.size());
+  for (std::size_t i = 0; i < std::min(one.poses.size(), two.poses.size()); ++i) {
     // poses.jsonl is in frame order (the demo had written frames 26 and 27 swapped).
     EXPECT_EQ(two.poses[i]["seq"].get<uint64_t>(), i) << "line " << i;
     for (const char* key : {"seq", "status", "state", "joints", "spread", "ess"}) {
       EXPECT_EQ(one.poses[i][key], two.poses[i][key]) << "frame " << i << " key " << key;
     }
   }
+  return two;
+}
+
+TEST_F(TrackerTest, EveryFrameOutputIsIdenticalForOneAndTwoThreads) {
+  expect_same_for_one_and_two_threads(base_config(), 15, "det");
 }
 
 // With the colour cue, each frame's colour cue uses the reference the previous frame's
@@ -267,20 +274,9 @@ TEST_F(TrackerTest, EveryFrameOutputIsIdenticalForOneAndTwoThreads) {
 TEST_F(TrackerTest, TheAppearanceBackEdgeKeepsTheColourCueDeterministic) {
   TrackerConfig c = base_config();
   c.cues.cues = {"ed", "sd", "3d", "c"};
-  c.run.max_frames = 20;
-  c.run.threads = 1;
-  const RunResult one = run_tracker(c, temp_root() / "colour1");
-  c.run.threads = 2;
-  const RunResult two = run_tracker(c, temp_root() / "colour2");
-  ASSERT_EQ(one.poses.size(), 20u);
-  ASSERT_EQ(two.poses.size(), one.poses.size());
-  int tracking = 0;
-  for (std::size_t i = 0; i < one.poses.size(); ++i) {
-    tracking += one.poses[i]["status"] == "tracking";
-    for (const char* key : {"seq", "status", "state", "joints", "spread", "ess"}) {
-      EXPECT_EQ(one.poses[i][key], two.poses[i][key]) << "frame " << i << " key " << key;
-    }
-  }
+  const RunResult two = expect_same_for_one_and_two_threads(c, 20, "colour");
+  const int tracking = static_cast<int>(std::count_if(
+      two.poses.begin(), two.poses.end(), [](const auto& p) { return p["status"] == "tracking"; }));
   EXPECT_GT(tracking, 5) << "the colour reference is learnt only once tracking";
   // The colour cue, the proposals and the appearance stage ran as their own stages.
   for (const char* stage : {"cue_c", "proposals", "filter", "appearance", "truth"}) {
