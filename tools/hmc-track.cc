@@ -139,6 +139,7 @@ struct Args {
   std::string publish;
   std::string http;
   std::string record;
+  std::string record_format = "png";
   bool no_ptu = false;
   std::vector<std::string> sets;
   bool print_config = false;
@@ -290,6 +291,10 @@ int main(int argc, char** argv) {
       "serve a read-only live view on PORT (127.0.0.1) or HOST:PORT (e.g. 0.0.0.0:8080)");
   app.add_option("--record", a.record,
                  "write every frame the source delivers to this recording directory (new)");
+  app.add_option("--record-format", a.record_format,
+                 "--record: image format, png or raw.zst (lossless, several times faster to "
+                 "decode; hmc-track and hmc-fake-rig replay both)")
+      ->check(CLI::IsMember({"png", "raw.zst"}));
   app.add_flag("--no-ptu", a.no_ptu, "--live: do not open the rig's pan-tilt unit (no gaze)");
   app.add_option("--set", a.sets, "config override key.path=value (repeatable)");
   auto* print_config =
@@ -433,6 +438,7 @@ int main(int argc, char** argv) {
       // Live: never hold the cameras back (skipped frames are counted); replay in
       // every-frame mode: record all of it.
       rc.block_when_full = !a.live && config.run.mode == hmc::pipeline::RunMode::kEveryFrame;
+      rc.recorder.image_format = a.record_format;
       auto rec = std::make_unique<hmc::drivers::RecordingSource>(std::move(source), a.record, rc);
       recording = rec.get();
       source = std::move(rec);

@@ -8,7 +8,7 @@ packages=(
   build-essential cmake pkg-config git ca-certificates
   # libraries
   libopencv-dev libeigen3-dev libtbb-dev libspdlog-dev libfmt-dev libyaml-cpp-dev
-  libcli11-dev nlohmann-json3-dev libaravis-dev aravis-tools libusb-1.0-0-dev
+  libcli11-dev nlohmann-json3-dev libaravis-dev aravis-tools libusb-1.0-0-dev libzstd-dev
   # the --http live view's server, and the browser its test drives
   libcpp-httplib-dev chromium curl
   # tests and benchmarks

@@ -63,12 +63,13 @@ StereoFrame random_frame(cv::RNG& rng, uint64_t seq, int64_t t_ns, int type = CV
 
 // Writes `n` frames with seq 10, 13, 16, ... every `period_ns`, with truth and meta.
 Expected write_recording(const fs::path& dir, int n, int64_t period_ns = 33'333'333,
-                         int type = CV_8UC3, uint64_t seed = 7) {
+                         int type = CV_8UC3, uint64_t seed = 7,
+                         const RecorderConfig& recorder_config = {}) {
   cv::RNG rng(seed);
   std::mt19937_64 gen(seed);
   std::uniform_real_distribution<double> coord(-2.0, 2.0);
   Expected e;
-  Recorder rec(dir, small_calib());
+  Recorder rec(dir, small_calib(), recorder_config);
   for (int i = 0; i < n; ++i) {
     StereoFrame f = random_frame(rng, 10 + 3 * i, 1'000'000'000 + i * period_ns, type);
     rec.write(f);
@@ -196,7 +197,9 @@ TEST(Recording, FramesCsvNamesImagesRelativeToTheDirectory) {
 TEST(Recording, GreyImagesStayGreyAndBuffersAreReused) {
   TempDir tmp;
   const Expected e = write_recording(tmp.path(), 3, 33'333'333, CV_8UC1);
-  ReplaySource src(tmp.path());
+  ReplayConfig in_next;
+  in_next.decode_threads = 0;
+  ReplaySource src(tmp.path(), in_next);
   EXPECT_FALSE(src.meta().empty());
   StereoFrame f;
   ASSERT_TRUE(src.next(f));
@@ -579,6 +582,147 @@ TEST(Recording, StopBeforeNextEndsTheStream) {
   src.stop();
   StereoFrame f;
   EXPECT_FALSE(src.next(f));
+}
+
+// What a replay delivered: per frame seq, timestamps, pan and a checksum of both images.
+struct Played {
+  std::vector<std::string> frames;
+  uint64_t damaged = 0;
+  std::size_t distinct_left_buffers = 0;
+};
+
+Played play(const fs::path& dir, ReplayConfig c) {
+  ReplaySource src(dir, c);
+  Played p;
+  StereoFrame f;
+  std::vector<const uchar*> buffers;
+  while (src.next(f)) {
+    std::ostringstream line;
+    line << f.seq << ' ' << f.t_left_ns << ' ' << f.t_right_ns << ' ' << f.pan_rad << ' '
+         << cv::sum(f.left)[0] << ' ' << cv::sum(f.right)[1] << ' ' << f.left.type();
+    p.frames.push_back(line.str());
+    if (std::find(buffers.begin(), buffers.end(), f.left.data) == buffers.end()) {
+      buffers.push_back(f.left.data);
+    }
+  }
+  p.damaged = src.stats().frames_damaged;
+  EXPECT_EQ(src.stats().frames_out, p.frames.size());
+  p.distinct_left_buffers = buffers.size();
+  return p;
+}
+
+TEST(Recording, DecodingAheadGivesTheSameFramesForAnyThreadCount) {
+  TempDir tmp;
+  write_recording(tmp.path(), 9);
+  corrupt_middle(tmp.path() / "right" / "000016.png");
+  const fs::path truncated = tmp.path() / "left" / "000028.png";
+  fs::resize_file(truncated, fs::file_size(truncated) / 2);
+  ReplayConfig c;
+  c.fail_on_damaged = false;
+  c.loop = true;
+  c.start_frame = 1;
+  c.max_frames = 20;
+  c.decode_threads = 0;
+  const Played reference = play(tmp.path(), c);
+  ASSERT_EQ(reference.frames.size(), 20u);
+  // 6 good frames a pass of 8: 20 frames take three passes and three frames of a fourth, which
+  // meet 2 + 2 + 2 + 1 damaged ones.
+  EXPECT_EQ(reference.damaged, 7u);
+  EXPECT_EQ(reference.distinct_left_buffers, 1u);
+  for (const auto& [threads, ahead] : {std::pair{1, 1}, {1, 4}, {2, 4}, {3, 2}, {2, 16}}) {
+    c.decode_threads = threads;
+    c.decode_ahead = ahead;
+    const Played p = play(tmp.path(), c);
+    EXPECT_EQ(p.frames, reference.frames) << threads << " threads, " << ahead << " ahead";
+    EXPECT_EQ(p.damaged, reference.damaged) << threads << " threads, " << ahead << " ahead";
+    // Buffers cycle between the ring and the caller's frame: none is allocated per frame.
+    EXPECT_LE(p.distinct_left_buffers, static_cast<std::size_t>(ahead) + 1);
+  }
+}
+
+TEST(Recording, AReplayStoppedOrDroppedWithFramesDecodedAheadEnds) {
+  TempDir tmp;
+  write_recording(tmp.path(), 6);
+  ReplayConfig c;
+  c.decode_threads = 2;
+  c.decode_ahead = 2;
+  c.loop = true;
+  {
+    ReplaySource src(tmp.path(), c);
+    StereoFrame f;
+    ASSERT_TRUE(src.next(f));
+    src.stop();
+    EXPECT_FALSE(src.next(f));
+  }  // the decode threads, waiting for a free slot, are joined here
+  ReplaySource src(tmp.path(), c);
+  StereoFrame f;
+  ASSERT_TRUE(src.next(f));
+  std::thread stopper([&] { src.stop(); });
+  while (src.next(f)) {
+  }
+  stopper.join();
+  EXPECT_GE(src.stats().frames_out, 1u);
+}
+
+TEST(Recording, RawZstdImagesRoundTripAndADamagedOneIsSkipped) {
+  RecorderConfig zstd;
+  zstd.image_format = "raw.zst";
+  for (const int type : {CV_8UC3, CV_8UC1}) {
+    TempDir tmp;
+    const Expected e = write_recording(tmp.path(), 5, 33'333'333, type, 7, zstd);
+    ASSERT_TRUE(fs::is_regular_file(tmp.path() / "left" / "000016.raw.zst"));
+    EXPECT_FALSE(fs::exists(tmp.path() / "left" / "000016.png"));
+    // Damage two frames: a flipped byte (the checksum fails) and a cut file.
+    const fs::path flipped = tmp.path() / "right" / "000016.raw.zst";
+    {
+      std::fstream f(flipped, std::ios::in | std::ios::out | std::ios::binary);
+      f.seekp(static_cast<std::streamoff>(fs::file_size(flipped) / 2));
+      f.put('\x5a');
+    }
+    const fs::path cut = tmp.path() / "left" / "000022.raw.zst";
+    fs::resize_file(cut, fs::file_size(cut) - 3);
+    for (const int threads : {0, 2}) {
+      ReplayConfig c;
+      c.decode_threads = threads;
+      ReplaySource src(tmp.path(), c);
+      StereoFrame f;
+      std::vector<uint64_t> seqs;
+      while (src.next(f)) {
+        const auto it = std::find_if(e.frames.begin(), e.frames.end(),
+                                     [&](const StereoFrame& w) { return w.seq == f.seq; });
+        ASSERT_NE(it, e.frames.end());
+        EXPECT_TRUE(same_pixels(f.left, it->left)) << f.seq;
+        EXPECT_TRUE(same_pixels(f.right, it->right)) << f.seq;
+        seqs.push_back(f.seq);
+      }
+      EXPECT_EQ(seqs, (std::vector<uint64_t>{10, 13, 19})) << threads << " threads";
+      EXPECT_EQ(src.stats().frames_damaged, 2u);
+    }
+  }
+}
+
+TEST(Recording, RawZstdFileWithoutAHeaderFailsAtOpenNamingThePath) {
+  TempDir tmp;
+  RecorderConfig zstd;
+  zstd.image_format = "raw.zst";
+  write_recording(tmp.path(), 3, 33'333'333, CV_8UC3, 7, zstd);
+  std::ofstream(tmp.path() / "left" / "000013.raw.zst", std::ios::trunc) << "not zstd";
+  const std::string error = error_of(tmp.path());
+  EXPECT_NE(error.find("000013.raw.zst"), std::string::npos) << error;
+  EXPECT_NE(error.find("raw.zst header"), std::string::npos) << error;
+}
+
+TEST(Recorder, UnknownImageFormatIsNamed) {
+  TempDir tmp;
+  RecorderConfig c;
+  c.image_format = "jpeg";
+  try {
+    Recorder rec(tmp.path(), small_calib(), c);
+    FAIL() << "no error";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("image_format"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("raw.zst"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Recorder, RefusesToOverwriteARecording) {

@@ -35,11 +35,25 @@ void check_camera_image(const cv::Mat& image, const model::CameraCalibration& ca
 
 }  // namespace
 
+void RecorderConfig::validate() const {
+  if (image_format != "png" && image_format != "raw.zst") {
+    throw config::ConfigError("image_format: '" + image_format +
+                              "' is not a recording image format; use png or raw.zst");
+  }
+}
+
 Recorder::Recorder(const fs::path& dir, const model::StereoCalibration& calib,
                    const RecorderConfig& config)
     : dir_(dir), calib_(calib), config_(config) {
   if (config_.png_compression < 0 || config_.png_compression > 9) {
     throw std::invalid_argument("Recorder: png_compression must be 0..9");
+  }
+  config_.validate();
+  if (config_.image_format == "raw.zst") {
+    zstd_ = std::make_unique<RawZstdEncoder>(config_.zstd_level);
+    suffix_ = std::string(kRawZstdSuffix);
+  } else {
+    suffix_ = ".png";
   }
   std::error_code ec;
   fs::create_directories(dir_ / "left", ec);
@@ -82,7 +96,9 @@ void Recorder::check_open(const char* what) const {
 }
 
 void Recorder::write_image(const cv::Mat& image, const std::string& file) {
-  if (!cv::imencode(".png", image, encoded_, encode_params_)) {
+  if (zstd_) {
+    zstd_->encode(image, encoded_);
+  } else if (!cv::imencode(".png", image, encoded_, encode_params_)) {
     throw std::runtime_error("Recorder: PNG encoding failed for " + file);
   }
   std::FILE* out = std::fopen(file.c_str(), "wb");
@@ -114,13 +130,13 @@ void Recorder::write(const StereoFrame& frame) {
   for (const auto& [side, image] :
        {std::pair{"left", &frame.left}, std::pair{"right", &frame.right}}) {
     path_.assign(dir_string_);
-    fmt::format_to(std::back_inserter(path_), "/{}/{:06d}.png", side, frame.seq);
+    fmt::format_to(std::back_inserter(path_), "/{}/{:06d}{}", side, frame.seq, suffix_);
     write_image(*image, path_);
   }
   line_.clear();
-  fmt::format_to(std::back_inserter(line_), "{},{},{},{},{},left/{:06d}.png,right/{:06d}.png\n",
+  fmt::format_to(std::back_inserter(line_), "{},{},{},{},{},left/{:06d}{},right/{:06d}{}\n",
                  frame.seq, frame.t_left_ns, frame.t_right_ns, frame.pan_rad, frame.tilt_rad,
-                 frame.seq, frame.seq);
+                 frame.seq, suffix_, frame.seq, suffix_);
   frames_ << line_;
   frames_.flush();
   if (!frames_) {

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -154,7 +155,8 @@ ReplaySource::ReplaySource(const fs::path& dir, const ReplayConfig& config)
   const std::size_t n = rows_.size() - first;
   const int64_t period = n > 1 ? span / static_cast<int64_t>(n - 1) : kDefaultPeriodNs;
   time_span_ns_ = span + period;
-  index_ = first;
+  positions_ = config_.loop ? std::numeric_limits<uint64_t>::max() : n;
+  position_ = 0;
   stats_.detail = "replay " + dir_.string();
   spdlog::info("replay: {} ({} frames{}{})", dir_.string(), rows_.size(),
                truth_.empty() ? "" : ", truth", config_.realtime ? ", realtime" : "");
@@ -179,10 +181,24 @@ void ReplaySource::check_image_headers() {
             fmt::format("recording {}: frame seq {} names a missing {} image {}", dir_.string(),
                         rows_[i].seq, c == 0 ? "left" : "right", path));
       }
-      if (!is_png(path)) continue;
-      const PngHeader h = read_png_header(path);
+      PngHeader h;
+      if (is_raw_zstd_path(path)) {
+        // A truncated raw.zst shows only when decoded (its checksum): skipped and counted then.
+        const RawZstdHeader z = read_raw_zstd_header(path);
+        h.ok = z.ok;
+        h.complete = true;
+        h.width = z.width;
+        h.height = z.height;
+        h.colour_type = z.channels == 1 ? 0 : 2;
+      } else if (is_png(path)) {
+        h = read_png_header(path);
+      } else {
+        continue;
+      }
       if (!h.ok || !h.complete) {
-        const char* what = !h.ok ? "has no valid PNG header" : "is truncated (no PNG IEND chunk)";
+        const char* what = !h.ok ? (is_raw_zstd_path(path) ? "has no valid raw.zst header"
+                                                           : "has no valid PNG header")
+                                 : "is truncated (no PNG IEND chunk)";
         if (config_.fail_on_damaged) {
           throw std::runtime_error(fmt::format(
               "recording {}: frame seq {}: {} image {} {}; re-record or remove its frames.csv row",
@@ -216,21 +232,26 @@ void ReplaySource::check_image_headers() {
   if (unreadable > 0) spdlog::warn("replay: {} image(s) with a damaged header", unreadable);
 }
 
-bool ReplaySource::decode(const std::string& file, int flags, cv::Mat& out) {
+ReplaySource::~ReplaySource() { stop_decoders(); }
+
+bool ReplaySource::decode(const std::string& file, int flags, DecodeScratch& scratch,
+                          cv::Mat& out) {
+  std::vector<unsigned char>& buffer = scratch.bytes;
   std::FILE* f = std::fopen(file.c_str(), "rb");
   if (f == nullptr) return false;
   bool ok = std::fseek(f, 0, SEEK_END) == 0;
   const long size = ok ? std::ftell(f) : -1;
   ok = ok && size > 0 && std::fseek(f, 0, SEEK_SET) == 0;
   if (ok) {
-    file_buffer_.resize(static_cast<std::size_t>(size));
-    ok = std::fread(file_buffer_.data(), 1, file_buffer_.size(), f) == file_buffer_.size();
+    buffer.resize(static_cast<std::size_t>(size));
+    ok = std::fread(buffer.data(), 1, buffer.size(), f) == buffer.size();
   }
   std::fclose(f);
   if (!ok) return false;
+  if (is_raw_zstd_path(file)) return scratch.zstd.decode(buffer.data(), buffer.size(), out);
   // libpng decodes a truncated file into a partly grey image without an error.
-  if (is_png(file) && !has_png_trailer(file_buffer_.data(), file_buffer_.size())) return false;
-  const cv::Mat encoded(1, static_cast<int>(file_buffer_.size()), CV_8UC1, file_buffer_.data());
+  if (is_png(file) && !has_png_trailer(buffer.data(), buffer.size())) return false;
+  const cv::Mat encoded(1, static_cast<int>(buffer.size()), CV_8UC1, buffer.data());
   try {
     cv::imdecode(encoded, flags, &out);
   } catch (const cv::Exception&) {
@@ -239,8 +260,87 @@ bool ReplaySource::decode(const std::string& file, int flags, cv::Mat& out) {
   return !out.empty();
 }
 
-bool ReplaySource::next(StereoFrame& out) {
+ReplaySource::FrameProblem ReplaySource::decode_frame(std::size_t i, DecodeScratch& buffer,
+                                                      cv::Mat& left, cv::Mat& right) const {
+  if (!decode(left_paths_[i], left_flags_, buffer, left)) return FrameProblem::kLeftDamaged;
+  if (!decode(right_paths_[i], right_flags_, buffer, right)) return FrameProblem::kRightDamaged;
+  if (left.size() != right.size()) return FrameProblem::kCameraSizes;
+  if (calib_.left.width > 0 &&
+      (left.cols != calib_.left.width || left.rows != calib_.left.height)) {
+    return FrameProblem::kRigSize;
+  }
+  return FrameProblem::kNone;
+}
+
+std::size_t ReplaySource::row_at(uint64_t position) const {
   const std::size_t first = static_cast<std::size_t>(config_.start_frame);
+  return first + static_cast<std::size_t>(position % (rows_.size() - first));
+}
+
+void ReplaySource::start_decoders(uint64_t first_position) {
+  ring_.resize(static_cast<std::size_t>(config_.decode_ahead));
+  next_to_decode_ = first_position;
+  taken_ = first_position;
+  for (int t = 0; t < config_.decode_threads; ++t)
+    decoders_.emplace_back([this] { decode_loop(); });
+}
+
+void ReplaySource::stop_decoders() {
+  {
+    const std::lock_guard lock(mutex_);
+    decoders_stop_ = true;
+  }
+  slot_free_.notify_all();
+  for (std::thread& t : decoders_) t.join();
+  decoders_.clear();
+}
+
+void ReplaySource::decode_loop() {
+  DecodeScratch buffer;
+  const uint64_t ring = ring_.size();
+  std::unique_lock lock(mutex_);
+  while (true) {
+    // A position's slot is free once the position one ring earlier has been handed out.
+    slot_free_.wait(lock, [&] {
+      return decoders_stop_ || (next_to_decode_ < positions_ && next_to_decode_ < taken_ + ring);
+    });
+    if (decoders_stop_) return;
+    const uint64_t position = next_to_decode_++;
+    DecodedFrame& slot = ring_[position % ring];
+    lock.unlock();
+    FrameProblem problem = FrameProblem::kError;
+    try {
+      problem = decode_frame(row_at(position), buffer, slot.left, slot.right);
+    } catch (const std::exception& e) {
+      spdlog::error("replay: decoding frame {} of {}: {}", row_at(position), dir_.string(),
+                    e.what());
+    }
+    lock.lock();
+    slot.position = position;
+    slot.problem = problem;
+    slot.ready = true;
+    wake_.notify_all();
+  }
+}
+
+bool ReplaySource::take_decoded(uint64_t position, StereoFrame& out, FrameProblem& problem) {
+  std::unique_lock lock(mutex_);
+  DecodedFrame& slot = ring_[position % ring_.size()];
+  wake_.wait(lock, [&] { return stop_requested_ || (slot.ready && slot.position == position); });
+  if (stop_requested_) return false;
+  // The slot keeps `out`'s old buffers for a later frame: no allocation once sizes settle.
+  std::swap(out.left, slot.left);
+  std::swap(out.right, slot.right);
+  problem = slot.problem;
+  slot.ready = false;
+  ++taken_;
+  lock.unlock();
+  slot_free_.notify_all();
+  return true;
+}
+
+bool ReplaySource::next(StereoFrame& out) {
+  const uint64_t pass_length = rows_.size() - static_cast<std::size_t>(config_.start_frame);
   while (true) {
     {
       const std::lock_guard lock(mutex_);
@@ -249,29 +349,32 @@ bool ReplaySource::next(StereoFrame& out) {
     if (config_.max_frames > 0 && stats_.frames_out >= static_cast<uint64_t>(config_.max_frames)) {
       return false;
     }
-    if (index_ >= rows_.size()) {
+    if (position_ >= positions_) return false;
+    if (position_ / pass_length != loops_) {
       // A pass that yielded nothing (every image damaged) would loop forever.
-      if (!config_.loop || stats_.frames_out == out_at_pass_start_) return false;
+      if (stats_.frames_out == out_at_pass_start_) return false;
       out_at_pass_start_ = stats_.frames_out;
-      index_ = first;
-      ++loops_;
+      loops_ = position_ / pass_length;
     }
-    const std::size_t i = index_++;
+    const uint64_t position = position_++;
+    const std::size_t i = row_at(position);
     const FrameRow& row = rows_[i];
-    const bool left_ok = decode(left_paths_[i], left_flags_, out.left);
-    const bool right_ok = left_ok && decode(right_paths_[i], right_flags_, out.right);
-    const char* problem = nullptr;
-    if (!left_ok || !right_ok) {
-      problem = "damaged (truncated or corrupt) image";
-    } else if (out.left.size() != out.right.size()) {
-      problem = "size mismatch between cameras in";
-    } else if (calib_.left.width > 0 &&
-               (out.left.cols != calib_.left.width || out.left.rows != calib_.left.height)) {
-      problem = "size differs from rig.yaml in";
+    FrameProblem problem = FrameProblem::kNone;
+    if (config_.decode_threads > 0) {
+      if (decoders_.empty()) start_decoders(position);
+      if (!take_decoded(position, out, problem)) return false;
+    } else {
+      problem = decode_frame(i, scratch_, out.left, out.right);
     }
-    if (problem != nullptr) {
-      spdlog::warn("replay: skipping frame seq {}: {} {}", row.seq, problem,
-                   left_ok ? right_paths_[i] : left_paths_[i]);
+    if (problem != FrameProblem::kNone) {
+      const char* what = problem == FrameProblem::kCameraSizes ? "size mismatch between cameras in"
+                         : problem == FrameProblem::kRigSize   ? "size differs from rig.yaml in"
+                         : problem == FrameProblem::kError     ? "decoding failed for"
+                                                           : "damaged (truncated or corrupt) image";
+      spdlog::warn("replay: skipping frame seq {}: {} {}", row.seq, what,
+                   problem == FrameProblem::kLeftDamaged || problem == FrameProblem::kError
+                       ? left_paths_[i]
+                       : right_paths_[i]);
       const std::lock_guard lock(mutex_);
       ++stats_.frames_damaged;
       continue;
