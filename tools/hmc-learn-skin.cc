@@ -55,7 +55,12 @@ int main(int argc, char** argv) {
       const cv::Mat mask = cv::imread(masks[i], cv::IMREAD_GRAYSCALE);
       if (image.empty()) throw std::runtime_error("cannot read image '" + images[i] + "'");
       if (mask.empty()) throw std::runtime_error("cannot read mask '" + masks[i] + "'");
-      learner.add(image, mask);
+      try {
+        learner.add(image, mask);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument("mask '" + masks[i] + "' for image '" + images[i] +
+                                    "': " + e.what());
+      }
     }
     learner
         .finish(

@@ -11,3 +11,15 @@ foreach(tool ${hmc_cli_tools})
     add_dependencies(tools_cli_test ${tool})
   endif()
 endforeach()
+# Tools as programs on a recording hmc-synth makes, their outputs checked against figures the
+# test computes.
+hmc_test(tools_programs_test
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/tools_programs_test.cc
+  DEPS hmc_cues_skin hmc_pipeline_tracker hmc_drivers_recording hmc_model opencv_imgcodecs
+       opencv_imgproc nlohmann_json::nlohmann_json
+  TIMEOUT 120)
+foreach(tool hmc-synth hmc-learn-skin hmc-score-live)
+  if(TARGET ${tool})
+    add_dependencies(tools_programs_test ${tool})
+  endif()
+endforeach()
