@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -138,6 +139,55 @@ TEST_F(LiveScoreTest, BadInputNamesTheFileAndLine) {
     FAIL() << "a recording without truth was scored";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("truth.csv"), std::string::npos) << e.what();
+  }
+}
+
+// Times are whatever int64 the files hold: differences near the limits overflowed (undefined;
+// in practice they wrapped, so a fill 2^64 ns before a pose matched it, and a run starting
+// near INT64_MIN counted no fill in view).
+TEST_F(LiveScoreTest, TimesNearTheInt64LimitsDoNotWrap) {
+  write_recording();
+  constexpr int64_t kMin = std::numeric_limits<int64_t>::min();
+  constexpr int64_t kMax = std::numeric_limits<int64_t>::max();
+  constexpr pf::TrackStatus kTracking = pf::TrackStatus::kTracking;
+  // Hand-made (no increasing device stamps): the fill times are used as they are.
+  std::ofstream(dir_ / "served.csv")
+      << "t_mono_ns,camera,frame,index,t_device_ns,pan_rad,tilt_rad\n"
+      << kMin + 5 << ",0,0,0,0,0,0\n";
+  std::ofstream(dir_ / "poses.jsonl") << pose_line(kMax - 5, {0.0, 0.0, 2.5}, kTracking) << "\n";
+  const LiveScore far = score_live_run(dir_ / "rec", dir_ / "served.csv", dir_ / "poses.jsonl",
+                                       model::default_stereo_calibration());
+  EXPECT_EQ(far.matched, 0);
+  EXPECT_EQ(far.fills, 0);
+
+  std::ofstream(dir_ / "poses.jsonl") << pose_line(kMin + 1, {0.0, 0.0, 2.5}, kTracking) << "\n";
+  const LiveScore low = score_live_run(dir_ / "rec", dir_ / "served.csv", dir_ / "poses.jsonl",
+                                       model::default_stereo_calibration());
+  EXPECT_EQ(low.matched, 1);
+  EXPECT_EQ(low.fills, 1);
+  EXPECT_EQ(low.head_in_view, 1);
+
+  std::ofstream(dir_ / "served.csv")
+      << "t_mono_ns,camera,frame,index,t_device_ns,pan_rad,tilt_rad\n"
+      << kMax - 5 << ",0,0,0,0,0,0\n";
+  std::ofstream(dir_ / "poses.jsonl") << pose_line(kMax - 1, {0.0, 0.0, 2.5}, kTracking) << "\n";
+  const LiveScore high = score_live_run(dir_ / "rec", dir_ / "served.csv", dir_ / "poses.jsonl",
+                                        model::default_stereo_calibration());
+  EXPECT_EQ(high.matched, 1);
+  EXPECT_EQ(high.fills, 1);
+
+  // Device stamps that increase but lie 2^63 ns or more from their fill times: no clock offset
+  // fits in an int64, so the log is refused, named.
+  std::ofstream(dir_ / "served.csv")
+      << "t_mono_ns,camera,frame,index,t_device_ns,pan_rad,tilt_rad\n"
+      << kMin + 5 << ",0,0,0," << kMax - 10 << ",0,0\n"
+      << kMin + 6 << ",0,1,1," << kMax - 9 << ",0,0\n";
+  try {
+    score_live_run(dir_ / "rec", dir_ / "served.csv", dir_ / "poses.jsonl",
+                   model::default_stereo_calibration());
+    FAIL() << "device stamps 2^64 ns from the fill times were accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("served.csv"), std::string::npos) << e.what();
   }
 }
 

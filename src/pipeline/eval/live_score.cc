@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -17,6 +18,17 @@
 namespace hmc::pipeline {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// |a - b| for any two int64 times: the difference reaches 2^64 - 1, beyond int64 (where the
+// plain difference overflowed, and in practice wrapped: times 2^64 ns apart matched).
+uint64_t abs_diff(int64_t a, int64_t b) {
+  return a >= b ? static_cast<uint64_t>(a) - static_cast<uint64_t>(b)
+                : static_cast<uint64_t>(b) - static_cast<uint64_t>(a);
+}
+
+}  // namespace
 
 std::vector<ServedFill> read_served_log(const fs::path& file) {
   std::istringstream in(read_file(file, "served log"));
@@ -96,13 +108,25 @@ LiveScore score_live_run(const fs::path& recording, const fs::path& served_log,
         return b.t_device_ns <= a.t_device_ns;
       }) == left.end();
   if (stamped && !left.empty()) {
-    int64_t device_ahead_ns = left.front().t_device_ns - left.front().t_mono_ns;
+    const auto unrelated = [&] {
+      return std::runtime_error(fmt::format(
+          "{}: the left fills' t_device_ns and t_mono_ns are 2^63 ns or more apart, so no "
+          "clock offset relates them (hmc-fake-rig logs both from the host's clocks)",
+          served_log.string()));
+    };
+    int64_t device_ahead_ns = std::numeric_limits<int64_t>::min();
     for (const ServedFill& f : left) {
-      device_ahead_ns = std::max(device_ahead_ns, f.t_device_ns - f.t_mono_ns);
+      int64_t ahead = 0;
+      if (__builtin_sub_overflow(f.t_device_ns, f.t_mono_ns, &ahead)) throw unrelated();
+      device_ahead_ns = std::max(device_ahead_ns, ahead);
     }
-    for (ServedFill& f : left) f.t_mono_ns = f.t_device_ns - device_ahead_ns;
+    for (ServedFill& f : left) {
+      if (__builtin_sub_overflow(f.t_device_ns, device_ahead_ns, &f.t_mono_ns)) throw unrelated();
+    }
   }
 
+  const uint64_t tolerance_ns =
+      static_cast<uint64_t>(std::max<int64_t>(0, options.match_tolerance_ns));
   LiveScore score;
   JointRmsAccumulator rms;
   int64_t first_t = 0, last_t = 0;
@@ -118,11 +142,11 @@ LiveScore score_live_run(const fs::path& recording, const fs::path& served_log,
     const ServedFill* best = nullptr;
     for (auto c : {it, it == left.begin() ? it : std::prev(it)}) {
       if (c == left.end()) continue;
-      if (best == nullptr || std::abs(c->t_mono_ns - t) < std::abs(best->t_mono_ns - t)) {
+      if (best == nullptr || abs_diff(c->t_mono_ns, t) < abs_diff(best->t_mono_ns, t)) {
         best = &*c;
       }
     }
-    if (best == nullptr || std::abs(best->t_mono_ns - t) > options.match_tolerance_ns) continue;
+    if (best == nullptr || abs_diff(best->t_mono_ns, t) > tolerance_ns) continue;
     ++score.matched;
     score.frames.push_back(best->index);
     const bool tracking = pose.status == pf::TrackStatus::kTracking;
@@ -138,8 +162,9 @@ LiveScore score_live_run(const fs::path& recording, const fs::path& served_log,
       std::find(model::kJointNames.begin(), model::kJointNames.end(), "head") -
       model::kJointNames.begin());
   for (const ServedFill& f : left) {
-    if (score.poses == 0 || f.t_mono_ns < first_t - options.match_tolerance_ns ||
-        f.t_mono_ns > last_t + options.match_tolerance_ns) {
+    if (score.poses == 0 ||
+        (f.t_mono_ns < first_t && abs_diff(f.t_mono_ns, first_t) > tolerance_ns) ||
+        (f.t_mono_ns > last_t && abs_diff(f.t_mono_ns, last_t) > tolerance_ns)) {
       continue;
     }
     const drivers::TruthRow* true_pose = truth_of(f.index);
