@@ -661,7 +661,12 @@ int main(int argc, char** argv) {
       grid.budgets.clear();
       for (const std::string& b : split(budgets, ',')) {
         size_t used = 0;
-        const int n = std::stoi(b, &used);
+        int n = 0;
+        try {
+          n = std::stoi(b, &used);
+        } catch (const std::exception&) {  // not a number, or beyond int
+          used = 0;
+        }
         if (used != b.size() || n < 2)
           throw std::invalid_argument("--budgets: bad count '" + b + "'");
         grid.budgets.push_back(n);

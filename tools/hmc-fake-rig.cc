@@ -377,8 +377,10 @@ int main(int argc, char** argv) {
     } else {
       if (view == "world") throw std::runtime_error("--view world needs a --recording");
       int width = 640, height = 480;
-      if (!pattern.empty() && std::sscanf(pattern.c_str(), "%dx%d", &width, &height) != 2) {
-        throw std::runtime_error("--pattern wants WxH, e.g. 640x480, not '" + pattern + "'");
+      if (!pattern.empty() && (std::sscanf(pattern.c_str(), "%dx%d", &width, &height) != 2 ||
+                               width <= 0 || height <= 0)) {
+        throw std::runtime_error("--pattern wants a positive WxH, e.g. 640x480, not '" + pattern +
+                                 "'");
       }
       loaded.frames = hmc::sim::make_test_pattern_frames(width, height, max_frames);
       // The default 640x480 head, its intrinsics scaled to the pattern's size.

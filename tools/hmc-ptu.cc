@@ -12,6 +12,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <string>
 
@@ -64,7 +65,9 @@ bool queued(CommandResult r, const std::string& what) {
 
 int main(int argc, char** argv) {
   CLI::App app{"Query and move a FLIR PTU-D46/E46 pan-tilt unit (radians)"};
-  app.require_subcommand(1);
+  // At most one, checked below: with require_subcommand(1) CLI11 answered a misspelt one
+  // ("dance") with "A subcommand is required", naming neither it nor the known ones.
+  app.require_subcommand(0, 1);
   hmc::drivers::PtuConfig config;
   double timeout_s = 30.0;
   app.add_option("--port", config.port, "serial device, e.g. /dev/ttyUSB0")->required();
@@ -86,6 +89,12 @@ int main(int argc, char** argv) {
                              {1, "failure (no unit on the port, a refused or unfinished move)"},
                              {2, "bad command line (or --baud)"}});
   if (const auto rc = hmc::cli::parse(app, argc, argv)) return *rc;
+  if (app.get_subcommands().empty()) {
+    std::fprintf(stderr,
+                 "hmc-ptu: a subcommand is required: status, goto, speed, halt or reset\n"
+                 "Run with --help for more information.\n");
+    return hmc::cli::kExitUsage;
+  }
 
   try {
     config.reset_timeout_ms = static_cast<int>(timeout_s * 1000);

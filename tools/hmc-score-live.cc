@@ -17,6 +17,7 @@
 #include <string>
 
 #include "cli.h"
+#include "core/files.h"
 #include "model/calibration.h"
 #include "pipeline/eval/live_score.h"
 
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
   hmc::cli::exit_codes(app, {{0, "done"}, {2, "bad command line"}, {3, "unreadable input"}});
   if (const auto rc = hmc::cli::parse(app, argc, argv)) return *rc;
   try {
+    if (!json_file.empty()) hmc::check_writable(json_file, "--json file");
     const hmc::model::StereoCalibration served = hmc::model::load_stereo_calibration(rig);
     hmc::pipeline::LiveScoreOptions options;
     options.tracking_only = !all_poses;
@@ -59,7 +61,9 @@ int main(int argc, char** argv) {
       j["served_frames"] = s.fills;
       j["head_in_view"] = s.head_in_view;
       j["in_view_fraction"] = s.in_view_fraction();
-      std::ofstream(json_file) << j.dump(2) << "\n";
+      std::ofstream json(json_file);
+      json << j.dump(2) << "\n";
+      if (!json.flush()) throw std::runtime_error(json_file + ": writing the figures failed");
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hmc-score-live: %s\n", e.what());

@@ -160,4 +160,36 @@ TEST_F(ToolsCli, PtuStatusAfterGotoPrintsWhereTheUnitIs) {
   EXPECT_NEAR(std::stod(status.out.substr(at + key.size())), 0.3, 0.002) << status.out;
 }
 
+// Found by tools/bad-inputs.py: each message named neither the input nor the option.
+TEST_F(ToolsCli, BadInputsTheTableFoundAreNamed) {
+  // "A subcommand is required" for a misspelt one.
+  const Output ptu = run("hmc-ptu", {"--port", "/dev/null", "dance"});
+  EXPECT_EQ(ptu.exit_code, 2) << ptu.err;
+  EXPECT_NE(ptu.err.find("dance"), std::string::npos) << ptu.err;
+  const Output none = run("hmc-ptu", {"--port", "/dev/null"});
+  EXPECT_EQ(none.exit_code, 2) << none.err;
+  EXPECT_NE(none.err.find("status, goto"), std::string::npos) << none.err;
+  // "hmc-eval: stoi".
+  const Output eval = run(
+      "hmc-eval", {"--standard", "--out", (tmp_.path() / "e").string(), "--budgets", "100,abc"});
+  EXPECT_EQ(eval.exit_code, 2) << eval.err;
+  EXPECT_NE(eval.err.find("--budgets: bad count 'abc'"), std::string::npos) << eval.err;
+  // "test pattern needs a positive size and frame count".
+  const Output rig = run("hmc-fake-rig", {"--pattern", "0x0", "--duration", "1"});
+  EXPECT_EQ(rig.exit_code, 1) << rig.err;
+  EXPECT_NE(rig.err.find("--pattern wants a positive WxH"), std::string::npos) << rig.err;
+  // An OpenCV assertion (adaptiveThreshold's blockSize) for a 10x10 picture.
+  const fs::path tiny = tmp_.path() / "tiny.pgm";
+  {
+    std::ofstream pgm(tiny);
+    pgm << "P2\n10 10\n255\n";
+    for (int i = 0; i < 100; ++i) pgm << (i % 2 ? "255 " : "0 ");
+  }
+  const Output calib =
+      run("hmc-calib", {"--left", tiny.string(), "--right", tiny.string(), "--board", "9x6",
+                        "--out", (tmp_.path() / "rig.yaml").string()});
+  EXPECT_EQ(calib.exit_code, 1) << calib.err;
+  EXPECT_NE(calib.err.find("no board in tiny.pgm (10x10"), std::string::npos) << calib.err;
+}
+
 }  // namespace

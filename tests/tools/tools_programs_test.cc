@@ -249,6 +249,14 @@ TEST_F(ScoreLive, BadInputExits3NamingTheFile) {
   std::ofstream(truncated) << poses_text_.substr(0, poses_text_.size() / 2);
   const fs::path bad_log = tmp_.path() / "bad-served.csv";
   std::ofstream(bad_log) << "t_mono_ns,camera,frame,index,t_device_ns,pan_rad,tilt_rad\n1,2,3\n";
+  // Found by tools/bad-inputs.py: scored as if fine (a NaN angle is never in view; a frame
+  // beyond the recording has no truth).
+  const fs::path nan_pan = tmp_.path() / "nan-pan.csv";
+  std::ofstream(nan_pan) << "t_mono_ns,camera,frame,index,t_device_ns,pan_rad,tilt_rad\n"
+                            "1,0,0,0,1,nan,0\n";
+  const fs::path beyond = tmp_.path() / "beyond.csv";
+  std::ofstream(beyond) << "t_mono_ns,camera,frame,index,t_device_ns,pan_rad,tilt_rad\n"
+                           "1,0,0,99,1,0,0\n";
   const fs::path no_truth = tmp_.path() / "no-truth";
   fs::create_directories(no_truth);
   fs::copy_file(rec_ / "frames.csv", no_truth / "frames.csv");
@@ -261,6 +269,10 @@ TEST_F(ScoreLive, BadInputExits3NamingTheFile) {
       {{rec, served, poses, (tmp_.path() / "none.yaml").string()},
        (tmp_.path() / "none.yaml").string()},
       {{rec, served, tmp_.path().string(), rig}, tmp_.path().string()},
+      {{rec, nan_pan.string(), poses, rig}, nan_pan.string() + ":2:"},
+      {{rec, beyond.string(), poses, rig},
+       beyond.string() + ": fill 0 of camera 0 served "
+                         "recording frame 99"},
   };
   for (const auto& [files, culprit] : cases) {
     const Output r = run("hmc-score-live", {"--recording", files[0], "--served-log", files[1],
@@ -268,6 +280,12 @@ TEST_F(ScoreLive, BadInputExits3NamingTheFile) {
     EXPECT_EQ(r.exit_code, 3) << culprit << ": " << r.err;
     EXPECT_NE(r.err.find(culprit), std::string::npos) << culprit << ": " << r.err;
   }
+  // --json that cannot be written: exit 0 and no file before.
+  const Output json =
+      run("hmc-score-live", {"--recording", rec, "--served-log", served, "--poses", poses, "--rig",
+                             rig, "--json", "/proc/hmc-no-such-dir/score.json"});
+  EXPECT_EQ(json.exit_code, 3) << json.err;
+  EXPECT_NE(json.err.find("/proc/hmc-no-such-dir/score.json"), std::string::npos) << json.err;
 }
 
 }  // namespace

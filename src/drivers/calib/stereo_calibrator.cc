@@ -94,7 +94,14 @@ Detection detect_file(const fs::path& file, const CalibConfig& config) {
     d.problem = "cannot read " + file.string() + " (missing or not an image)";
     return d;
   }
-  auto corners = detect_chessboard(d.gray, config);
+  std::optional<std::vector<cv::Point2f>> corners;
+  try {
+    corners = detect_chessboard(d.gray, config);
+  } catch (const cv::Exception& e) {  // a picture too small for OpenCV's thresholds
+    d.problem = "no board in " + file.filename().string() + " (" + size_text(d.gray) +
+                ": OpenCV cannot search it: " + e.err + ")";
+    return d;
+  }
   if (!corners) {
     d.problem = "no " + std::to_string(config.board_cols) + "x" +
                 std::to_string(config.board_rows) + " board in " + file.filename().string();

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -52,7 +53,7 @@ std::vector<ServedFill> read_served_log(const fs::path& file) {
         !drivers::csv::parse(fields[1], camera) || !drivers::csv::parse(fields[2], f.frame) ||
         !drivers::csv::parse(fields[3], index) || !drivers::csv::parse(fields[4], f.t_device_ns) ||
         !drivers::csv::parse(fields[5], f.pan_rad) || !drivers::csv::parse(fields[6], f.tilt_rad) ||
-        (camera != 0 && camera != 1)) {
+        !std::isfinite(f.pan_rad) || !std::isfinite(f.tilt_rad) || (camera != 0 && camera != 1)) {
       throw std::runtime_error(fmt::format("{}:{}: malformed line '{}' (7 fields: {})",
                                            file.string(), number, line, header));
     }
@@ -94,6 +95,13 @@ LiveScore score_live_run(const fs::path& recording, const fs::path& served_log,
 
   std::vector<ServedFill> left;
   for (const ServedFill& f : read_served_log(served_log)) {
+    if (f.index >= rows.size()) {
+      throw std::runtime_error(fmt::format(
+          "{}: fill {} of camera {} served recording frame {}, but {} has {} frames: the log "
+          "is of another recording",
+          served_log.string(), f.frame, f.camera, f.index, (recording / "frames.csv").string(),
+          rows.size()));
+    }
     if (f.camera == 0) left.push_back(f);
   }
   std::sort(left.begin(), left.end(),
