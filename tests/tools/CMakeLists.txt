@@ -23,3 +23,9 @@ foreach(tool hmc-synth hmc-learn-skin hmc-score-live)
     add_dependencies(tools_programs_test ${tool})
   endif()
 endforeach()
+# The table of bad inputs across the eleven tools (tools/bad-inputs.py): every case must end in
+# an error naming its culprit; about 50 s on a loaded 2-core machine, the cases 2 at a time.
+add_test(NAME tools_bad_inputs
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/bad-inputs.py --build ${CMAKE_BINARY_DIR}
+          --timeout 120)
+set_tests_properties(tools_bad_inputs PROPERTIES TIMEOUT 600 LABELS bad-inputs PROCESSORS 2)
