@@ -2,9 +2,18 @@
 
 #include <cctype>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 #include <system_error>
 
 namespace hmc::config {
+
+const KeyInfo& find_key(const std::vector<KeyInfo>& keys, std::string_view path) {
+  for (const KeyInfo& k : keys) {
+    if (k.path == path) return k;
+  }
+  throw std::out_of_range("no config key '" + std::string(path) + "'");
+}
 
 const StructDoc* find_struct(const DocTable& docs, std::type_index type) {
   for (const StructDoc& s : docs) {

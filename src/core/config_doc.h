@@ -61,6 +61,10 @@ struct KeyInfo {
   std::string header;              ///< sections: the header defining it
 };
 
+/// The key of `keys` at dotted `path` (e.g. "filter.particles"). Throws std::out_of_range
+/// naming the path when there is none.
+const KeyInfo& find_key(const std::vector<KeyInfo>& keys, std::string_view path);
+
 /// The YAML flow text of one value: numbers that read back exactly (shortest round trip, a
 /// float always with a '.' or an exponent), quoted strings where YAML needs it, `[a, b]` lists.
 std::string yaml_value(bool value);

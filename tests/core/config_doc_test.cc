@@ -74,15 +74,6 @@ const DocTable& docs() {
   return table;
 }
 
-const KeyInfo& key(const std::vector<KeyInfo>& keys, const std::string& path) {
-  for (const KeyInfo& k : keys) {
-    if (k.path == path) return k;
-  }
-  static const KeyInfo none;
-  ADD_FAILURE() << "no key " << path;
-  return none;
-}
-
 TEST(ConfigDoc, DescribesEveryKeyInSerializeOrder) {
   const std::vector<KeyInfo> keys = describe(Outer{}, docs());
   std::vector<std::string> paths;
@@ -90,23 +81,23 @@ TEST(ConfigDoc, DescribesEveryKeyInSerializeOrder) {
   EXPECT_EQ(paths,
             (std::vector<std::string>{"particles", "enabled", "name", "mode", "offset", "limit",
                                       "seed", "inner", "inner.gain", "inner.weights", "nothing"}));
-  EXPECT_EQ(key(keys, "particles").type, "int");
-  EXPECT_EQ(key(keys, "particles").value, "400");
-  EXPECT_EQ(key(keys, "particles").range, "[1, 1000000]");
-  EXPECT_EQ(key(keys, "particles").doc, "Particles per layer, count.");
-  EXPECT_EQ(key(keys, "enabled").value, "true");
-  EXPECT_EQ(key(keys, "mode").type, "enum");
-  EXPECT_EQ(key(keys, "mode").value, "fast");
-  EXPECT_EQ(key(keys, "mode").names, (std::vector<std::string>{"fast", "slow"}));
-  EXPECT_EQ(key(keys, "offset").type, "float[3]");
-  EXPECT_EQ(key(keys, "offset").value, "[0.1, 0.2, 0.3]");
-  EXPECT_EQ(key(keys, "limit").type, "float or null");
-  EXPECT_EQ(key(keys, "limit").value, "null");
-  EXPECT_TRUE(key(keys, "inner").section);
-  EXPECT_EQ(key(keys, "inner").struct_name, "Inner");
-  EXPECT_EQ(key(keys, "inner.gain").depth, 1);
-  EXPECT_EQ(key(keys, "inner.gain").range, "[0.0, 10.0]");
-  EXPECT_EQ(key(keys, "inner.weights").type, "list of float");
+  EXPECT_EQ(find_key(keys, "particles").type, "int");
+  EXPECT_EQ(find_key(keys, "particles").value, "400");
+  EXPECT_EQ(find_key(keys, "particles").range, "[1, 1000000]");
+  EXPECT_EQ(find_key(keys, "particles").doc, "Particles per layer, count.");
+  EXPECT_EQ(find_key(keys, "enabled").value, "true");
+  EXPECT_EQ(find_key(keys, "mode").type, "enum");
+  EXPECT_EQ(find_key(keys, "mode").value, "fast");
+  EXPECT_EQ(find_key(keys, "mode").names, (std::vector<std::string>{"fast", "slow"}));
+  EXPECT_EQ(find_key(keys, "offset").type, "float[3]");
+  EXPECT_EQ(find_key(keys, "offset").value, "[0.1, 0.2, 0.3]");
+  EXPECT_EQ(find_key(keys, "limit").type, "float or null");
+  EXPECT_EQ(find_key(keys, "limit").value, "null");
+  EXPECT_TRUE(find_key(keys, "inner").section);
+  EXPECT_EQ(find_key(keys, "inner").struct_name, "Inner");
+  EXPECT_EQ(find_key(keys, "inner.gain").depth, 1);
+  EXPECT_EQ(find_key(keys, "inner.gain").range, "[0.0, 10.0]");
+  EXPECT_EQ(find_key(keys, "inner.weights").type, "list of float");
 }
 
 TEST(ConfigDoc, ListsTheKeysWithoutADocLine) {

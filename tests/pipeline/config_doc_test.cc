@@ -17,6 +17,7 @@ namespace hmc::pipeline {
 namespace {
 
 namespace fs = std::filesystem;
+using config::find_key;
 using config::KeyInfo;
 
 /// The header that declares `key` (its section's struct, or the root's for a top-level key).
@@ -95,27 +96,19 @@ TEST(ConfigDoc, EachDocLineIsTheStructsOwnComment) {
   }
 }
 
-const KeyInfo& key(const std::vector<KeyInfo>& keys, const std::string& path) {
-  for (const KeyInfo& k : keys) {
-    if (k.path == path) return k;
-  }
-  static const KeyInfo none;
-  ADD_FAILURE() << "no key " << path;
-  return none;
-}
-
 TEST(ConfigDoc, KeysTakeTheDocOfTheirFieldAndAGroupSharesOne) {
   const std::vector<KeyInfo> keys = describe_tracker_config(TrackerConfig{});
   // The key "3d" is the field blobs3d; its keys are Blobs3DConfig's.
-  EXPECT_NE(key(keys, "cues.3d").doc.find("Cue 3d"), std::string::npos);
-  EXPECT_NE(key(keys, "cues.3d.sigma").doc.find(", m."), std::string::npos);
-  EXPECT_NE(key(keys, "cues.sd.sigma").doc.find(", px."), std::string::npos);
+  EXPECT_NE(find_key(keys, "cues.3d").doc.find("Cue 3d"), std::string::npos);
+  EXPECT_NE(find_key(keys, "cues.3d.sigma").doc.find(", m."), std::string::npos);
+  EXPECT_NE(find_key(keys, "cues.sd.sigma").doc.find(", px."), std::string::npos);
   // `/// Distance range of a person ..., m.` above min_distance_m and max_distance_m.
-  EXPECT_EQ(key(keys, "person.max_distance_m").doc, key(keys, "person.min_distance_m").doc);
+  EXPECT_EQ(find_key(keys, "person.max_distance_m").doc,
+            find_key(keys, "person.min_distance_m").doc);
   // The same doc goes no further than the group: the next field has its own.
-  EXPECT_NE(key(keys, "person.max_depth_m").doc, key(keys, "person.max_distance_m").doc);
-  EXPECT_EQ(key(keys, "filter.particles").range, "[2, 1000000]");
-  EXPECT_EQ(key(keys, "filter.filter").names.size(), 6u);
+  EXPECT_NE(find_key(keys, "person.max_depth_m").doc, find_key(keys, "person.max_distance_m").doc);
+  EXPECT_EQ(find_key(keys, "filter.particles").range, "[2, 1000000]");
+  EXPECT_EQ(find_key(keys, "filter.filter").names.size(), 6u);
 }
 
 TEST(ConfigDoc, PrintedYamlLoadsBackToTheSameConfig) {
