@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -12,6 +13,39 @@
 #include "sim/fake_rig/sensor_encode.h"
 
 namespace hmc::sim {
+
+namespace {
+
+uint64_t splitmix64(uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+// A uniform draw in (0, 1) that depends only on (seed, camera, frame, stream), so a frame's
+// jitter and drop do not change with how many fills a loaded machine let through before it.
+double unit_draw(uint64_t seed, int camera, uint64_t frame, uint64_t stream) {
+  const uint64_t key = splitmix64(splitmix64(seed) ^ (static_cast<uint64_t>(camera) << 8 | stream));
+  const uint64_t h = splitmix64(key ^ frame);
+  return (static_cast<double>(h >> 11) + 0.5) * 0x1.0p-53;
+}
+
+double gaussian_draw(uint64_t seed, int camera, uint64_t frame) {
+  const double u1 = unit_draw(seed, camera, frame, 1);
+  const double u2 = unit_draw(seed, camera, frame, 2);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+}
+
+constexpr uint64_t kDropStream = 3;
+
+void check_fault(bool ok, const char* field, double value, const char* allowed) {
+  if (!ok) {
+    throw config::ConfigError(fmt::format("{} is {}; it must be {}", field, value, allowed));
+  }
+}
+
+}  // namespace
 
 ServedFrames make_test_pattern_frames(int width, int height, int count) {
   if (width <= 0 || height <= 0 || count <= 0) {
@@ -44,7 +78,30 @@ ServedFrames make_test_pattern_frames(int width, int height, int count) {
   return out;
 }
 
+void FakeCameraFaults::validate() const {
+  check_fault(std::abs(clock_offset_ns) <= 1e15, "clock_offset_ns",
+              static_cast<double>(clock_offset_ns), "within +-1e15 ns (11.6 days)");
+  check_fault(std::isfinite(clock_drift_ppm) && std::abs(clock_drift_ppm) <= 1000.0,
+              "clock_drift_ppm", clock_drift_ppm,
+              "within +-1000 ppm (camera crystals are within +-100)");
+  check_fault(std::isfinite(timestamp_jitter_ns) && timestamp_jitter_ns >= 0.0 &&
+                  timestamp_jitter_ns <= 1e7,
+              "timestamp_jitter_ns", timestamp_jitter_ns, "in [0, 1e7] ns");
+  check_fault(std::isfinite(drop_probability) && drop_probability >= 0.0 && drop_probability <= 1.0,
+              "drop_probability", drop_probability, "in [0, 1]");
+}
+
 void FakeRigConfig::validate() const {
+  check_fault(std::isfinite(packet_loss) && packet_loss >= 0.0 && packet_loss <= 1.0, "packet_loss",
+              packet_loss, "in [0, 1]");
+  for (const auto& [name, faults] :
+       {std::pair{"left_faults", &left_faults}, std::pair{"right_faults", &right_faults}}) {
+    try {
+      faults->validate();
+    } catch (const config::ConfigError& e) {
+      throw config::ConfigError(std::string(name) + "." + e.what());
+    }
+  }
   if (left_address == right_address) {
     throw config::ConfigError("left_address and right_address must differ (both are '" +
                               left_address + "')");
@@ -81,12 +138,23 @@ void warp_view(const cv::Mat& served, const cv::Matx33d& H, cv::Size size, cv::M
                       cv::Scalar::all(0));
 }
 
-uint64_t FrameClock::note_tick(int camera, int64_t tick) {
+uint64_t FrameClock::frame_of_tick(int64_t tick, int64_t period_ns) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (first_tick_ < 0 || tick < first_tick_) first_tick_ = tick;
+  period_ns_ = period_ns;
+  return static_cast<uint64_t>(tick - first_tick_);
+}
+
+void FrameClock::note_sent(int camera, int64_t tick) {
+  std::lock_guard<std::mutex> lock(mutex_);
   last_tick_[camera] = tick;
   if (last_tick_[1 - camera] == tick) ++both_;
-  return static_cast<uint64_t>(tick - first_tick_);
+}
+
+int64_t FrameClock::tick_time_ns(uint64_t frame) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (first_tick_ < 0) return -1;
+  return (first_tick_ + static_cast<int64_t>(frame)) * period_ns_;
 }
 
 uint64_t FrameClock::ticks_served_by_both() const {
@@ -96,13 +164,18 @@ uint64_t FrameClock::ticks_served_by_both() const {
 
 FakeGigECamera::FakeGigECamera(const std::string& address, const std::string& serial,
                                const std::vector<cv::Mat>& frames, const FakeRigConfig& config,
-                               FrameClock& clock, int camera_index, const FrameRenderer* renderer)
+                               FrameClock& clock, int camera_index, const FrameRenderer* renderer,
+                               const FakeCameraFaults& faults, uint64_t faults_seed,
+                               int64_t faults_start_ns)
     : address_(address),
       serial_(serial),
       frames_(frames),
       clock_(clock),
       camera_index_(camera_index),
-      renderer_(renderer != nullptr && *renderer ? renderer : nullptr) {
+      renderer_(renderer != nullptr && *renderer ? renderer : nullptr),
+      faults_(faults),
+      faults_seed_(faults_seed),
+      faults_start_ns_(faults_start_ns) {
   if (frames_.empty()) throw std::invalid_argument("fake camera " + serial + ": no frames");
   camera_ = arv_gv_fake_camera_new(address.c_str(), serial.c_str());
   if (camera_ == nullptr || !arv_gv_fake_camera_is_running(camera_)) {
@@ -125,18 +198,35 @@ FakeGigECamera::FakeGigECamera(const std::string& address, const std::string& se
                                  static_cast<uint32_t>(1e6 / config.frame_rate_hz));
   arv_fake_camera_set_trigger_frequency(fake, config.trigger_poll_hz);
   set_packet_loss(config.packet_loss);
+  g_object_set(camera_, "gvsp-lost-ratio", packet_loss_.load(), nullptr);
   arv_fake_camera_set_fill_pattern(fake, &FakeGigECamera::fill, this);
   spdlog::info("fake camera {} on {}: {} frames of {}x{}, sent as {}x{}", serial, address,
                frames_.size(), first.cols, first.rows, sensor_.width, sensor_.height);
 }
 
 FakeGigECamera::~FakeGigECamera() {
+  {
+    // A fill that sets the loss ratio must not touch the object while it is being finalised.
+    std::lock_guard<std::mutex> lock(finalizing_mutex_);
+    finalizing_ = true;
+  }
   // Joins the camera's thread and closes its sockets; the fill callback is not called after.
   g_object_unref(camera_);
 }
 
 void FakeGigECamera::set_packet_loss(double ratio) {
-  g_object_set(camera_, "gvsp-lost-ratio", std::clamp(ratio, 0.0, 1.0), nullptr);
+  // The streaming thread applies it at its next fill (a dropped frame needs the ratio at 1).
+  packet_loss_.store(std::clamp(ratio, 0.0, 1.0));
+}
+
+int64_t FakeGigECamera::device_time_ns(int64_t real_ns, uint64_t frame) const {
+  const double drift_ns =
+      static_cast<double>(real_ns - faults_start_ns_) * faults_.clock_drift_ppm * 1e-6;
+  const double jitter_ns =
+      faults_.timestamp_jitter_ns > 0.0
+          ? faults_.timestamp_jitter_ns * gaussian_draw(faults_seed_, camera_index_, frame)
+          : 0.0;
+  return real_ns + faults_.clock_offset_ns + std::llround(drift_ns + jitter_ns);
 }
 
 void FakeGigECamera::fill(ArvBuffer* buffer, void* self, uint32_t /*exposure_us*/,
@@ -146,9 +236,10 @@ void FakeGigECamera::fill(ArvBuffer* buffer, void* self, uint32_t /*exposure_us*
 
 void FakeGigECamera::fill_buffer(ArvBuffer* buffer, uint32_t pixel_format) {
   ArvFakeCamera* fake = arv_gv_fake_camera_get_fake_camera(camera_);
-  served_.fetch_add(1);
   const auto stamp = static_cast<int64_t>(arv_buffer_get_timestamp(buffer));
   uint64_t frame = 0;
+  int64_t exposed_ns = stamp;
+  int64_t tick = -1;
   guint32 period_us = 0;
   arv_fake_camera_read_register(fake, ARV_FAKE_CAMERA_REGISTER_ACQUISITION_FRAME_PERIOD_US,
                                 &period_us);
@@ -158,12 +249,30 @@ void FakeGigECamera::fill_buffer(ArvBuffer* buffer, uint32_t pixel_format) {
     // loaded machine delays one camera's fill by most of a period. The frame is stamped with
     // its tick, as a sensor stamps its exposure, not with the late moment it was filled.
     const int64_t period_ns = int64_t{period_us} * 1000;
-    const int64_t tick = stamp / period_ns;
-    frame = clock_.note_tick(camera_index_, tick);
-    arv_buffer_set_timestamp(buffer, static_cast<guint64>(tick * period_ns));
+    tick = stamp / period_ns;
+    frame = clock_.frame_of_tick(tick, period_ns);
+    exposed_ns = tick * period_ns;
   } else {
     frame = clock_.frame_for(camera_index_, stamp);
   }
+  // Aravis' sending loop, which runs right after this fill, reads the ratio for every packet:
+  // a dropped frame loses all of them, so no packet of it reaches the receiver.
+  const bool drop =
+      faults_.drop_probability > 0.0 &&
+      unit_draw(faults_seed_, camera_index_, frame, kDropStream) < faults_.drop_probability;
+  {
+    std::lock_guard<std::mutex> lock(finalizing_mutex_);
+    if (!finalizing_) {
+      g_object_set(camera_, "gvsp-lost-ratio", drop ? 1.0 : packet_loss_.load(), nullptr);
+    }
+  }
+  if (drop) {
+    dropped_.fetch_add(1);
+    return;
+  }
+  served_.fetch_add(1);
+  if (tick >= 0) clock_.note_sent(camera_index_, tick);
+  arv_buffer_set_timestamp(buffer, static_cast<guint64>(device_time_ns(exposed_ns, frame)));
   const std::size_t index = static_cast<std::size_t>(frame % frames_.size());
   // Aravis 0.8.26 leaves the whole payload to the callback: width x height x bytes per pixel.
   const int width = arv_buffer_get_image_width(buffer);
@@ -200,6 +309,7 @@ FakeRig::FakeRig(ServedFrames frames, const FakeRigConfig& config, FrameRenderer
       // Under half the nominal period: the two cameras' fills of one tick or trigger are a
       // few milliseconds apart, consecutive ticks a whole period.
       clock_(static_cast<int64_t>(0.45e9 / config.frame_rate_hz)),
+      start_real_ns_(g_get_real_time() * 1000),
       renderer_(std::move(renderer)) {
   config_.validate();
   if (frames_.left.empty() || frames_.left.size() != frames_.right.size()) {
@@ -232,10 +342,12 @@ void FakeRig::stop_camera(int camera) { cameras_.at(camera).reset(); }
 void FakeRig::start_camera(int camera) {
   if (cameras_.at(camera)) return;
   cameras_[camera] =
-      camera == 0 ? std::make_unique<FakeGigECamera>(config_.left_address, config_.left_serial,
-                                                     frames_.left, config_, clock_, 0, &renderer_)
-                  : std::make_unique<FakeGigECamera>(config_.right_address, config_.right_serial,
-                                                     frames_.right, config_, clock_, 1, &renderer_);
+      camera == 0 ? std::make_unique<FakeGigECamera>(
+                        config_.left_address, config_.left_serial, frames_.left, config_, clock_, 0,
+                        &renderer_, config_.left_faults, config_.faults_seed, start_real_ns_)
+                  : std::make_unique<FakeGigECamera>(
+                        config_.right_address, config_.right_serial, frames_.right, config_, clock_,
+                        1, &renderer_, config_.right_faults, config_.faults_seed, start_real_ns_);
 }
 
 void FakeRig::set_packet_loss(double ratio) {
@@ -248,6 +360,11 @@ void FakeRig::set_packet_loss(double ratio) {
 uint64_t FakeRig::frames_served(int camera) const {
   const auto& c = cameras_.at(camera);
   return c ? c->frames_served() : 0;
+}
+
+uint64_t FakeRig::frames_dropped(int camera) const {
+  const auto& c = cameras_.at(camera);
+  return c ? c->frames_dropped() : 0;
 }
 
 }  // namespace hmc::sim

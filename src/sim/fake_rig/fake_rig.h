@@ -11,6 +11,12 @@
 // cameras share a FrameClock, so fills of both cameras within a fraction of a period of each other
 // (one trigger) serve the same frame and each new trigger serves the next.
 //
+// A camera can be made imperfect (FakeCameraFaults): its timestamps come from its own clock,
+// offset from the host's real-time clock, drifting and jittery; it can skip ticks (no packet
+// of that frame is sent) and lose packets (the frame arrives incomplete). The exposures stay
+// on the shared ticks, as with a common hardware trigger, so a receiver that maps each
+// camera's clock correctly still pairs the same tick.
+//
 // Run it inside a private network namespace (tools/run-in-netns.sh) where lo carries
 // 127.0.0.1 and 127.0.0.2.
 //
@@ -45,6 +51,30 @@ struct ServedFrames {
 /// received frame identifies which one was served. Deterministic.
 ServedFrames make_test_pattern_frames(int width, int height, int count);
 
+/// How one fake camera's clock and link fall short (all zero: a perfect camera). Its clock
+/// reads host real time + clock_offset_ns + clock_drift_ppm * 1e-6 * (time since the rig
+/// started) + a Gaussian error of timestamp_jitter_ns per frame.
+struct FakeCameraFaults {
+  /// Device clock minus the host real-time clock when the rig starts, ns.
+  int64_t clock_offset_ns = 0;
+  /// Rate error of the device clock against the host's, ppm (+100: 100 us fast per second).
+  double clock_drift_ppm = 0.0;
+  /// Standard deviation of each frame timestamp's error, ns.
+  double timestamp_jitter_ns = 0.0;
+  /// Probability that the camera sends nothing for a tick or trigger, unitless.
+  double drop_probability = 0.0;
+
+  template <typename Archive>
+  void serialize(Archive& a) {
+    a("clock_offset_ns", clock_offset_ns, config::Range{-1e15, 1e15});
+    a("clock_drift_ppm", clock_drift_ppm, config::Range{-1000.0, 1000.0});
+    a("timestamp_jitter_ns", timestamp_jitter_ns, config::Range{0.0, 1e7});
+    a("drop_probability", drop_probability, config::Range{0.0, 1.0});
+  }
+  /// Throws ConfigError naming the field (for faults set in code rather than loaded).
+  void validate() const;
+};
+
 struct FakeRigConfig {
   /// Addresses the two cameras listen on (must be on an interface that is up).
   std::string left_address = "127.0.0.1";
@@ -63,6 +93,11 @@ struct FakeRigConfig {
   /// size needs a renderer that produces it (e.g. a narrower view cut from a wider recording).
   int sensor_width = 0;
   int sensor_height = 0;
+  /// What is imperfect about each camera's clock and link.
+  FakeCameraFaults left_faults;
+  FakeCameraFaults right_faults;
+  /// Seed of the timestamp jitter and the frame drops (a function of seed, camera and frame).
+  uint64_t faults_seed = 1;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -75,6 +110,9 @@ struct FakeRigConfig {
     a("packet_loss", packet_loss, config::Range{0.0, 1.0});
     a("sensor_width", sensor_width, config::Range{0, 65535});
     a("sensor_height", sensor_height, config::Range{0, 65535});
+    a("left_faults", left_faults);
+    a("right_faults", right_faults);
+    a("faults_seed", faults_seed);
   }
   void validate() const;
 };
@@ -116,16 +154,22 @@ class FrameClock {
   explicit FrameClock(int64_t window_ns) : window_ns_(window_ns) {}
   /// The frame number for a fill of `camera` (0 or 1) stamped `t_ns`.
   uint64_t frame_for(int camera, int64_t t_ns);
-  /// Notes that `camera` served free-run tick `tick`, to count the ticks both cameras served;
-  /// returns the tick's number counted from the first tick any camera served.
-  uint64_t note_tick(int camera, int64_t tick);
-  /// Free-run ticks that both cameras served (the pairs a perfect receiver could make).
+  /// The number of free-run tick `tick` (a multiple of `period_ns` on the real-time clock),
+  /// counted from the first tick any camera served.
+  uint64_t frame_of_tick(int64_t tick, int64_t period_ns);
+  /// Notes that `camera` sent free-run tick `tick`, to count the ticks both cameras sent.
+  void note_sent(int camera, int64_t tick);
+  /// Free-run ticks that both cameras sent (the pairs a perfect receiver could make).
   uint64_t ticks_served_by_both() const;
+  /// The host real-time moment of free-run frame `frame` (as numbered by frame_of_tick), ns;
+  /// -1 before the first tick. Assumes the period has not changed since.
+  int64_t tick_time_ns(uint64_t frame) const;
 
  private:
   mutable std::mutex mutex_;
   std::array<int64_t, 2> last_tick_{-1, -1};
   int64_t first_tick_ = -1;
+  int64_t period_ns_ = 0;
   uint64_t both_ = 0;
   int64_t window_ns_;
   int64_t last_t_ns_ = 0;
@@ -143,14 +187,19 @@ class FakeGigECamera {
   /// `renderer` (may be empty: serve the frames as they are) must outlive the camera.
   FakeGigECamera(const std::string& address, const std::string& serial,
                  const std::vector<cv::Mat>& frames, const FakeRigConfig& config, FrameClock& clock,
-                 int camera_index, const FrameRenderer* renderer = nullptr);
+                 int camera_index, const FrameRenderer* renderer = nullptr,
+                 const FakeCameraFaults& faults = {}, uint64_t faults_seed = 1,
+                 int64_t faults_start_ns = 0);
   ~FakeGigECamera();
   FakeGigECamera(const FakeGigECamera&) = delete;
   FakeGigECamera& operator=(const FakeGigECamera&) = delete;
 
+  /// Takes effect from the next frame.
   void set_packet_loss(double ratio);
-  /// Frames sent so far.
+  /// Frames sent so far (without those dropped).
   uint64_t frames_served() const { return served_.load(); }
+  /// Ticks or triggers for which the camera sent nothing (FakeCameraFaults::drop_probability).
+  uint64_t frames_dropped() const { return dropped_.load(); }
   const std::string& address() const { return address_; }
   const std::string& serial() const { return serial_; }
 
@@ -158,6 +207,8 @@ class FakeGigECamera {
   static void fill(_ArvBuffer* buffer, void* self, uint32_t exposure_us, uint32_t gain,
                    uint32_t pixel_format);
   void fill_buffer(_ArvBuffer* buffer, uint32_t pixel_format);
+  /// The camera's clock for a moment `real_ns` of the host real-time clock, for frame `frame`.
+  int64_t device_time_ns(int64_t real_ns, uint64_t frame) const;
 
   std::string address_;
   std::string serial_;
@@ -167,8 +218,15 @@ class FakeGigECamera {
   const FrameRenderer* renderer_;
   cv::Size sensor_;
   cv::Mat rendered_;  ///< the renderer's output, reused (the camera's streaming thread only)
+  FakeCameraFaults faults_;
+  uint64_t faults_seed_;
+  int64_t faults_start_ns_;  ///< host real time the drift counts from, ns
+  std::atomic<double> packet_loss_{0.0};
+  std::mutex finalizing_mutex_;  ///< orders the fills' property sets before the finalisation
+  bool finalizing_ = false;
   _ArvGvFakeCamera* camera_ = nullptr;
   std::atomic<uint64_t> served_{0};
+  std::atomic<uint64_t> dropped_{0};
 };
 
 /// Two fake cameras, left and right.
@@ -187,9 +245,15 @@ class FakeRig {
   bool running(int camera) const { return cameras_.at(camera) != nullptr; }
   void set_packet_loss(double ratio);
   uint64_t frames_served(int camera) const;
-  /// Free-run ticks both cameras served: on a loaded machine a fake camera can miss a tick,
+  /// Frames camera 0 or 1 dropped on purpose (FakeCameraFaults::drop_probability) since it
+  /// was last started.
+  uint64_t frames_dropped(int camera) const;
+  /// Free-run ticks both cameras sent: on a loaded machine a fake camera can miss a tick,
   /// and no receiver can pair a frame that was never sent.
   uint64_t pairs_served() const { return clock_.ticks_served_by_both(); }
+  /// When free-run frame `frame` (the FillInfo::frame of its fills) was exposed, on the host
+  /// real-time clock, ns; -1 before the first tick. The truth a clock mapping is scored on.
+  int64_t tick_time_ns(uint64_t frame) const { return clock_.tick_time_ns(frame); }
 
   const ServedFrames& frames() const { return frames_; }
   const FakeRigConfig& config() const { return config_; }
@@ -198,6 +262,7 @@ class FakeRig {
   ServedFrames frames_;
   FakeRigConfig config_;
   FrameClock clock_;
+  int64_t start_real_ns_;  ///< host real time at construction, where the clocks' drift starts
   FrameRenderer renderer_;
   std::array<std::unique_ptr<FakeGigECamera>, 2> cameras_;
 };
