@@ -73,6 +73,7 @@ CameraStats& CameraStats::operator+=(const CameraStats& o) {
   resent_packets += o.resent_packets;
   missing_packets += o.missing_packets;
   incomplete += o.incomplete;
+  missing_frames += o.missing_frames;
   return *this;
 }
 
@@ -458,6 +459,7 @@ CameraStats AravisCamera::stats() const {
     arv_gv_stream_get_statistics(ARV_GV_STREAM(stream_), &resent, &missing);
     out.resent_packets = resent;
     out.missing_packets = missing;
+    out.missing_frames = arv_stream_get_info_uint64_by_name(stream_, "n_missing_frames");
   }
   out.incomplete = incomplete_.load();
   return out;

@@ -44,6 +44,7 @@ struct CameraStats {
   uint64_t underruns = 0;        ///< frames lost because no buffer was free
   uint64_t resent_packets = 0;   ///< GigE packets the camera resent on request
   uint64_t missing_packets = 0;  ///< GigE packets never received
+  uint64_t missing_frames = 0;   ///< GigE frames of which no packet came (gaps in frame ids)
   uint64_t incomplete = 0;       ///< buffers popped with a non-success status and dropped
 
   CameraStats& operator+=(const CameraStats& o);

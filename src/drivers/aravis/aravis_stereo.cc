@@ -447,10 +447,11 @@ SourceStats AravisStereo::stats() const {
     s.reconnects += h.reopens;
     detail += fmt::format(
         "{}{}: {}, frames {}, completed {}, failed {}, underruns {}, resent packets {}, missing "
-        "packets {}, incomplete {}, unpaired {}, lost {}, reopened {}",
+        "packets {}, missing frames {}, incomplete {}, unpaired {}, lost {}, reopened {}",
         detail.empty() ? "" : "\n", h.label, h.connected ? "connected" : "LOST", h.frames,
         h.stats.completed, h.stats.failed, h.stats.underruns, h.stats.resent_packets,
-        h.stats.missing_packets, h.stats.incomplete, h.dropped, h.lost, h.reopens);
+        h.stats.missing_packets, h.stats.missing_frames, h.stats.incomplete, h.dropped, h.lost,
+        h.reopens);
   }
   std::lock_guard<std::mutex> lock(mutex_);
   s.frames_out = frames_out_;
