@@ -10,3 +10,9 @@ hmc_test(drivers_aravis_live_test
   TIMEOUT 60
   LABELS netns
   SERIAL)
+hmc_test(drivers_aravis_imperfect_test
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/aravis_imperfect_test.cc
+  DEPS hmc_drivers_aravis hmc_sim_fake_rig
+  TIMEOUT 180
+  LABELS netns
+  SERIAL)

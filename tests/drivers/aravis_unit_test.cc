@@ -2,13 +2,18 @@
 #include <arv.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <functional>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <string>
 
 #include "drivers/aravis/aravis_config.h"
 #include "drivers/aravis/clock_mapper.h"
 #include "drivers/aravis/pixel_convert.h"
+#include "sim/fake_rig/fake_rig.h"
 #include "sim/fake_rig/sensor_encode.h"
 
 namespace hmc::drivers {
@@ -35,6 +40,95 @@ TEST(DeviceClockMapper, FollowsOffsetAndDriftThroughJitteryArrivals) {
   EXPECT_NEAR(mapper.drift_ppm(), 200.0, 40.0);
   mapper.reset();
   EXPECT_EQ(mapper.samples(), 0);
+}
+
+// Two cameras as the fake rig's imperfect ones: device clocks 3 s ahead and 2 s behind the
+// host, +100 and -100 ppm, 200 us of Gaussian jitter on each stamp, 5 % of the frames never
+// arriving, and arrivals 0.2-1.2 ms after the exposure with a 15 ms stall now and then. Each
+// mapped stamp must stay near its true exposure time, and the two cameras' stamps of one
+// exposure near each other, over three minutes.
+TEST(DeviceClockMapper, HoldsOffsetHundredPpmDriftJitterAndDropsOnTwoCameras) {
+  std::mt19937 rng(29);
+  std::uniform_real_distribution<double> latency_ms(0.2, 1.2);
+  std::normal_distribution<double> jitter_ns(0.0, 200'000.0);
+  std::bernoulli_distribution dropped(0.05);
+  std::bernoulli_distribution stalled(0.01);
+  const std::array<int64_t, 2> offset_ns{3'000'000'000, -2'000'000'000};
+  const std::array<double, 2> drift{100e-6, -100e-6};
+  std::array<DeviceClockMapper, 2> mappers;
+  const int64_t host0 = 7'000'000'000;
+  const int64_t period = 33'333'333;
+  double sum_abs_us = 0.0, worst_us = 0.0, worst_pair_us = 0.0;
+  int scored = 0;
+  for (int i = 0; i < 5400; ++i) {
+    const int64_t host_exposure = host0 + int64_t{i} * period;
+    std::array<int64_t, 2> mapped{};
+    std::array<bool, 2> got{};
+    for (int c = 0; c < 2; ++c) {
+      const double jitter = jitter_ns(rng);
+      const bool drop = dropped(rng);
+      const double late_ms = latency_ms(rng) + (stalled(rng) ? 15.0 : 0.0);
+      if (drop) continue;
+      const int64_t device =
+          host_exposure + offset_ns[c] +
+          static_cast<int64_t>(static_cast<double>(host_exposure - host0) * drift[c] + jitter);
+      const int64_t arrival = host_exposure + static_cast<int64_t>(late_ms * 1e6);
+      mapped[c] = mappers[c].update(device, arrival);
+      got[c] = true;
+      if (i >= 300) {  // after ten seconds, once the drift is fitted
+        const double e_us = std::abs(static_cast<double>(mapped[c] - host_exposure)) / 1e3;
+        sum_abs_us += e_us;
+        worst_us = std::max(worst_us, e_us);
+        ++scored;
+      }
+    }
+    if (i >= 300 && got[0] && got[1]) {
+      worst_pair_us =
+          std::max(worst_pair_us, std::abs(static_cast<double>(mapped[0] - mapped[1])) / 1e3);
+    }
+  }
+  const double mean_us = sum_abs_us / scored;
+  std::printf(
+      "mapping error: mean |e| %.1f us, max |e| %.1f us; left-right max %.1f us; "
+      "drift %.1f / %.1f ppm\n",
+      mean_us, worst_us, worst_pair_us, mappers[0].drift_ppm(), mappers[1].drift_ppm());
+  // Unmapped the stamps are seconds off; a fixed offset fitted at the start would be 18 ms
+  // off after three minutes. What remains is the stamp's own jitter and the least latency.
+  EXPECT_LT(mean_us, 400.0);
+  EXPECT_LT(worst_us, 1500.0);
+  EXPECT_LT(worst_pair_us, 1800.0);  // well inside a 5 ms pairing tolerance
+  // The host runs 100 ppm slow against the first device clock, fast against the second.
+  EXPECT_NEAR(mappers[0].drift_ppm(), -100.0, 20.0);
+  EXPECT_NEAR(mappers[1].drift_ppm(), 100.0, 20.0);
+}
+
+TEST(FakeRigConfig, CameraFaultsAreReadAndCheckedNamingTheField) {
+  const auto rig = config::load_string<sim::FakeRigConfig>(
+      "left_faults: {clock_offset_ns: 3000000000, clock_drift_ppm: 100, timestamp_jitter_ns: "
+      "200000, drop_probability: 0.05}\nright_faults: {clock_drift_ppm: -100}\nfaults_seed: 7\n");
+  EXPECT_EQ(rig.left_faults.clock_offset_ns, 3'000'000'000);
+  EXPECT_DOUBLE_EQ(rig.right_faults.clock_drift_ppm, -100.0);
+  EXPECT_EQ(rig.faults_seed, 7u);
+  const auto message = [](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const config::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  std::string msg = message(
+      [] { config::load_string<sim::FakeRigConfig>("right_faults: {clock_drift_ppm: 5000}\n"); });
+  EXPECT_NE(msg.find("right_faults.clock_drift_ppm"), std::string::npos) << msg;
+  // Faults set in code get the same check from validate().
+  sim::FakeRigConfig in_code;
+  in_code.left_faults.drop_probability = 1.5;
+  msg = message([&] { in_code.validate(); });
+  EXPECT_NE(msg.find("left_faults.drop_probability"), std::string::npos) << msg;
+  in_code.left_faults.drop_probability = 0.0;
+  in_code.right_faults.timestamp_jitter_ns = std::nan("");
+  msg = message([&] { in_code.validate(); });
+  EXPECT_NE(msg.find("right_faults.timestamp_jitter_ns"), std::string::npos) << msg;
 }
 
 cv::Mat colour_ramp(int width, int height) {
