@@ -30,6 +30,13 @@
 // recording frame served, the frame's device timestamp, the head's angles in that view), so a
 // live run can be scored against the recording's ground truth (hmc-eval --live-run).
 //
+// Imperfect cameras: --left-clock-offset-ns, --left-drift-ppm, --left-jitter-ns, --left-drop
+// (and the --right-... ones) give a camera its own clock (offset, drift, timestamp jitter) and
+// make it skip ticks; --loss loses packets. --check-pairs N then receives N pairs through the
+// live driver in this process and prints how they fared: pairs of mismatched ticks, damaged
+// frames delivered, dropped and incomplete frames, and the clock mapping's error against the
+// rig's true tick times (run it with a --pattern, whose frames are all distinct).
+//
 // Stops on SIGINT or SIGTERM, or after --duration seconds.
 #include <fmt/format.h>
 #include <glib-unix.h>
@@ -39,7 +46,9 @@
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Geometry>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -48,15 +57,18 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #include "cli.h"
 #include "core/clock.h"
 #include "core/data_dir.h"
 #include "core/logging.h"
+#include "drivers/aravis/aravis_stereo.h"
 #include "drivers/recording/replay_source.h"
 #include "drivers/recording/truth_csv.h"
 #include "model/calibration.h"
 #include "sim/fake_rig/fake_rig.h"
+#include "sim/fake_rig/pair_check.h"
 #include "sim/fake_rig/view.h"
 #include "sim/ptu/ptu_simulator.h"
 #include "sim/synth/synthetic_world.h"
@@ -152,6 +164,90 @@ void write_rig(const std::string& file, const hmc::model::StereoCalibration& cal
   std::ofstream out(file);
   out << emitter.c_str() << "\n";
   if (!out) throw std::runtime_error("cannot write " + file);
+}
+
+/// --check-pairs: receives `pairs` pairs from `rig` through AravisStereo (RGB8, timestamp
+/// pairing on the host clock) and prints the figures. Returns the exit code: 0, or 3 when a
+/// pair had mismatched ticks or a damaged frame, or fewer pairs came than asked.
+int check_pairs(const hmc::sim::FakeRig& rig, const hmc::model::StereoCalibration& calibration,
+                int pairs) {
+  const hmc::sim::FakeRigConfig& fake = rig.config();
+  hmc::drivers::AravisRigConfig config;
+  config.left.address = fake.left_address;
+  config.left.pixel_format = "RGB8";
+  // Aravis' fake camera does not resend, so a request would only hold an incomplete frame.
+  config.left.resend = hmc::drivers::ResendPolicy::kNever;
+  hmc::drivers::CameraSourceConfig right = config.left;
+  right.address = fake.right_address;
+  config.right = right;
+  config.sync.mode = hmc::drivers::SyncMode::kTimestamp;
+  config.sync.frame_rate_hz = fake.frame_rate_hz;
+  hmc::drivers::AravisStereo stereo(calibration, config);
+  hmc::sim::PairChecker check(rig);
+
+  // Ends a capture that stops delivering (a driver that pairs nothing) with the figures so far.
+  const auto bound = std::chrono::duration<double>(30.0 + 4.0 * pairs / fake.frame_rate_hz);
+  std::mutex mutex;
+  std::condition_variable done_cv;
+  bool done = false;
+  std::thread watchdog([&] {
+    std::unique_lock<std::mutex> lock(mutex);
+    if (!done_cv.wait_for(lock, bound, [&] { return done; })) stereo.stop();
+  });
+  const int64_t start = hmc::monotonic_now_ns();
+  const uint64_t served_before = rig.pairs_served();
+  hmc::StereoFrame frame;
+  while (check.figures().pairs < static_cast<uint64_t>(pairs) && stereo.next(frame)) {
+    check.add(frame);
+  }
+  const double seconds = static_cast<double>(hmc::monotonic_now_ns() - start) * 1e-9;
+  const uint64_t served = rig.pairs_served() - served_before;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    done = true;
+  }
+  done_cv.notify_all();
+  watchdog.join();
+
+  const hmc::sim::PairCheckFigures& f = check.figures();
+  const hmc::drivers::CameraHealth l = stereo.health(0);
+  const hmc::drivers::CameraHealth r = stereo.health(1);
+  const auto faults = [](const hmc::sim::FakeCameraFaults& c) {
+    return fmt::format("offset {:+.3f} s, drift {:+.0f} ppm, jitter {:.0f} us, drop {:.1f} %",
+                       c.clock_offset_ns * 1e-9, c.clock_drift_ppm, c.timestamp_jitter_ns * 1e-3,
+                       c.drop_probability * 100.0);
+  };
+  std::printf(
+      "check-pairs: %llu pairs in %.1f s (ticks both cameras sent: %llu), packet loss %.2f %%\n"
+      "  left  %s\n  right %s\n"
+      "  pairs with mismatched frames: %llu\n"
+      "  pairs with a damaged frame: %llu\n"
+      "  timestamps: %llu not increasing, %llu spaced off whole periods by > %.1f ms\n"
+      "  clock mapping error vs true tick times: mean %+.1f us, mean |e| %.1f us, max |e| "
+      "%.1f us (%llu stamps); |t_left - t_right| max %.1f us\n"
+      "  dropped by the rig (never sent): left %llu, right %llu\n"
+      "  driver: missing frames left %llu, right %llu; incomplete left %llu, right %llu; "
+      "dropped unpaired left %llu, right %llu\n",
+      static_cast<unsigned long long>(f.pairs), seconds, static_cast<unsigned long long>(served),
+      fake.packet_loss * 100.0, faults(fake.left_faults).c_str(), faults(fake.right_faults).c_str(),
+      static_cast<unsigned long long>(f.mismatched), static_cast<unsigned long long>(f.damaged),
+      static_cast<unsigned long long>(f.non_monotonic),
+      static_cast<unsigned long long>(f.bad_spacing), 3.0, f.error_mean_us, f.error_mean_abs_us,
+      f.error_max_abs_us, static_cast<unsigned long long>(f.scored), f.left_right_max_abs_us,
+      static_cast<unsigned long long>(rig.frames_dropped(0)),
+      static_cast<unsigned long long>(rig.frames_dropped(1)),
+      static_cast<unsigned long long>(l.stats.missing_frames),
+      static_cast<unsigned long long>(r.stats.missing_frames),
+      static_cast<unsigned long long>(l.stats.incomplete),
+      static_cast<unsigned long long>(r.stats.incomplete),
+      static_cast<unsigned long long>(l.dropped), static_cast<unsigned long long>(r.dropped));
+  std::fflush(stdout);
+  if (f.pairs < static_cast<uint64_t>(pairs)) {
+    spdlog::error("--check-pairs: only {} of {} pairs came in {:.0f} s", f.pairs, pairs,
+                  bound.count());
+    return 3;
+  }
+  return f.mismatched == 0 && f.damaged == 0 ? 0 : 3;
 }
 
 /// The served-log CSV (see the file comment); both cameras' threads write to it.
@@ -308,6 +404,7 @@ int main(int argc, char** argv) {
   std::string crop;
   std::string served_log_file;
   std::string view = "auto";
+  int check_pair_count = 0;
   hmc::sim::FakeRigConfig fake;
   auto* source = app.add_option("--recording", recording, "recording directory to serve");
   app.add_option("--pattern", pattern, "serve a generated test pattern of WxH instead")
@@ -318,6 +415,29 @@ int main(int argc, char** argv) {
       ->check(hmc::cli::number(0.1, 1000.0));
   app.add_option("--loss", fake.packet_loss, "fraction of GVSP packets to drop")
       ->check(hmc::cli::number(0.0, 1.0));
+  for (auto [side, faults] :
+       {std::pair{"left", &fake.left_faults}, std::pair{"right", &fake.right_faults}}) {
+    const std::string s = side;
+    app.add_option("--" + s + "-clock-offset-ns", faults->clock_offset_ns,
+                   "the " + s + " camera's clock minus the host real-time clock, ns (default 0)")
+        ->check(hmc::cli::integer(-1'000'000'000'000'000, 1'000'000'000'000'000));
+    app.add_option("--" + s + "-drift-ppm", faults->clock_drift_ppm,
+                   "rate error of the " + s + " camera's clock, ppm, within +-1000 (default 0)")
+        ->check(hmc::cli::number(-1000.0, 1000.0));
+    app.add_option("--" + s + "-jitter-ns", faults->timestamp_jitter_ns,
+                   "standard deviation of the " + s + " camera's timestamp error, ns (default 0)")
+        ->check(hmc::cli::number(0.0, 1e7));
+    app.add_option("--" + s + "-drop", faults->drop_probability,
+                   "fraction of ticks the " + s + " camera sends nothing for (default 0)")
+        ->check(hmc::cli::number(0.0, 1.0));
+  }
+  app.add_option("--faults-seed", fake.faults_seed,
+                 "seed of the cameras' timestamp jitter and dropped ticks (default 1)")
+      ->check(hmc::cli::integer(0));
+  app.add_option("--check-pairs", check_pair_count,
+                 "receive this many pairs through the live driver, print how they fared "
+                 "(mismatched, damaged, dropped, incomplete, clock-mapping error) and exit")
+      ->check(hmc::cli::integer(1, 1'000'000));
   app.add_option("--left-address", fake.left_address,
                  "IPv4 address the left camera answers on (default " + fake.left_address + ")");
   app.add_option("--right-address", fake.right_address,
@@ -349,11 +469,15 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "world", "warp"}));
   app.add_option("--served-log", served_log_file,
                  "write a CSV line per fill: time, camera, recording frame, head angles");
-  hmc::cli::exit_codes(app, {{0, "stopped by SIGINT, SIGTERM or --duration"},
-                             {1,
-                              "failure (a recording that cannot be read, cameras that cannot "
-                              "be served)"},
-                             {2, "bad command line"}});
+  hmc::cli::exit_codes(app,
+                       {{0, "stopped by SIGINT, SIGTERM or --duration; --check-pairs: all held"},
+                        {1,
+                         "failure (a recording that cannot be read, cameras that cannot "
+                         "be served)"},
+                        {2, "bad command line"},
+                        {3,
+                         "--check-pairs: a pair of mismatched frames, a damaged frame "
+                         "delivered, or fewer pairs than asked"}});
   if (const auto rc = hmc::cli::parse(app, argc, argv)) return *rc;
 
   hmc::LogConfig log_config;
@@ -439,7 +563,13 @@ int main(int argc, char** argv) {
     if (unit || served_log || world || !crop.empty()) {
       renderer = view_renderer(loaded, serve, unit.get(), world, served_log.get());
     }
+    if (check_pair_count > 0 && (!recording.empty() || with_ptu || !crop.empty())) {
+      throw std::runtime_error(
+          "--check-pairs names each served frame by its pixels: serve a --pattern (no "
+          "--recording, --ptu or --crop)");
+    }
     hmc::sim::FakeRig rig(std::move(loaded.frames), fake, std::move(renderer));
+    if (check_pair_count > 0) return check_pairs(rig, serve, check_pair_count);
     if (!write_rig_file.empty()) {
       write_rig(write_rig_file, serve, fake, sync_mode, pixel_format,
                 unit ? unit->port_path() : std::string());
