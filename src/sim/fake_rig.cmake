@@ -5,5 +5,6 @@ hmc_library(hmc_sim_fake_rig
           ${CMAKE_CURRENT_LIST_DIR}/fake_rig/sensor_encode.cc
           ${CMAKE_CURRENT_LIST_DIR}/fake_rig/view.cc
           ${CMAKE_CURRENT_LIST_DIR}/fake_rig/pair_check.cc
-  DEPS hmc_core hmc_model Eigen3::Eigen opencv_core opencv_imgproc opencv_calib3d fmt::fmt spdlog::spdlog PkgConfig::ARAVIS)
+  DEPS hmc_core hmc_model hmc_pf_core Eigen3::Eigen opencv_core opencv_imgproc opencv_calib3d fmt::fmt
+       spdlog::spdlog PkgConfig::ARAVIS)
 target_link_libraries(hmc_sim INTERFACE hmc_sim_fake_rig)

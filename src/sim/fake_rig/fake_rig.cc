@@ -10,34 +10,17 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "pf/core/random.h"
 #include "sim/fake_rig/sensor_encode.h"
 
 namespace hmc::sim {
 
 namespace {
 
-uint64_t splitmix64(uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
-
-// A uniform draw in (0, 1) that depends only on (seed, camera, frame, stream), so a frame's
-// jitter and drop do not change with how many fills a loaded machine let through before it.
-double unit_draw(uint64_t seed, int camera, uint64_t frame, uint64_t stream) {
-  const uint64_t key = splitmix64(splitmix64(seed) ^ (static_cast<uint64_t>(camera) << 8 | stream));
-  const uint64_t h = splitmix64(key ^ frame);
-  return (static_cast<double>(h >> 11) + 0.5) * 0x1.0p-53;
-}
-
-double gaussian_draw(uint64_t seed, int camera, uint64_t frame) {
-  const double u1 = unit_draw(seed, camera, frame, 1);
-  const double u2 = unit_draw(seed, camera, frame, 2);
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-}
-
-constexpr uint64_t kDropStream = 3;
+// Streams of pf's counter-based generator, keyed by (seed, frame, camera, stage), so a
+// frame's jitter and drop do not change with how many fills a loaded machine let through.
+constexpr uint32_t kJitterStage = 1;
+constexpr uint32_t kDropStage = 2;
 
 void check_fault(bool ok, const char* field, double value, const char* allowed) {
   if (!ok) {
@@ -224,7 +207,10 @@ int64_t FakeGigECamera::device_time_ns(int64_t real_ns, uint64_t frame) const {
       static_cast<double>(real_ns - faults_start_ns_) * faults_.clock_drift_ppm * 1e-6;
   const double jitter_ns =
       faults_.timestamp_jitter_ns > 0.0
-          ? faults_.timestamp_jitter_ns * gaussian_draw(faults_seed_, camera_index_, frame)
+          ? faults_.timestamp_jitter_ns * pf::RandomStream(faults_seed_, frame,
+                                                           static_cast<uint32_t>(camera_index_),
+                                                           kJitterStage)
+                                              .normal()
           : 0.0;
   return real_ns + faults_.clock_offset_ns + std::llround(drift_ns + jitter_ns);
 }
@@ -259,7 +245,8 @@ void FakeGigECamera::fill_buffer(ArvBuffer* buffer, uint32_t pixel_format) {
   // a dropped frame loses all of them, so no packet of it reaches the receiver.
   const bool drop =
       faults_.drop_probability > 0.0 &&
-      unit_draw(faults_seed_, camera_index_, frame, kDropStream) < faults_.drop_probability;
+      pf::RandomStream(faults_seed_, frame, static_cast<uint32_t>(camera_index_), kDropStage)
+              .uniform_open() < faults_.drop_probability;
   {
     std::lock_guard<std::mutex> lock(finalizing_mutex_);
     if (!finalizing_) {
