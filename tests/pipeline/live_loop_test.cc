@@ -25,6 +25,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/imgproc.hpp>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -473,7 +474,8 @@ fs::path subset_recording(const fs::path& recording, std::vector<std::size_t> fr
 TEST(LiveLoop, LiveTrackingIsAsAccurateAsTheReplayOfTheSameFrames) {
   const fs::path& rec = crossing_recording();
   ASSERT_FALSE(rec.empty()) << "hmc-synth failed; see " << crossing_dir().string() << ".log";
-  const int frames = 200;  // fewer than the recording's 240: the served loop never wraps
+  const int frames =
+      200;  // fewer than the recording's 240, so the served loop wraps only under load
   const LiveRun live = run_live("live", rec, {}, {}, frames);
   ASSERT_EQ(live.track.exit_code, 0) << live.track.err;
   EXPECT_EQ(live.fake_rig_exit, 0);
@@ -502,8 +504,12 @@ TEST(LiveLoop, LiveTrackingIsAsAccurateAsTheReplayOfTheSameFrames) {
   EXPECT_EQ(s.poses, live_summary["frames_processed"].get<int>());
   EXPECT_GE(s.poses, 20);             // enough to lock on and be scored
   EXPECT_GE(s.matched, s.poses - 2);  // every pose is a frame the rig served
+  // One replayed pose per distinct frame. Two live poses can show the same recording frame:
+  // ticks the driver could not pair still advance the served loop, which then wraps on a
+  // loaded machine.
+  const std::set<std::size_t> distinct(s.frames.begin(), s.frames.end());
   EXPECT_EQ(replay_summary["frames_processed"].get<int64_t>(),
-            static_cast<int64_t>(s.frames.size()));  // distinct frames: one pose each
+            static_cast<int64_t>(distinct.size()));
   EXPECT_GE(s.tracking, s.poses * 3 / 4);
   EXPECT_GT(s.rms.frames, 0);
   EXPECT_LE(s.rms.mean_rms_m, 1.5 * replay_rms + 0.03);
