@@ -1,7 +1,8 @@
 // A recording's decode rate: stereo frames a second that ReplaySource hands out as fast as it
-// can (every frame, no tracker), decoding in next() (decode_threads 0) or ahead on 1..3 threads.
-// The recording is rendered once by the synthetic world (a person waving in the cluttered room,
-// the cameras' full size, 640x480) and written as PNG, as hmc-synth writes it.
+// can (every frame, no tracker), decoding in next() (decode_threads 0) or ahead on 1..3 threads,
+// for PNG (format 0) and raw.zst (format 1) images. The recording is rendered once per format by
+// the synthetic world (a person waving in the cluttered room, the cameras' full size, 640x480)
+// and written as hmc-synth writes it; its size on disk is printed as a counter.
 #include <benchmark/benchmark.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
@@ -27,8 +28,9 @@ constexpr int kFrames = 60;
 // Renders and writes the recording once per process; removed at exit.
 class BenchRecording {
  public:
-  BenchRecording()
-      : dir_(fs::temp_directory_path() / ("hmc-bench-rec-" + std::to_string(::getpid()))) {
+  explicit BenchRecording(const std::string& format)
+      : dir_(fs::temp_directory_path() /
+             ("hmc-bench-rec-" + std::to_string(::getpid()) + "-" + format)) {
     spdlog::set_level(spdlog::level::warn);  // one "replay: ..." line per run is noise here
     sim::WorldConfig config;
     config.motion = "procedural:wave";
@@ -38,7 +40,9 @@ class BenchRecording {
     config.placement.subject_height_m = config.subject.height_m;
     const model::StereoCalibration cameras = model::default_stereo_calibration();
     sim::SyntheticWorld world(config, cameras, kConfig / "skeletons");
-    drivers::Recorder recorder(dir_, cameras);
+    drivers::RecorderConfig recorder_config;
+    recorder_config.image_format = format;
+    drivers::Recorder recorder(dir_, cameras, recorder_config);
     sim::StereoImages images;
     StereoFrame frame;
     for (int i = 0; i < kFrames; ++i) {
@@ -50,27 +54,35 @@ class BenchRecording {
       recorder.write(frame);
     }
     recorder.close();
+    for (const auto& entry : fs::recursive_directory_iterator(dir_)) {
+      if (entry.is_regular_file()) bytes_ += entry.file_size();
+    }
   }
   ~BenchRecording() {
     std::error_code ec;
     fs::remove_all(dir_, ec);
   }
   const fs::path& dir() const { return dir_; }
+  /// Bytes on disk, all files.
+  uintmax_t bytes() const { return bytes_; }
 
  private:
   fs::path dir_;
+  uintmax_t bytes_ = 0;
 };
 
-const BenchRecording& recording() {
-  static const BenchRecording r;
-  return r;
+const BenchRecording& recording(int format) {
+  static const BenchRecording png("png");
+  static const BenchRecording zstd("raw.zst");
+  return format == 0 ? png : zstd;
 }
 
 void BM_ReplayDecode(benchmark::State& st) {
   drivers::ReplayConfig config;
   config.loop = true;
-  config.decode_threads = static_cast<int>(st.range(0));
-  drivers::ReplaySource source(recording().dir(), config);
+  const BenchRecording& rec = recording(static_cast<int>(st.range(0)));
+  config.decode_threads = static_cast<int>(st.range(1));
+  drivers::ReplaySource source(rec.dir(), config);
   StereoFrame frame;
   for (int i = 0; i < 2 * config.decode_ahead; ++i) source.next(frame);  // fill the ring
   for (auto _ : st) {
@@ -80,13 +92,11 @@ void BM_ReplayDecode(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations());
   st.counters["frames_per_s"] =
       benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
+  st.counters["MB_per_frame"] = static_cast<double>(rec.bytes()) / 1e6 / kFrames;
 }
 BENCHMARK(BM_ReplayDecode)
-    ->ArgName("decode_threads")
-    ->Arg(0)
-    ->Arg(1)
-    ->Arg(2)
-    ->Arg(3)
+    ->ArgNames({"format", "decode_threads"})
+    ->ArgsProduct({{0, 1}, {0, 1, 2}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -1,8 +1,12 @@
 #include "drivers/recording/raw_zstd.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <filesystem>
+#include <fstream>
 #include <opencv2/core.hpp>
+#include <string>
 #include <vector>
 
 namespace hmc::drivers {
@@ -82,6 +86,24 @@ TEST(RawZstd, DamagedInputIsRefused) {
   EXPECT_FALSE(decoder.header(junk, sizeof junk).ok);
   ASSERT_TRUE(decoder.decode(bytes.data(), bytes.size(), out));
   EXPECT_TRUE(same(out, image));
+}
+
+TEST(RawZstd, TheHeaderOfALargeFileIsReadFromItsFirstBytes) {
+  RawZstdEncoder encoder;
+  std::vector<unsigned char> bytes;
+  encoder.encode(random_image(480, 640, CV_8UC3, 9), bytes);  // blocks of 128 KiB
+  const std::filesystem::path file =
+      std::filesystem::temp_directory_path() / ("hmc-raw-zstd-test-" + std::to_string(::getpid()));
+  std::ofstream(file, std::ios::binary)
+      .write(reinterpret_cast<const char*>(bytes.data()),
+             static_cast<std::streamsize>(bytes.size()));
+  const RawZstdHeader h = read_raw_zstd_header(file.string());
+  std::filesystem::remove(file);
+  EXPECT_TRUE(h.ok);
+  EXPECT_EQ(h.width, 640);
+  EXPECT_EQ(h.height, 480);
+  EXPECT_EQ(h.channels, 3);
+  EXPECT_FALSE(read_raw_zstd_header("/nonexistent/x.raw.zst").ok);
 }
 
 TEST(RawZstd, RefusesWhatItCannotStore) {

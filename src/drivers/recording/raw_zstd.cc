@@ -12,6 +12,9 @@ namespace hmc::drivers {
 namespace {
 
 constexpr std::size_t kHeaderBytes = 16;
+// The header travels in a zstd skippable frame: its magic number, then its size.
+constexpr uint32_t kSkippableMagic = 0x184D2A50;
+constexpr std::size_t kPrefixBytes = 8 + kHeaderBytes;
 constexpr std::array<unsigned char, 4> kMagic = {'H', 'M', 'C', 'R'};
 constexpr unsigned char kVersion = 1;
 // Images beyond this are not camera frames; refusing them bounds what a bad header allocates.
@@ -27,8 +30,13 @@ uint32_t get_u32(const unsigned char* p) {
   return v;
 }
 
-RawZstdHeader parse_header(const unsigned char* h) {
+RawZstdHeader parse_prefix(const unsigned char* data, std::size_t size) {
   RawZstdHeader out;
+  if (size < kPrefixBytes || get_u32(data) != kSkippableMagic ||
+      get_u32(data + 4) != kHeaderBytes) {
+    return out;
+  }
+  const unsigned char* h = data + 8;
   if (std::memcmp(h, kMagic.data(), kMagic.size()) != 0 || h[4] != kVersion) return out;
   const int channels = h[5];
   const uint32_t width = get_u32(h + 8);
@@ -68,27 +76,34 @@ void RawZstdEncoder::encode(const cv::Mat& image, std::vector<unsigned char>& ou
     throw std::invalid_argument("raw.zst: needs a non-empty 8-bit image of 1 or 3 channels");
   }
   const std::size_t row_bytes = static_cast<std::size_t>(image.cols) * image.elemSize();
-  const std::size_t pixel_bytes = row_bytes * static_cast<std::size_t>(image.rows);
-  raw_.resize(kHeaderBytes + pixel_bytes);
-  std::memcpy(raw_.data(), kMagic.data(), kMagic.size());
-  raw_[4] = kVersion;
-  raw_[5] = static_cast<unsigned char>(image.channels());
-  raw_[6] = raw_[7] = 0;
-  put_u32(raw_.data() + 8, static_cast<uint32_t>(image.cols));
-  put_u32(raw_.data() + 12, static_cast<uint32_t>(image.rows));
-  for (int y = 0; y < image.rows; ++y) {
-    std::memcpy(raw_.data() + kHeaderBytes + static_cast<std::size_t>(y) * row_bytes, image.ptr(y),
-                row_bytes);
+  const unsigned char* pixels = image.data;
+  if (!image.isContinuous()) {
+    raw_.resize(row_bytes * static_cast<std::size_t>(image.rows));
+    for (int y = 0; y < image.rows; ++y) {
+      std::memcpy(raw_.data() + static_cast<std::size_t>(y) * row_bytes, image.ptr(y), row_bytes);
+    }
+    pixels = raw_.data();
   }
+  const std::size_t pixel_bytes = row_bytes * static_cast<std::size_t>(image.rows);
+  out.resize(kPrefixBytes + ZSTD_compressBound(pixel_bytes));
+  unsigned char* p = out.data();
+  put_u32(p, kSkippableMagic);
+  put_u32(p + 4, kHeaderBytes);
+  std::memcpy(p + 8, kMagic.data(), kMagic.size());
+  p[12] = kVersion;
+  p[13] = static_cast<unsigned char>(image.channels());
+  p[14] = p[15] = 0;
+  put_u32(p + 16, static_cast<uint32_t>(image.cols));
+  put_u32(p + 20, static_cast<uint32_t>(image.rows));
+  ZSTD_CCtx_reset(context_->cctx, ZSTD_reset_session_only);
   ZSTD_CCtx_setParameter(context_->cctx, ZSTD_c_compressionLevel, level_);
   ZSTD_CCtx_setParameter(context_->cctx, ZSTD_c_checksumFlag, 1);
-  out.resize(ZSTD_compressBound(raw_.size()));
-  const std::size_t n =
-      ZSTD_compress2(context_->cctx, out.data(), out.size(), raw_.data(), raw_.size());
+  const std::size_t n = ZSTD_compress2(context_->cctx, p + kPrefixBytes, out.size() - kPrefixBytes,
+                                       pixels, pixel_bytes);
   if (ZSTD_isError(n)) {
     throw std::runtime_error(std::string("raw.zst: zstd failed: ") + ZSTD_getErrorName(n));
   }
-  out.resize(n);
+  out.resize(kPrefixBytes + n);
 }
 
 struct RawZstdDecoder::Context {
@@ -103,61 +118,35 @@ RawZstdDecoder::RawZstdDecoder() : context_(std::make_unique<Context>()) {
 RawZstdDecoder::~RawZstdDecoder() = default;
 
 RawZstdHeader RawZstdDecoder::header(const unsigned char* data, std::size_t size) {
-  ZSTD_DCtx_reset(context_->dctx, ZSTD_reset_session_only);
-  std::array<unsigned char, kHeaderBytes> h{};
-  ZSTD_inBuffer in{data, size, 0};
-  ZSTD_outBuffer out{h.data(), h.size(), 0};
-  while (out.pos < out.size && in.pos < in.size) {
-    const std::size_t r = ZSTD_decompressStream(context_->dctx, &out, &in);
-    if (ZSTD_isError(r)) return {};
-    if (r == 0) break;  // the frame ended before a whole header
-  }
-  if (out.pos < out.size) return {};
-  return parse_header(h.data());
+  return parse_prefix(data, size);
 }
 
 bool RawZstdDecoder::decode(const unsigned char* data, std::size_t size, cv::Mat& image) {
-  ZSTD_DCtx_reset(context_->dctx, ZSTD_reset_session_only);
-  std::array<unsigned char, kHeaderBytes> h{};
-  ZSTD_inBuffer in{data, size, 0};
-  ZSTD_outBuffer out{h.data(), h.size(), 0};
-  while (out.pos < out.size) {
-    if (in.pos == in.size) return false;
-    const std::size_t r = ZSTD_decompressStream(context_->dctx, &out, &in);
-    if (ZSTD_isError(r) || r == 0) return false;
-  }
-  const RawZstdHeader header = parse_header(h.data());
+  const RawZstdHeader header = parse_prefix(data, size);
   if (!header.ok) return false;
-  image.create(header.height, header.width, header.channels == 3 ? CV_8UC3 : CV_8UC1);
-  if (!image.isContinuous()) return false;
-  // The pixels go straight into the image's buffer; the frame must end exactly after them.
-  out = ZSTD_outBuffer{image.data, image.total() * image.elemSize(), 0};
-  std::size_t r = 1;
-  while (true) {
-    r = ZSTD_decompressStream(context_->dctx, &out, &in);
-    if (ZSTD_isError(r)) return false;
-    if (r == 0) break;  // frame complete, checksum verified
-    if (out.pos == out.size) {
-      // The frame holds more than the header says (or only its checksum is left to read).
-      unsigned char extra = 0;
-      ZSTD_outBuffer spill{&extra, 1, 0};
-      r = ZSTD_decompressStream(context_->dctx, &spill, &in);
-      if (ZSTD_isError(r) || spill.pos != 0) return false;
-      if (r == 0) break;
-    }
-    if (in.pos == in.size) return false;  // truncated
+  const unsigned char* frame = data + kPrefixBytes;
+  const std::size_t frame_bytes = size - kPrefixBytes;
+  const std::size_t pixel_bytes = static_cast<std::size_t>(header.width) *
+                                  static_cast<std::size_t>(header.height) *
+                                  static_cast<std::size_t>(header.channels);
+  // Exactly one whole frame of exactly the header's pixels: a cut file or trailing bytes fail.
+  if (ZSTD_getFrameContentSize(frame, frame_bytes) != pixel_bytes ||
+      ZSTD_findFrameCompressedSize(frame, frame_bytes) != frame_bytes) {
+    return false;
   }
-  return out.pos == out.size && in.pos == in.size;
+  image.create(header.height, header.width, header.channels == 3 ? CV_8UC3 : CV_8UC1);
+  const std::size_t n =
+      ZSTD_decompressDCtx(context_->dctx, image.data, pixel_bytes, frame, frame_bytes);
+  return !ZSTD_isError(n) && n == pixel_bytes;  // the checksum is verified by zstd
 }
 
 RawZstdHeader read_raw_zstd_header(const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (f == nullptr) return {};
-  std::array<unsigned char, 512> bytes{};
+  std::array<unsigned char, kPrefixBytes> bytes{};
   const std::size_t n = std::fread(bytes.data(), 1, bytes.size(), f);
   std::fclose(f);
-  RawZstdDecoder decoder;
-  return decoder.header(bytes.data(), n);
+  return parse_prefix(bytes.data(), n);
 }
 
 }  // namespace hmc::drivers

@@ -1,10 +1,12 @@
-// The recording's fast lossless image format, `.raw.zst`: one zstd frame (with its content
-// checksum) holding a 16-byte header and the pixels row by row, as cv::Mat stores them (BGR8 or
-// grey8). `zstd -d` unpacks it. It decodes several times faster than PNG at a similar size for
-// camera images, so a replay is not paced by its decoder (bench/recording_bench.cc).
+// The recording's fast lossless image format, `.raw.zst`: a 16-byte header in a zstd skippable
+// frame, then one zstd frame (with content size and checksum) of the pixels row by row, as
+// cv::Mat stores them (BGR8 or grey8). `zstd -d` unpacks the pixels (it skips the header). It
+// decodes several times faster than PNG, so a replay is not paced by its decoder
+// (bench/recording_bench.cc), at the cost of larger files.
 //
-// Header, little-endian: "HMCR" (4 bytes), version 1 (1 byte), channels 1 or 3 (1 byte), two
-// zero bytes, width and height in pixels (4 bytes each).
+// Layout, little-endian: 0x184D2A50 and 16 (the skippable frame's magic and size); the header:
+// "HMCR", version 1 (1 byte), channels 1 or 3 (1 byte), two zero bytes, width and height in
+// pixels (4 bytes each); then the zstd frame of width * height * channels bytes.
 //
 // Thread-compatible: an encoder or decoder object is used by one thread at a time (each holds
 // a zstd context and reuses it, so nothing is allocated per image once sizes settle).
@@ -50,7 +52,7 @@ class RawZstdEncoder {
   struct Context;
   std::unique_ptr<Context> context_;
   int level_;
-  std::vector<unsigned char> raw_;  ///< header and pixels, reused
+  std::vector<unsigned char> raw_;  ///< the pixels of a non-continuous image, reused
 };
 
 class RawZstdDecoder {
@@ -64,7 +66,7 @@ class RawZstdDecoder {
   /// for anything that is not one whole, intact image of this format (bad header, truncated,
   /// checksum mismatch, trailing bytes): `out` is then unspecified.
   bool decode(const unsigned char* data, std::size_t size, cv::Mat& out);
-  /// Decodes only the header from the first bytes of a file (a few hundred are enough).
+  /// Reads only the header from the first bytes of a file (24 are enough).
   RawZstdHeader header(const unsigned char* data, std::size_t size);
 
  private:
