@@ -1,29 +1,38 @@
-// Our SIR against Orocos BFL's BootstrapFilter (the established C++ library), same 14-DOF
-// Gaussian random-walk model (sigma 0.1 per component), same likelihood function, same N, one
-// thread, multinomial resampling every step in both. At the end prints the CPU-time ratio per
-// step (CPU time, not wall time, since both run on the calling thread of a shared machine).
+// hmc's SIR filter step against Orocos BFL's BootstrapFilter (the established C++ library) set
+// up the same way (bench/bfl_sir.h): 14 components, a diagonal random walk with the body's
+// per-component sigmas (FilterConfig::sigma), the same likelihood function, the same N, one
+// thread, multinomial resampling before every sampling step, and each step ending with the
+// weighted mean (hmc's estimate taken as the plain posterior mean: no mode restriction, no
+// tempering). tests/pf/bfl_kalman_test.cc checks that both estimate the same posterior.
+//
+// Also timed, labelled "BFL dense": BFL's generic linear-Gaussian system model
+// (LinearAnalyticSystemModelGaussianUncertainty: a 14x14 product and a Cholesky per particle),
+// which is what a BFL user gets without writing a ConditionalPdf.
+//
+// At the end prints per N the CPU time per step (CPU, not wall, since all run on the calling
+// thread of a possibly shared machine; the median over repetitions when repeated) and BFL's
+// time over hmc's. The rows are registered interleaved per N; tools/bench-bfl.sh repeats them
+// in random order.
 #include <benchmark/benchmark.h>
-#include <filter/bootstrapfilter.h>
 #include <model/linearanalyticsystemmodel_gaussianuncertainty.h>
-#include <model/measurementmodel.h>
-#include <pdf/conditionalpdf.h>
 #include <pdf/gaussian.h>
 #include <pdf/linearanalyticconditionalgaussian.h>
-#include <pdf/mcpdf.h>
 #include <tbb/task_arena.h>
 
-#include <cmath>
 #include <cstdio>
 #include <map>
+#include <string>
 #include <vector>
 
+#include "bfl_sir.h"
 #include "pf/filters/filter.h"
 
 namespace hmc::pf {
 namespace {
 
 constexpr int kDim = 14;
-constexpr double kSigma = 0.1;
+constexpr double kPriorSpread = 0.2;
+constexpr int kSizes[] = {100, 200, 400, 1000, 2000, 4000};
 
 class CheapLikelihood final : public StateLikelihood {
  public:
@@ -34,24 +43,7 @@ class CheapLikelihood final : public StateLikelihood {
   }
 };
 
-using BflVector = MatrixWrapper::ColumnVector;
-
-// BFL's measurement density p(z | x) calling the same likelihood (BFL wants p, not log p).
-class BflLikelihood final : public BFL::ConditionalPdf<BflVector, BflVector> {
- public:
-  explicit BflLikelihood(const StateLikelihood& likelihood)
-      : BFL::ConditionalPdf<BflVector, BflVector>(1, 1), likelihood_(likelihood) {}
-  BFL::Probability ProbabilityGet(const BflVector&) const override {
-    const BflVector& x = ConditionalArgumentGet(0);
-    double s[kDim];
-    for (int d = 0; d < kDim; ++d) s[d] = x(d + 1);  // BFL vectors are 1-based
-    return std::exp(
-        likelihood_.log_likelihood(std::span<const double>(s, kDim), model::PartMask::kFullBody));
-  }
-
- private:
-  const StateLikelihood& likelihood_;
-};
+std::vector<double> body_sigmas() { return FilterConfig{}.sigma; }
 
 void BM_HmcSir(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
@@ -60,10 +52,15 @@ void BM_HmcSir(benchmark::State& state) {
   config.filter = FilterKind::kSir;
   config.particles = n;
   config.resampling = Resampling::kMultinomial;
-  const auto filter = make_filter(config, StateSpace::toy(kDim, kSigma, 6));
+  config.estimate_mode_radius = 0.0;
+  config.estimate_weight_power = 1.0;
+  StateSpace space = StateSpace::toy(kDim, 0.0, 6);
+  const auto sigma = body_sigmas();
+  for (int d = 0; d < kDim; ++d) space.sigma[d] = sigma[d];
+  const auto filter = make_filter(config, space);
   ParticleSet set(kDim, n);
   Proposal prior;
-  prior.spread.fill(0.2);
+  prior.spread.fill(kPriorSpread);
   const CheapLikelihood likelihood;
   arena.execute([&] { filter->initialize(set, prior); });
   StepContext context;
@@ -73,75 +70,110 @@ void BM_HmcSir(benchmark::State& state) {
   }
 }
 
-void BM_BflBootstrap(benchmark::State& state) {
+void BM_BflSir(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
+  const auto sigma = body_sigmas();
+  const std::vector<double> mean(kDim, 0.0), spread(kDim, kPriorSpread);
+  const CheapLikelihood likelihood;
+  bfl::BootstrapSir filter(sigma, n, mean, spread, likelihood);
+  for (auto _ : state) {
+    filter.update();
+    benchmark::DoNotOptimize(filter.mean());
+  }
+}
+
+void BM_BflDense(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const auto sigma = body_sigmas();
   MatrixWrapper::Matrix identity(kDim, kDim);
   identity = 0.0;
   MatrixWrapper::SymmetricMatrix covariance(kDim);
   covariance = 0.0;
   for (int d = 1; d <= kDim; ++d) {
     identity(d, d) = 1.0;
-    covariance(d, d) = kSigma * kSigma;
+    covariance(d, d) = sigma[d - 1] * sigma[d - 1];
   }
-  BflVector zero(kDim);
+  bfl::Vector zero(kDim);
   zero = 0.0;
   BFL::Gaussian noise(zero, covariance);
   BFL::LinearAnalyticConditionalGaussian system_pdf(identity, noise);
   BFL::LinearAnalyticSystemModelGaussianUncertainty system(&system_pdf);
   const CheapLikelihood likelihood;
-  BflLikelihood measurement_pdf(likelihood);
-  BFL::MeasurementModel<BflVector, BflVector> measurement(&measurement_pdf);
+  bfl::LikelihoodPdf measurement_pdf(likelihood, kDim);
+  BFL::MeasurementModel<bfl::Vector, bfl::Vector> measurement(&measurement_pdf);
 
   MatrixWrapper::SymmetricMatrix prior_cov(kDim);
   prior_cov = 0.0;
-  for (int d = 1; d <= kDim; ++d) prior_cov(d, d) = 0.04;
+  for (int d = 1; d <= kDim; ++d) prior_cov(d, d) = kPriorSpread * kPriorSpread;
   BFL::Gaussian prior_gaussian(zero, prior_cov);
-  std::vector<BFL::Sample<BflVector>> samples(n);
+  std::vector<BFL::Sample<bfl::Vector>> samples(n);
   prior_gaussian.SampleFrom(samples, n, CHOLESKY, nullptr);
-  BFL::MCPdf<BflVector> prior(n, kDim);
+  BFL::MCPdf<bfl::Vector> prior(n, kDim);
   prior.ListOfSamplesSet(samples);
-  BFL::BootstrapFilter<BflVector, BflVector> filter(&prior, 1, 0.0, MULTINOMIAL_RS);
-  BflVector z(1);
+  BFL::BootstrapFilter<bfl::Vector, bfl::Vector> filter(&prior, 1, 0.0, MULTINOMIAL_RS);
+  bfl::Vector z(1);
   z = 0.0;
-  for (auto _ : state) filter.Update(&system, &measurement, z);
+  for (auto _ : state) {
+    filter.Update(&system, &measurement, z);
+    benchmark::DoNotOptimize(filter.PostGet()->ExpectedValueGet());
+  }
 }
 
-BENCHMARK(BM_HmcSir)->Arg(100)->Arg(400)->Arg(1000)->Arg(4000);
-BENCHMARK(BM_BflBootstrap)->Arg(100)->Arg(400)->Arg(1000)->Arg(4000);
-
-// Prints the rows as usual and, at the end, BFL's time over ours per N.
+// Prints the rows as usual and, at the end, the table per N.
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
     ConsoleReporter::ReportRuns(runs);
     for (const Run& run : runs) {
-      const std::string name = run.benchmark_name();
-      const auto slash = name.find('/');
-      const int n = std::stoi(name.substr(slash + 1));
-      (name.rfind("BM_HmcSir", 0) == 0 ? hmc_ : bfl_)[n] = run.GetAdjustedCPUTime();
+      if (run.error_occurred) continue;
+      const bool median = run.run_type == Run::RT_Aggregate && run.aggregate_name == "median";
+      if (run.run_type == Run::RT_Aggregate && !median) continue;
+      const std::string name = run.run_name.function_name;
+      const int k = name == "BM_HmcSir" ? kHmc : name == "BM_BflSir" ? kBfl : kDense;
+      Row& row = rows_[std::stoi(run.run_name.args)];
+      // A median replaces the single runs; without repetitions the single run stands.
+      if (median || !row.median[k])
+        row.us[k] =
+            run.GetAdjustedCPUTime() * 1e6 / benchmark::GetTimeUnitMultiplier(run.time_unit);
+      row.median[k] = row.median[k] || median;
     }
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    std::printf("\n%8s %14s %14s %10s\n", "N", "hmc sir ns", "BFL ns", "BFL / hmc");
-    for (const auto& [n, ours] : hmc_) {
-      const auto it = bfl_.find(n);
-      if (it == bfl_.end()) continue;
-      std::printf("%8d %14.1f %14.1f %10.2f\n", n, ours, it->second, it->second / ours);
+    std::printf(
+        "\nCPU time per filter step, one thread (BFL dense: its generic linear-Gaussian "
+        "model)\n");
+    std::printf("%6s %12s %12s %10s %14s %10s\n", "N", "hmc sir us", "BFL fair us", "fair/hmc",
+                "BFL dense us", "dense/hmc");
+    for (const auto& [n, r] : rows_) {
+      const double* t = r.us;
+      std::printf("%6d %12.1f %12.1f %10.2f %14.1f %10.2f\n", n, t[kHmc], t[kBfl],
+                  t[kBfl] / t[kHmc], t[kDense], t[kDense] / t[kHmc]);
     }
   }
 
  private:
-  std::map<int, double> hmc_, bfl_;
+  enum { kHmc, kBfl, kDense };
+  struct Row {
+    double us[3] = {0.0, 0.0, 0.0};
+    bool median[3] = {false, false, false};
+  };
+  std::map<int, Row> rows_;
 };
 
 }  // namespace
 }  // namespace hmc::pf
 
 int main(int argc, char** argv) {
+  using namespace hmc::pf;
+  for (const int n : kSizes) {
+    benchmark::RegisterBenchmark("BM_HmcSir", BM_HmcSir)->Arg(n)->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark("BM_BflSir", BM_BflSir)->Arg(n)->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark("BM_BflDense", BM_BflDense)->Arg(n)->Unit(benchmark::kMicrosecond);
+  }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  hmc::pf::RatioReporter reporter;
+  RatioReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
   return 0;
