@@ -147,6 +147,7 @@ class RatioReporter : public benchmark::ConsoleReporter {
                 "BFL dense us", "dense/hmc");
     for (const auto& [n, r] : rows_) {
       const double* t = r.us;
+      if (t[kHmc] <= 0.0 || t[kBfl] <= 0.0 || t[kDense] <= 0.0) continue;  // filtered out
       std::printf("%6d %12.1f %12.1f %10.2f %14.1f %10.2f\n", n, t[kHmc], t[kBfl],
                   t[kBfl] / t[kHmc], t[kDense], t[kDense] / t[kHmc]);
     }
