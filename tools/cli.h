@@ -113,4 +113,14 @@ inline CLI::Validator integer(int64_t min = std::numeric_limits<int64_t>::min(),
       want);
 }
 
+/// A value that is not empty, e.g. `--cues ''`, which the tools would otherwise take for "not
+/// given" and so keep the config's value without a word. `example`: what to give instead.
+inline CLI::Validator non_empty(const std::string& example) {
+  return CLI::Validator(
+      [=](const std::string& text) -> std::string {
+        return text.empty() ? "an empty value is not allowed; give e.g. " + example : std::string();
+      },
+      "not empty");
+}
+
 }  // namespace hmc::cli

@@ -269,10 +269,12 @@ int main(int argc, char** argv) {
   app.add_option("--rig", a.rig, "rig.yaml with calibration and camera sources (--live)");
   app.add_option("--out", a.out, "output directory (created); required unless --print-config");
   app.add_option("--filter", a.filter,
-                 "sir | qrs | partitioned | qrs-partitioned | partitioned-qrs | apf");
+                 "sir | qrs | partitioned | qrs-partitioned | partitioned-qrs | apf")
+      ->check(hmc::cli::non_empty("sir"));
   app.add_option("--particles", a.particles, "particles per layer")
       ->check(hmc::cli::integer(2, 1000000));
-  app.add_option("--cues", a.cues, "cues combined, e.g. ed,sd,3d,c");
+  app.add_option("--cues", a.cues, "cues combined, e.g. ed,sd,3d,c")
+      ->check(hmc::cli::non_empty("ed,sd,3d"));
   app.add_option("--threads", a.threads, "TBB worker threads (0: all cores)")
       ->check(hmc::cli::integer(0, 256));
   app.add_option("--seed", a.seed, "seed of the filter's random streams")
