@@ -411,6 +411,37 @@ TEST(Recording, TruncatedImageFailsAtOpenNamingThePath) {
   EXPECT_NE(e.find("no valid PNG header"), std::string::npos) << e;
 }
 
+// The recording formats are PNG and raw.zst: a frames.csv row naming any other file (here a
+// JPEG that OpenCV would decode) fails at open naming it, or is skipped and counted when allowed.
+TEST(Recording, ImageOfNeitherRecordingFormatFailsAtOpenOrIsSkipped) {
+  TempDir tmp;
+  const Expected e = write_recording(tmp.path(), 3);
+  const cv::Mat left13 = cv::imread((tmp.path() / "left" / "000013.png").string());
+  ASSERT_TRUE(cv::imwrite((tmp.path() / "left" / "000013.jpg").string(), left13));
+  std::string frames;
+  {
+    std::ifstream in(tmp.path() / "frames.csv");
+    frames.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const std::size_t at = frames.find("left/000013.png");
+  ASSERT_NE(at, std::string::npos);
+  frames.replace(at, 15, "left/000013.jpg");
+  std::ofstream(tmp.path() / "frames.csv", std::ios::trunc) << frames;
+  const std::string err = error_of(tmp.path());
+  EXPECT_NE(err.find("left/000013.jpg is neither a PNG (.png) nor a raw.zst image"),
+            std::string::npos)
+      << err;
+  EXPECT_NE(err.find("seq 13"), std::string::npos) << err;
+  ReplayConfig c;
+  c.fail_on_damaged = false;
+  ReplaySource src(tmp.path(), c);
+  StereoFrame f;
+  std::vector<uint64_t> seqs;
+  while (src.next(f)) seqs.push_back(f.seq);
+  EXPECT_EQ(seqs, (std::vector<uint64_t>{10, 16}));
+  EXPECT_EQ(src.stats().frames_damaged, 1u);
+}
+
 TEST(Recording, LeftRightSizeMismatchIsNamed) {
   TempDir tmp;
   write_recording(tmp.path(), 2);

@@ -192,13 +192,16 @@ void ReplaySource::check_image_headers() {
         h.colour_type = z.channels == 1 ? 0 : 2;
       } else if (is_png(path)) {
         h = read_png_header(path);
-      } else {
-        continue;
       }
+      // A name of neither recording format (a frames.csv row naming some other file) leaves
+      // h.ok false: refused here, or skipped by decode().
+      const bool known_format = is_raw_zstd_path(path) || is_png(path);
       if (!h.ok || !h.complete) {
-        const char* what = !h.ok ? (is_raw_zstd_path(path) ? "has no valid raw.zst header"
-                                                           : "has no valid PNG header")
-                                 : "is truncated (no PNG IEND chunk)";
+        const char* what = !known_format ? "is neither a PNG (.png) nor a raw.zst image, the "
+                                           "formats of a recording"
+                           : !h.ok       ? (is_raw_zstd_path(path) ? "has no valid raw.zst header"
+                                                                   : "has no valid PNG header")
+                                         : "is truncated (no PNG IEND chunk)";
         if (config_.fail_on_damaged) {
           throw std::runtime_error(fmt::format(
               "recording {}: frame seq {}: {} image {} {}; re-record or remove its frames.csv row",
@@ -249,8 +252,9 @@ bool ReplaySource::decode(const std::string& file, int flags, DecodeScratch& scr
   std::fclose(f);
   if (!ok) return false;
   if (is_raw_zstd_path(file)) return scratch.zstd.decode(buffer.data(), buffer.size(), out);
-  // libpng decodes a truncated file into a partly grey image without an error.
-  if (is_png(file) && !has_png_trailer(buffer.data(), buffer.size())) return false;
+  // Only the recording formats: libpng decodes a truncated file into a partly grey image
+  // without an error.
+  if (!is_png(file) || !has_png_trailer(buffer.data(), buffer.size())) return false;
   const cv::Mat encoded(1, static_cast<int>(buffer.size()), CV_8UC1, buffer.data());
   try {
     cv::imdecode(encoded, flags, &out);

@@ -4,7 +4,8 @@
 // Opening checks what can be checked cheaply and fails early with a message naming the file:
 // missing directory, rig.yaml or frames.csv; a malformed frames.csv or truth.csv row (with its
 // line number); a missing image file; PNG sizes that differ between the cameras, from frame to
-// frame, or from rig.yaml; a truncated PNG (no IEND chunk) or one without a PNG header.
+// frame, or from rig.yaml; a truncated PNG (no IEND chunk) or one without a PNG header; a file
+// named as neither a PNG (.png) nor a raw.zst image.
 // An image found damaged only when it is decoded (corrupt data, CRC errors), or a visibly
 // damaged one with fail_on_damaged off, is logged by path, counted in stats().frames_damaged,
 // and its frame is skipped: a bad frame mid-stream is survived, not fatal.
