@@ -588,20 +588,25 @@ int main(int argc, char** argv) {
                   "missing)");
   input->add_option("recordings", recordings, "recording directories with truth.csv");
   BenchmarkRequest bench;
-  input->add_option("--benchmark", bench.split_name,
-                    "the randomised benchmark: dev or test (config/benchmark/), or a split YAML; "
-                    "renders its clips into DIR/recordings/ with hmc-synth --random-world, tracks "
-                    "each with the config, prints the figures and the breakdown");
+  CLI::Option* benchmark = input->add_option(
+      "--benchmark", bench.split_name,
+      "the randomised benchmark: dev or test (config/benchmark/), or a split YAML; "
+      "renders its clips into DIR/recordings/ with hmc-synth --random-world, tracks "
+      "each with the config, prints the figures and the breakdown");
+  // The options of the benchmark alone need it: without it they would be ignored without a word.
   app.add_option("--clips", bench.clips, "with --benchmark: only the split's first N clips")
-      ->check(hmc::cli::integer(1));
+      ->check(hmc::cli::integer(1))
+      ->needs(benchmark);
   std::string data_dir;
   app.add_option("--data-dir", data_dir,
                  "with --benchmark: the shared data with motions/*.bvh (default $HMC_DATA_DIR or "
-                 "../shared/data)");
+                 "../shared/data)")
+      ->needs(benchmark);
   app.add_option(
-      "--plot", bench.plot,
-      "with --benchmark: also draw RMS by factor into this PNG (tools/plot-benchmark.py, "
-      "python3-matplotlib)");
+         "--plot", bench.plot,
+         "with --benchmark: also draw RMS by factor into this PNG (tools/plot-benchmark.py, "
+         "python3-matplotlib)")
+      ->needs(benchmark);
   input->require_option(1);
   app.add_option("--out", out, "output directory: report, cache/, recordings/")->required();
   app.add_option("--runs", runs, "seeded runs per cell (default 5, --full 30)")
@@ -792,6 +797,15 @@ int main(int argc, char** argv) {
                    "hmc-eval: recording %s has no truth.csv, so it cannot be scored; evaluate "
                    "recordings with ground truth (e.g. made by hmc-synth)\n",
                    r.c_str());
+      return kExitInput;
+    }
+    try {
+      const fs::path truth_file = fs::path(r) / "truth.csv";
+      eval::require_scorable_truth(hmc::drivers::read_truth_csv(truth_file),
+                                   hmc::drivers::read_frames_csv(fs::path(r) / "frames.csv"),
+                                   truth_file);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "hmc-eval: recording %s: %s\n", r.c_str(), e.what());
       return kExitInput;
     }
   }

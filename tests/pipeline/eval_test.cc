@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -79,6 +80,40 @@ TEST(EvalMetrics, NeverLockedHasNoRmsAndNoTruthIsAnError) {
   RunResult no_truth = make_run("tt", {0, 0, 0});
   for (FrameResult& f : no_truth.frames) f.has_truth = false;
   EXPECT_THROW(score_run(no_truth), std::invalid_argument);
+}
+
+// Truth that scores nothing (all NaN, or of other seqs than frames.csv's) is refused naming
+// truth.csv; rows all NaN among finite ones (the person out of view) are only not counted.
+TEST(EvalMetrics, TruthThatScoresNothingIsRefusedNamingTheFile) {
+  std::vector<drivers::FrameRow> frames(3);
+  std::vector<drivers::TruthRow> truth(3);
+  for (int i = 0; i < 3; ++i) {
+    frames[static_cast<std::size_t>(i)].seq = static_cast<uint64_t>(10 + i);
+    truth[static_cast<std::size_t>(i)].seq = static_cast<uint64_t>(10 + i);
+    for (Eigen::Vector3d& p : truth[static_cast<std::size_t>(i)].joints_W) p.setOnes();
+  }
+  for (Eigen::Vector3d& p : truth[1].joints_W) p.setConstant(std::nan(""));
+  truth[2].joints_W[0].x() = std::nan("");  // one unknown coordinate: still scored
+  EXPECT_EQ(scorable_truth_rows(truth, frames), 2u);
+  EXPECT_NO_THROW(require_scorable_truth(truth, frames, "rec/truth.csv"));
+  const auto error = [&] {
+    try {
+      require_scorable_truth(truth, frames, "rec/truth.csv");
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  for (drivers::TruthRow& t : truth) t.seq += 100;
+  EXPECT_EQ(scorable_truth_rows(truth, frames), 0u);
+  EXPECT_EQ(error().rfind("rec/truth.csv: none of its 2 finite truth rows is of a frame", 0), 0u)
+      << error();
+  for (drivers::TruthRow& t : truth) {
+    t.seq -= 100;
+    for (Eigen::Vector3d& p : t.joints_W) p.setConstant(std::nan(""));
+  }
+  EXPECT_EQ(error().rfind("rec/truth.csv: no finite truth rows (all 3 rows NaN)", 0), 0u)
+      << error();
 }
 
 TEST(EvalMetrics, DispersionIsTheSpreadOfEstimatesOverRuns) {

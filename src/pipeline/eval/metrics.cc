@@ -1,5 +1,8 @@
 #include "pipeline/eval/metrics.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -7,6 +10,47 @@
 #include "pipeline/runtime/joint_rms.h"
 
 namespace hmc::pipeline {
+
+namespace {
+
+bool has_finite_joint(const drivers::TruthRow& t) {
+  return std::any_of(t.joints_W.begin(), t.joints_W.end(),
+                     [](const Eigen::Vector3d& p) { return p.array().isFinite().any(); });
+}
+
+}  // namespace
+
+std::size_t scorable_truth_rows(const std::vector<drivers::TruthRow>& truth,
+                                const std::vector<drivers::FrameRow>& frames) {
+  std::size_t n = 0;
+  for (const drivers::TruthRow& t : truth) {
+    const auto frame =
+        std::lower_bound(frames.begin(), frames.end(), t.seq,
+                         [](const drivers::FrameRow& f, uint64_t seq) { return f.seq < seq; });
+    if (has_finite_joint(t) && frame != frames.end() && frame->seq == t.seq) ++n;
+  }
+  return n;
+}
+
+void require_scorable_truth(const std::vector<drivers::TruthRow>& truth,
+                            const std::vector<drivers::FrameRow>& frames,
+                            const std::filesystem::path& truth_file) {
+  if (scorable_truth_rows(truth, frames) > 0) return;
+  const auto finite = std::count_if(truth.begin(), truth.end(), has_finite_joint);
+  const std::string seqs = frames.empty()
+                               ? std::string("none")
+                               : fmt::format("{}..{}", frames.front().seq, frames.back().seq);
+  const std::string what = finite == 0
+                               ? fmt::format("no finite truth rows (all {} rows NaN)", truth.size())
+                               : fmt::format(
+                                     "none of its {} finite truth rows is of a frame of frames.csv "
+                                     "(seqs {})",
+                                     finite, seqs);
+  throw std::runtime_error(fmt::format(
+      "{}: {}, so nothing can be scored; give the recording the truth of its own frames "
+      "(hmc-synth writes it)",
+      truth_file.string(), what));
+}
 
 RunMetrics score_run(const RunResult& run) {
   RunMetrics m;

@@ -7,9 +7,12 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <filesystem>
 #include <string_view>
 #include <vector>
 
+#include "drivers/recording/frames_csv.h"
+#include "drivers/recording/truth_csv.h"
 #include "model/body_model.h"
 #include "pf/core/track_status.h"
 
@@ -63,6 +66,17 @@ struct RunMetrics {
 
 /// Scores one run. Throws std::invalid_argument if no frame has truth.
 RunMetrics score_run(const RunResult& run);
+
+/// The truth rows that can be scored: those with a finite coordinate whose seq is a frame of
+/// `frames` (a row all NaN has every joint out of view).
+std::size_t scorable_truth_rows(const std::vector<drivers::TruthRow>& truth,
+                                const std::vector<drivers::FrameRow>& frames);
+
+/// Throws std::runtime_error naming `truth_file` when scorable_truth_rows is 0 (a truth.csv all
+/// NaN, or of other seqs: shifted, or another recording's), which would score nothing.
+void require_scorable_truth(const std::vector<drivers::TruthRow>& truth,
+                            const std::vector<drivers::FrameRow>& frames,
+                            const std::filesystem::path& truth_file);
 
 /// Metrics of one grid cell: R seeded runs of the same configuration on the same recording.
 struct CellMetrics {
