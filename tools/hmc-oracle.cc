@@ -130,10 +130,15 @@ int main(int argc, char** argv) {
   app.add_option("--json", json_file, "write the figures as JSON");
   app.add_option("--frames-csv", frames_csv, "write the per-frame figures as CSV");
   app.add_option("--set", sets, "config override key.path=value (repeatable)");
-  app.add_option("--dump-dir", dump_dir, "write the 3d cue's masks of frame --dump-seq here");
-  app.add_option("--dump-seq", dump_seq, "the frame --dump-dir dumps")->check(hmc::cli::integer(0));
+  CLI::Option* dump_dir_option =
+      app.add_option("--dump-dir", dump_dir, "write the 3d cue's masks of frame --dump-seq here");
+  app.add_option("--dump-seq", dump_seq, "the frame --dump-dir dumps (default 0)")
+      ->check(hmc::cli::integer(0))
+      ->needs(dump_dir_option);
   hmc::cli::exit_codes(app, {{0, "done"},
-                             {1, "failure (an input that cannot be read)"},
+                             {1,
+                              "failure (an input that cannot be read or does not fit the "
+                              "recording)"},
                              {2, "bad command line or config"}});
   if (const auto rc = hmc::cli::parse(app, argc, argv)) return *rc;
   spdlog::set_level(spdlog::level::warn);
@@ -160,6 +165,10 @@ int main(int argc, char** argv) {
     if (!frames_csv.empty()) write_frames_csv(report, frames_csv);
   } catch (const hmc::config::ConfigError& e) {
     std::fprintf(stderr, "hmc-oracle: bad config: %s\n", e.what());
+    return hmc::cli::kExitUsage;
+  } catch (const hmc::pipeline::OracleDumpError& e) {
+    std::fprintf(stderr, "hmc-oracle: --dump-seq %llu: %s\n",
+                 static_cast<unsigned long long>(dump_seq), e.what());
     return hmc::cli::kExitUsage;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hmc-oracle: %s\n", e.what());

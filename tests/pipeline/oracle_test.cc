@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -13,6 +14,7 @@
 
 #include "../common/synthetic_recording.h"
 #include "../common/temp_dir.h"
+#include "drivers/recording/truth_csv.h"
 #include "model/body_model.h"
 
 namespace hmc::pipeline {
@@ -41,6 +43,104 @@ TEST(Oracle, ReadsTheStatesOfAPoseFile) {
         << "\n";
   }
   EXPECT_THROW(read_tracked_poses(file), std::runtime_error);
+}
+
+/// The message of the std::runtime_error (or subclass) `f` throws, "" if it throws none.
+template <typename F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Oracle, RefusesAnEmptyPoseFileNamingIt) {
+  const test_support::TempDir dir("hmc_oracle_");
+  const std::filesystem::path file = dir.path() / "poses.jsonl";
+  std::ofstream(file) << "\n";
+  EXPECT_NE(error_of([&] { read_tracked_poses(file); }).find(file.string() + ": no pose"),
+            std::string::npos);
+}
+
+// Truth and poses that score nothing are refused with a message naming the file; truth with
+// some rows all NaN (the person out of view) and poses of part of the recording still score.
+TEST(Oracle, RefusesInputsThatScoreNothingAndScoresPartialOnes) {
+  namespace fs = std::filesystem;
+  const fs::path made =
+      test_support::synthesize(fs::path(::testing::TempDir()) / "hmc_oracle_test" / "partial4",
+                               "--procedural wave --seed 2 --frames 4");
+  ASSERT_FALSE(made.empty()) << "hmc-synth could not generate a sequence";
+  // A copy, as its truth.csv is rewritten (the made one is shared by later runs).
+  const test_support::TempDir dir("hmc_oracle_");
+  const fs::path recording = dir.path() / "rec";
+  fs::copy(made, recording, fs::copy_options::recursive);
+  const TrackerConfig config =
+      load_tracker_config(fs::path(HMC_SOURCE_DIR) / "config/default.yaml");
+  const fs::path config_dir = fs::path(HMC_SOURCE_DIR) / "config";
+  const fs::path truth_file = recording / "truth.csv";
+  std::vector<drivers::TruthRow> truth = drivers::read_truth_csv(truth_file);
+  ASSERT_EQ(truth.size(), 4u);
+  const std::vector<drivers::TruthRow> original = truth;
+  for (Eigen::Vector3d& p : truth[1].joints_W) p.setConstant(std::nan(""));
+  drivers::write_truth_csv(truth_file, truth);
+
+  const OracleReport floor_only = run_oracle(config, config_dir, recording, {});
+  ASSERT_EQ(floor_only.frames, 3);  // seq 1 has no finite joint, so it is not fitted
+  for (const OracleFrame& f : floor_only.per_frame) EXPECT_NE(f.seq, truth[1].seq);
+
+  // Poses of seqs 0..2: the one of seq 1 is not scored (no truth), and the report says so.
+  TrackedPoses poses;
+  poses.file = "run/poses.jsonl";
+  for (int i = 0; i < 3; ++i) {
+    poses.states[truth[static_cast<std::size_t>(i)].seq] = floor_only.per_frame[0].truth_fit.state;
+    poses.lines[truth[static_cast<std::size_t>(i)].seq] = i + 1;
+  }
+  const OracleReport part = run_oracle(config, config_dir, recording, poses);
+  EXPECT_EQ(part.frames, 3);
+  EXPECT_EQ(part.frames_with_estimate, 2);
+  EXPECT_EQ(part.poses, 3);
+  EXPECT_NE(format_oracle_report(part).find("2 with an estimate: 2 of the 3 poses given"),
+            std::string::npos)
+      << format_oracle_report(part);
+
+  // A pose of a seq the recording lacks: another recording's poses.
+  TrackedPoses other = poses;
+  other.states[777] = poses.states.begin()->second;
+  other.lines[777] = 4;
+  EXPECT_NE(error_of([&] {
+              run_oracle(config, config_dir, recording, other);
+            }).find("run/poses.jsonl:4: seq 777 is not a frame of"),
+            std::string::npos);
+  // Poses only of a frame without truth compare nothing.
+  TrackedPoses unscored;
+  unscored.file = poses.file;
+  unscored.states[truth[1].seq] = poses.states.begin()->second;
+  EXPECT_NE(error_of([&] {
+              run_oracle(config, config_dir, recording, unscored);
+            }).find("run/poses.jsonl: none of its 1 poses"),
+            std::string::npos);
+  // A dump of a frame beyond the recording, or of one without truth, is the caller's mistake.
+  EXPECT_THROW(run_oracle(config, config_dir, recording, {}, 99), OracleDumpError);
+  EXPECT_THROW(run_oracle(config, config_dir, recording, {}, truth[1].seq), OracleDumpError);
+
+  // Truth all NaN, or of no frame of the recording: nothing to score.
+  for (drivers::TruthRow& row : truth) {
+    for (Eigen::Vector3d& p : row.joints_W) p.setConstant(std::nan(""));
+  }
+  drivers::write_truth_csv(truth_file, truth);
+  EXPECT_NE(error_of([&] {
+              run_oracle(config, config_dir, recording, {});
+            }).find(truth_file.string() + ": no finite truth rows"),
+            std::string::npos);
+  std::vector<drivers::TruthRow> shifted = original;
+  for (drivers::TruthRow& row : shifted) row.seq += 1000;
+  drivers::write_truth_csv(truth_file, shifted);
+  EXPECT_NE(error_of([&] {
+              run_oracle(config, config_dir, recording, {});
+            }).find(truth_file.string() + ": none of its 4 finite truth rows"),
+            std::string::npos);
 }
 
 // With the run's statuses the oracle adapts the skin model as the tracker did: the same skin

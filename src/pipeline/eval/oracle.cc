@@ -15,6 +15,7 @@
 #include "model/projector.h"
 #include "model/stereo_rig.h"
 #include "pf/filters/upright_prior.h"
+#include "pipeline/eval/metrics.h"
 #include "pipeline/eval/pose_reader.h"
 #include "pipeline/tracker/cue_stages.h"
 #include "pipeline/tracker/skin_adaptation_loop.h"
@@ -156,6 +157,57 @@ OracleDump dump_frame(uint64_t frame_seq, const CueFrame& frame, const model::St
   return dump;
 }
 
+bool has_finite_joint(const model::JointSet& joints) {
+  return std::any_of(joints.begin(), joints.end(),
+                     [](const Eigen::Vector3d& p) { return p.array().isFinite().any(); });
+}
+
+/// "seqs A..B" of the recording's frames.csv, for messages.
+std::string seq_range(const drivers::ReplaySource& source) {
+  const std::vector<drivers::FrameRow>& rows = source.rows();
+  return rows.empty() ? std::string("no frames")
+                      : fmt::format("seqs {}..{}", rows.front().seq, rows.back().seq);
+}
+
+bool has_frame(const drivers::ReplaySource& source, uint64_t seq) {
+  const std::vector<drivers::FrameRow>& rows = source.rows();
+  const auto it =
+      std::lower_bound(rows.begin(), rows.end(), seq,
+                       [](const drivers::FrameRow& f, uint64_t s) { return f.seq < s; });
+  return it != rows.end() && it->seq == seq;
+}
+
+/// Poses of a seq the recording does not have are another recording's (or a looping replay's
+/// later passes): scoring the rest would compare poses with the wrong frames' truth.
+void check_estimates_of(const drivers::ReplaySource& source, const TrackedPoses& estimates) {
+  for (const auto& [seq, state] : estimates.states) {
+    if (has_frame(source, seq)) continue;
+    const auto line = estimates.lines.find(seq);
+    const std::string where = estimates.file.empty() ? std::string("the poses")
+                              : line == estimates.lines.end()
+                                  ? estimates.file.string()
+                                  : fmt::format("{}:{}", estimates.file.string(), line->second);
+    throw std::runtime_error(fmt::format(
+        "{}: seq {} is not a frame of {} ({}): these are the poses of another recording (or of "
+        "a looping replay); give the poses of an hmc-track run on this recording",
+        where, seq, source.dir().string(), seq_range(source)));
+  }
+}
+
+void check_dump_seq(const drivers::ReplaySource& source, uint64_t seq) {
+  if (!has_frame(source, seq)) {
+    throw OracleDumpError(fmt::format("frame {} is not in {} ({}); give one of its seqs", seq,
+                                      source.dir().string(), seq_range(source)));
+  }
+  const std::ptrdiff_t row = drivers::find_truth(source.truth(), seq);
+  if (row < 0 || !has_finite_joint(source.truth()[static_cast<std::size_t>(row)].joints_W)) {
+    throw OracleDumpError(fmt::format(
+        "frame {} has no finite truth in {}/truth.csv, so it is not fitted; give a frame with "
+        "truth",
+        seq, source.dir().string()));
+  }
+}
+
 }  // namespace
 
 TrackedPoses read_tracked_poses(const std::filesystem::path& file) {
@@ -163,10 +215,17 @@ TrackedPoses read_tracked_poses(const std::filesystem::path& file) {
   PoseFields required;
   required.t_device_ns = required.status = required.joints = false;
   TrackedPoses out;
+  out.file = file;
   for (const PoseLine& p : read_poses(file, required)) {
     out.states[p.seq] = p.state;
+    out.lines.emplace(p.seq, p.line);
     if (p.status == pf::TrackStatus::kTracking) out.tracking.insert(p.seq);
     if (p.status == pf::TrackStatus::kLost) out.lost.insert(p.seq);
+  }
+  if (out.states.empty()) {
+    throw std::runtime_error(file.string() +
+                             ": no pose in the file; give the poses.jsonl of an hmc-track run "
+                             "on the recording");
   }
   return out;
 }
@@ -184,11 +243,19 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
   replay_config.realtime = false;
   drivers::ReplaySource source(recording, replay_config);
   if (!source.has_truth()) throw std::runtime_error(recording.string() + ": no truth.csv");
+  require_scorable_truth(source.truth(), source.rows(), recording / "truth.csv");
+  check_estimates_of(source, estimates);
+  if (dump_seq) check_dump_seq(source, *dump_seq);
   const model::BodyModel body(config.body);
   const model::StereoRig rig(source.calibration(),
                              cv::Size(config.run.processing_width, config.run.processing_height));
   const model::Projector projector(body, rig, config.projector);
   CueStages stages(config, body, rig, projector, config_dir);
+  if (dump_seq && stages.blobs3d() == nullptr) {
+    throw OracleDumpError(
+        "the dump is of the 3d cue's masks, and the config's cues.cues has no "
+        "3d; add it");
+  }
   CueFrame frame;
   stages.allocate(frame);
   model::TruthFitter fitter(body);
@@ -233,6 +300,7 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
     const std::ptrdiff_t row = drivers::find_truth(source.truth(), raw.seq);
     if (row < 0) continue;
     const model::JointSet& truth = source.truth()[static_cast<std::size_t>(row)].joints_W;
+    if (!has_finite_joint(truth)) continue;  // every joint out of view: nothing to fit
     stages.process_serial(raw, frame);
     if (skin_adaptation) {
       const auto e = estimates.states.find(raw.seq);
@@ -334,12 +402,34 @@ OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path
   }
   report.floor = floor.report();
   report.estimate = estimate_rms.report();
+  report.poses = static_cast<int>(estimates.states.size());
+  if (report.frames == 0) {
+    throw std::runtime_error(fmt::format(
+        "{}: no replayed frame has finite truth ({} frames replayed); check replay.start_frame "
+        "and replay.max_frames, and the damaged frames logged above",
+        recording.string(), ordinal));
+  }
+  if (report.poses > 0 && report.frames_with_estimate == 0) {
+    throw std::runtime_error(fmt::format(
+        "{}: none of its {} poses is of one of the {} frames scored (with finite truth) of {}; "
+        "give the poses of an hmc-track run on this recording",
+        estimates.file.empty() ? std::string("the poses") : estimates.file.string(), report.poses,
+        report.frames, recording.string()));
+  }
+  if (dump_seq && !report.dump) {
+    throw OracleDumpError(fmt::format(
+        "frame {} was not replayed (replay.start_frame, replay.max_frames, or skipped as "
+        "damaged), so nothing was dumped",
+        *dump_seq));
+  }
   return report;
 }
 
 std::string format_oracle_report(const OracleReport& r) {
-  std::string s = fmt::format("oracle: {} ({} frames, {} with an estimate)\n", r.recording,
-                              r.frames, r.frames_with_estimate);
+  std::string s = fmt::format("oracle: {} ({} frames, {} with an estimate", r.recording, r.frames,
+                              r.frames_with_estimate);
+  s += r.poses > 0 ? fmt::format(": {} of the {} poses given)\n", r.frames_with_estimate, r.poses)
+                   : std::string(")\n");
   if (r.skin_adaptation_replayed) {
     s += "  skin and 3D-blob terms use the tracker's per-person skin model, replayed from the "
          "estimate's head on its tracking frames\n";

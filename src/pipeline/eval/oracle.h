@@ -23,6 +23,7 @@
 #include <opencv2/core.hpp>
 #include <optional>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -106,6 +107,9 @@ struct OracleReport {
   RmsReport estimate;
   int frames = 0;
   int frames_with_estimate = 0;
+  /// The poses given (TrackedPoses::states); those of frames_with_estimate were scored, the
+  /// others are of frames without finite truth or skipped as damaged.
+  int poses = 0;
   /// Frames where log l(truth fit) > log l(estimate) (cues and the upright prior, as the filter
   /// weights): the search missed a better pose.
   int truth_fit_higher = 0;
@@ -135,23 +139,37 @@ struct TrackedPoses {
   std::map<uint64_t, model::State> states;
   std::set<uint64_t> tracking;
   std::set<uint64_t> lost;
+  /// The file read and each seq's line in it, for messages (empty for poses made in memory).
+  std::filesystem::path file;
+  std::map<uint64_t, int> lines;
   /// The status of frame `seq`: searching unless it is in `tracking` or `lost`.
   pf::TrackStatus status(uint64_t seq) const;
 };
 
 /// Poses of a tracker run (poses.jsonl, read by read_poses: seq and state needed, a missing
-/// status is searching). Throws std::runtime_error naming the file and line as read_poses does.
+/// status is searching). Throws std::runtime_error naming the file and line as read_poses does,
+/// and naming the file for one without a pose (an empty file compares nothing).
 TrackedPoses read_tracked_poses(const std::filesystem::path& poses_jsonl);
+
+/// A frame run_oracle cannot dump (not in the recording, without finite truth, the 3d cue off):
+/// the caller's option is at fault, not an input file.
+class OracleDumpError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 /// Runs the oracle over a recording with truth.csv: the tracker's cue stages on every frame
 /// (serially, in order, as the tracker sees them), the truth fit, and, for frames in
 /// `estimates` (may be empty: floor only), both scores. With cues.skin_adapt on and
 /// `estimates.tracking` not empty, the skin model is adapted as the tracker adapted it: learnt
 /// from the estimate's head on its tracking frames and forgotten on its lost ones, each frame's
-/// chroma used run.max_in_flight frames later and only while that frame was tracking. Throws
-/// std::runtime_error for a recording without truth, config::ConfigError for a bad config. With
-/// `dump_seq` set, that frame's masks, marked image and blob list are in OracleReport::dump; it
-/// prints and writes nothing itself.
+/// chroma used run.max_in_flight frames later and only while that frame was tracking. Frames
+/// whose truth has no finite joint are not scored. Throws std::runtime_error for a recording
+/// without truth or without a finite truth row of its frames (require_scorable_truth), for
+/// `estimates` with a seq the recording does not have (another recording's poses) or with none
+/// of a scored frame, and config::ConfigError for a bad config. With `dump_seq` set, that
+/// frame's masks, marked image and blob list are in OracleReport::dump, and OracleDumpError is
+/// thrown if it cannot be. It prints and writes nothing itself.
 OracleReport run_oracle(const TrackerConfig& config, const std::filesystem::path& config_dir,
                         const std::filesystem::path& recording, const TrackedPoses& estimates,
                         std::optional<uint64_t> dump_seq = std::nullopt);
