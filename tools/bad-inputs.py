@@ -38,18 +38,7 @@ import tempfile
 
 SRC = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # Findings not fixed yet: run only with --known (each says what happens).
-KNOWN = {
-    ("hmc-track", "frames-image-outside"):
-        "a frames.csv row naming a file that is no image is skipped as damaged, exit 0",
-    ("hmc-track", "cues-empty"): "--cues '' keeps the config's cues",
-    ("hmc-eval", "truth-all-nan"): "all-NaN truth scores nothing and exits 0",
-    ("hmc-eval", "plot-unwritable"): "--plot without --benchmark is ignored",
-    ("hmc-oracle", "truth-all-nan"): "all-NaN truth: no frame scored, exit 0",
-    ("hmc-oracle", "truth-shifted"): "truth of no replayed frame: no frame scored, exit 0",
-    ("hmc-oracle", "poses-empty"): "an empty --poses file: no estimate compared, exit 0",
-    ("hmc-oracle", "poses-other-recording"): "poses of seqs the recording lacks are ignored",
-    ("hmc-oracle", "dump-seq-beyond"): "--dump-seq beyond the recording dumps nothing, exit 0",
-}
+KNOWN = {}
 HEADER_SERVED = "t_mono_ns,camera,frame,index,t_device_ns,pan_rad,tilt_rad\n"
 GARBAGE = bytes(range(256)) * 4
 
@@ -233,7 +222,7 @@ def cases(fx):
               files={fcsv: frames.replace("\n1,33333333,33333333,", "\n1,-33333333,-33333333,")})
     track_rec("frames-seq-repeated", r"frames\.csv:3",
               files={fcsv: frames.replace("\n1,33333333,", "\n0,33333333,")})
-    track_rec("frames-image-outside", r"frames\.csv:2",
+    track_rec("frames-image-outside", r"etc/passwd is neither a PNG",
               files={fcsv: frames.replace("left/000000.png", "../../../etc/passwd")})
     track_rec("frames-too-few-fields", r"frames\.csv:2",
               files={fcsv: frames.replace(",right/000000.png", "")})
@@ -278,7 +267,8 @@ def cases(fx):
         ("http-bad-host", "--http", "no.such.host.invalid:8080", "no.such.host"),
         ("filter-unknown", "--filter", "nosuch", "nosuch"),
         ("cues-unknown", "--cues", "ed,zz", "zz"),
-        ("cues-empty", "--cues", "", "cues"),
+        ("cues-empty", "--cues", "", "--cues"),
+        ("filter-empty", "--filter", "", "--filter"),
         ("particles-one", "--particles", "1", "--particles"),
         ("seed-fraction", "--seed", "1e3", "--seed"),
         ("threads-negative", "--threads", "-1", "--threads"),
@@ -311,13 +301,15 @@ def cases(fx):
     nan_truth = truth_lines[0] + "".join(
         ",".join([ln.split(",")[0]] + ["nan"] * (len(ln.split(",")) - 1)) + "\n"
         for ln in truth_lines[1:])
+    nan_truth_row1 = "".join(nan_truth.splitlines(keepends=True)[2] if i == 2 else ln
+                             for i, ln in enumerate(truth_lines))
     huge_truth = truth.replace(truth_lines[1].split(",")[1], "1e300", 1)
     shifted_truth = truth_lines[0] + "".join(
         str(int(ln.split(",")[0]) + 1000) + ln[ln.index(","):] for ln in truth_lines[1:])
     eval_rec("truth-missing", r"truth\.csv", remove=[tcsv])
     eval_rec("truth-empty", r"truth\.csv", files={tcsv: ""})
     eval_rec("truth-garbage", r"truth\.csv", files={tcsv: GARBAGE})
-    eval_rec("truth-all-nan", r"truth\.csv", files={tcsv: nan_truth})
+    eval_rec("truth-all-nan", r"truth\.csv: no finite truth rows", files={tcsv: nan_truth})
     eval_rec("truth-huge", r"truth\.csv:2", files={tcsv: huge_truth})
     eval_rec("truth-shifted", r"truth\.csv", files={tcsv: shifted_truth})
     eval_rec("truth-truncated-row", r"truth\.csv:4", files={tcsv: truth[:-30]})
@@ -347,7 +339,8 @@ def cases(fx):
         ("budgets-text", "--budgets", "abc", "abc"),
         ("budgets-zero", "--budgets", "0", "budget"),
         ("cue-set-unknown", "--cue-set", "zz", "zz"),
-        ("plot-unwritable", "--plot", proc + ".png", q(proc)),
+        ("plot-without-benchmark", "--plot", proc + ".png", "--plot requires --benchmark"),
+        ("clips-without-benchmark", "--clips", "2", "--clips requires --benchmark"),
     ]:
         if flag == "--benchmark":
             args = ["--config", cfg, "--benchmark", value, "--out", fx.fresh("eval")]
@@ -367,18 +360,19 @@ def cases(fx):
     oracle("truth-missing", [], r"truth\.csv", replay=fx.rec("oracle-no-truth", remove=[tcsv]))
     oracle("truth-garbage", [], r"truth\.csv",
            replay=fx.rec("oracle-truth-garbage", files={tcsv: GARBAGE}))
-    oracle("truth-all-nan", [], r"truth\.csv",
+    oracle("truth-all-nan", [], r"truth\.csv: no finite truth rows",
            replay=fx.rec("oracle-truth-nan", files={tcsv: nan_truth}))
-    oracle("truth-shifted", [], r"truth\.csv",
+    oracle("truth-shifted", [], r"truth\.csv: none of its 3 finite truth rows",
            replay=fx.rec("oracle-truth-shifted", files={tcsv: shifted_truth}))
     poses_text = fx.read("poses.jsonl").decode()
     for name, content, culprit in [
         ("poses-truncated", poses_text[:len(poses_text.splitlines()[0]) // 2], r"\.jsonl:1"),
         ("poses-garbage", GARBAGE, r"\.jsonl"),
-        ("poses-empty", "", r"\.jsonl"),
+        ("poses-empty", "", r"\.jsonl: no pose"),
         ("poses-bad-status", poses_text.replace('"searching"', '"sleeping"', 1), "sleeping"),
         ("poses-joint-missing", poses_text.replace('"head":', '"hed":', 1), r"\.jsonl:1"),
-        ("poses-other-recording", poses_text.replace('"seq":0,', '"seq":777,', 1), r"777|\.jsonl"),
+        ("poses-other-recording", poses_text.replace('"seq":0,', '"seq":777,', 1),
+         r"\.jsonl:1: seq 777 is not a frame"),
     ]:
         oracle(name, ["--poses", fx.write(f"oracle/{name}.jsonl", content)], culprit)
     oracle("poses-missing", ["--poses", fx.path("none.jsonl")], q(fx.path("none.jsonl")))
@@ -386,7 +380,12 @@ def cases(fx):
     oracle("json-unwritable", ["--json", proc + ".json"], q(proc))
     oracle("frames-csv-unwritable", ["--frames-csv", proc + ".csv"], q(proc))
     oracle("dump-dir-unwritable", ["--dump-dir", proc, "--dump-seq", "0"], q(proc))
-    oracle("dump-seq-beyond", ["--dump-dir", fx.fresh("dump"), "--dump-seq", "99"], "99")
+    oracle("dump-seq-beyond", ["--dump-dir", fx.fresh("dump"), "--dump-seq", "99"],
+           "--dump-seq 99: frame 99 is not in")
+    oracle("dump-seq-without-dir", ["--dump-seq", "1"], "--dump-seq requires --dump-dir")
+    oracle("dump-seq-truth-nan", ["--dump-dir", fx.fresh("dump"), "--dump-seq", "1"],
+           "--dump-seq 1: frame 1 has no finite truth",
+           replay=fx.rec("oracle-dump-truth-nan", files={tcsv: nan_truth_row1}))
     oracle("set-nan", ["--set", "init.prior_distance_m=nan"], "prior_distance_m")
     for name in ["misspelt-key", "garbage", "truncated"]:
         path, culprit = configs[name]
