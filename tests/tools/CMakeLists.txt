@@ -18,7 +18,7 @@ hmc_test(tools_programs_test
   DEPS hmc_cues_skin hmc_pipeline_tracker hmc_drivers_recording hmc_model opencv_imgcodecs
        opencv_imgproc nlohmann_json::nlohmann_json
   TIMEOUT 120)
-foreach(tool hmc-synth hmc-learn-skin hmc-score-live)
+foreach(tool hmc-synth hmc-learn-skin hmc-score-live hmc-track hmc-oracle)
   if(TARGET ${tool})
     add_dependencies(tools_programs_test ${tool})
   endif()

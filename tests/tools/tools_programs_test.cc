@@ -1,5 +1,6 @@
-// Tools as programs on real input: hmc-learn-skin learns from a recording hmc-synth makes, and
-// hmc-score-live scores a pose file made from that recording's truth with known errors. Each
+// Tools as programs on real input: hmc-learn-skin learns from a recording hmc-synth makes,
+// hmc-score-live scores a pose file made from that recording's truth with known errors, and
+// hmc-oracle scores an hmc-track run on it. Each
 // is run as the binary, its outputs read back and checked against figures computed here, and
 // bad input must fail naming the file.
 #include <gtest/gtest.h>
@@ -7,10 +8,12 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -20,6 +23,7 @@
 #include "cues/skin/skin_model.h"
 #include "drivers/recording/frames_csv.h"
 #include "drivers/recording/truth_csv.h"
+#include "model/body_model.h"
 #include "model/calibration.h"
 #include "pipeline/tracker/pose_output.h"
 
@@ -137,6 +141,94 @@ TEST_F(ToolsPrograms, LearnSkinNamesTheFileItCannotUse) {
   const Output r = run("hmc-learn-skin", {"--locus", "soriano", "--out", tmp_.path().string()});
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find(tmp_.path().string()), std::string::npos) << r.err;
+}
+
+/// The fields of one CSV line.
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string f;
+  while (std::getline(ss, f, ',')) out.push_back(f);
+  return out;
+}
+
+// hmc-oracle on the poses of an hmc-track run: the report counts every frame as estimated, the
+// per-frame CSV has a row per frame with as many fields as its header, and its estimate error
+// is near the mean joint distance of the run's poses.jsonl from truth.csv. Poses of part of the
+// recording score that part, and the report says how many of them were scored.
+TEST_F(ToolsPrograms, OracleReportsTheRunsPosesConsistently) {
+  const fs::path rec = recording();
+  ASSERT_FALSE(rec.empty()) << "hmc-synth failed";
+  const std::string config = std::string(HMC_SOURCE_DIR) + "/config/default.yaml";
+  const fs::path out = tmp_.path() / "run";
+  const Output track = run("hmc-track", {"--config", config, "--replay", rec.string(), "--out",
+                                         out.string(), "--every-frame"});
+  ASSERT_EQ(track.exit_code, 0) << track.err;
+  const std::string poses_text = hmc::test_support::slurp(out / "poses.jsonl");
+  const auto truth = hmc::drivers::read_truth_csv(rec / "truth.csv");
+  std::map<uint64_t, double> mean_error;  // from poses.jsonl's joints
+  {
+    std::stringstream lines(poses_text);
+    std::string line;
+    while (std::getline(lines, line)) {
+      const nlohmann::json j = nlohmann::json::parse(line);
+      const uint64_t seq = j["seq"].get<uint64_t>();
+      double sum = 0.0;
+      for (int k = 0; k < hmc::model::kJointCount; ++k) {
+        const nlohmann::json& xyz = j["joints"][std::string(hmc::model::kJointNames[k])];
+        const Eigen::Vector3d p(xyz[0].get<double>(), xyz[1].get<double>(), xyz[2].get<double>());
+        sum += (p - truth[seq].joints_W[static_cast<std::size_t>(k)]).norm();
+      }
+      mean_error[seq] = sum / static_cast<int>(hmc::model::kJointCount);
+    }
+  }
+  ASSERT_EQ(mean_error.size(), 3u);
+
+  const fs::path csv = tmp_.path() / "frames.csv";
+  const fs::path json = tmp_.path() / "oracle.json";
+  const Output r = run("hmc-oracle", {"--config", config, "--replay", rec.string(), "--poses",
+                                      (out / "poses.jsonl").string(), "--frames-csv", csv.string(),
+                                      "--json", json.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("(3 frames, 3 with an estimate: 3 of the 3 poses given)"), std::string::npos)
+      << r.out;
+  const nlohmann::json j = nlohmann::json::parse(hmc::test_support::slurp(json));
+  EXPECT_EQ(j["frames"], 3);
+  EXPECT_EQ(j["frames_with_estimate"], 3);
+  EXPECT_EQ(j["truth_fit_higher"].get<int>() + j["truth_fit_lower"].get<int>(), 3);
+  std::stringstream rows(hmc::test_support::slurp(csv));
+  std::string line;
+  ASSERT_TRUE(std::getline(rows, line));
+  const std::vector<std::string> header = csv_fields(line);
+  ASSERT_GE(header.size(), 4u);
+  EXPECT_EQ(header[0], "seq");
+  EXPECT_EQ(header[3], "estimate_error_m");
+  uint64_t expect_seq = 0;
+  double mean_fit_error = 0.0;
+  while (std::getline(rows, line)) {
+    const std::vector<std::string> f = csv_fields(line);
+    ASSERT_EQ(f.size(), header.size()) << line;
+    EXPECT_EQ(std::stoull(f[0]), expect_seq);
+    const double fit_rms = std::stod(f[1]);
+    EXPECT_TRUE(std::isfinite(fit_rms) && fit_rms >= 0.0 && fit_rms < 0.1) << line;
+    mean_fit_error += std::stod(f[2]) / 3;
+    // The oracle poses the run's estimated state; poses.jsonl's joints are the estimate's own
+    // (weighted over particles), so the two errors agree to centimetres, not exactly (seen:
+    // 0.2 to 1.7 cm apart).
+    EXPECT_NEAR(std::stod(f[3]), mean_error[expect_seq], 0.03) << line;
+    ++expect_seq;
+  }
+  EXPECT_EQ(expect_seq, 3u);
+  EXPECT_LT(mean_fit_error, 0.05);  // the model fits its own rendered truth closely
+
+  // The poses of the first two frames only.
+  const fs::path part = tmp_.path() / "part.jsonl";
+  std::ofstream(part) << poses_text.substr(0, poses_text.find('\n', poses_text.find('\n') + 1) + 1);
+  const Output p =
+      run("hmc-oracle", {"--config", config, "--replay", rec.string(), "--poses", part.string()});
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  EXPECT_NE(p.out.find("(3 frames, 2 with an estimate: 2 of the 2 poses given)"), std::string::npos)
+      << p.out;
 }
 
 class ScoreLive : public ToolsPrograms {
