@@ -353,23 +353,35 @@ void corrupt_middle(const fs::path& file) {
   }
 }
 
+// Replays `dir`, checks that every frame it gives is one of `e`'s with both images intact, and
+// returns their seqs; `damaged` gets the source's damaged-frame count.
+std::vector<uint64_t> replay_intact_seqs(const fs::path& dir, const ReplayConfig& config,
+                                         const Expected& e, uint64_t& damaged) {
+  ReplaySource src(dir, config);
+  StereoFrame f;
+  std::vector<uint64_t> seqs;
+  while (src.next(f)) {
+    const auto it = std::find_if(e.frames.begin(), e.frames.end(),
+                                 [&](const StereoFrame& w) { return w.seq == f.seq; });
+    EXPECT_NE(it, e.frames.end()) << f.seq;
+    if (it == e.frames.end()) break;
+    EXPECT_TRUE(same_pixels(f.left, it->left)) << f.seq;
+    EXPECT_TRUE(same_pixels(f.right, it->right)) << f.seq;
+    seqs.push_back(f.seq);
+  }
+  damaged = src.stats().frames_damaged;
+  EXPECT_EQ(src.stats().frames_out, seqs.size());
+  return seqs;
+}
+
 TEST(Recording, CorruptImageMidStreamIsReportedAndSkipped) {
   TempDir tmp;
   const Expected e = write_recording(tmp.path(), 4);
   corrupt_middle(tmp.path() / "right" / "000016.png");
-  ReplaySource src(tmp.path());  // opens: the damage is not visible without decoding
-  StereoFrame f;
-  std::vector<uint64_t> seqs;
-  while (src.next(f)) {
-    seqs.push_back(f.seq);
-    const auto it = std::find_if(e.frames.begin(), e.frames.end(),
-                                 [&](const StereoFrame& w) { return w.seq == f.seq; });
-    ASSERT_NE(it, e.frames.end());
-    EXPECT_TRUE(same_pixels(f.right, it->right));
-  }
-  EXPECT_EQ(seqs, (std::vector<uint64_t>{10, 13, 19}));
-  EXPECT_EQ(src.stats().frames_damaged, 1u);
-  EXPECT_EQ(src.stats().frames_out, 3u);
+  // It opens: the damage is not visible without decoding.
+  uint64_t damaged = 0;
+  EXPECT_EQ(replay_intact_seqs(tmp.path(), {}, e, damaged), (std::vector<uint64_t>{10, 13, 19}));
+  EXPECT_EQ(damaged, 1u);
 }
 
 TEST(Recording, TruncatedImageMidSequenceIsSkippedWhenAllowed) {
@@ -381,19 +393,9 @@ TEST(Recording, TruncatedImageMidSequenceIsSkippedWhenAllowed) {
   std::ofstream(tmp.path() / "right" / "000022.png", std::ios::trunc) << "not a png";
   ReplayConfig c;
   c.fail_on_damaged = false;
-  ReplaySource src(tmp.path(), c);
-  StereoFrame f;
-  std::vector<uint64_t> seqs;
-  while (src.next(f)) {
-    const auto it = std::find_if(e.frames.begin(), e.frames.end(),
-                                 [&](const StereoFrame& w) { return w.seq == f.seq; });
-    ASSERT_NE(it, e.frames.end());
-    EXPECT_TRUE(same_pixels(f.left, it->left));
-    seqs.push_back(f.seq);
-  }
-  EXPECT_EQ(seqs, (std::vector<uint64_t>{10, 13, 19}));
-  EXPECT_EQ(src.stats().frames_damaged, 2u);
-  EXPECT_EQ(src.stats().frames_out, 3u);
+  uint64_t damaged = 0;
+  EXPECT_EQ(replay_intact_seqs(tmp.path(), c, e, damaged), (std::vector<uint64_t>{10, 13, 19}));
+  EXPECT_EQ(damaged, 2u);
 }
 
 TEST(Recording, TruncatedImageFailsAtOpenNamingThePath) {
@@ -715,19 +717,10 @@ TEST(Recording, RawZstdImagesRoundTripAndADamagedOneIsSkipped) {
     for (const int threads : {0, 2}) {
       ReplayConfig c;
       c.decode_threads = threads;
-      ReplaySource src(tmp.path(), c);
-      StereoFrame f;
-      std::vector<uint64_t> seqs;
-      while (src.next(f)) {
-        const auto it = std::find_if(e.frames.begin(), e.frames.end(),
-                                     [&](const StereoFrame& w) { return w.seq == f.seq; });
-        ASSERT_NE(it, e.frames.end());
-        EXPECT_TRUE(same_pixels(f.left, it->left)) << f.seq;
-        EXPECT_TRUE(same_pixels(f.right, it->right)) << f.seq;
-        seqs.push_back(f.seq);
-      }
-      EXPECT_EQ(seqs, (std::vector<uint64_t>{10, 13, 19})) << threads << " threads";
-      EXPECT_EQ(src.stats().frames_damaged, 2u);
+      uint64_t damaged = 0;
+      EXPECT_EQ(replay_intact_seqs(tmp.path(), c, e, damaged), (std::vector<uint64_t>{10, 13, 19}))
+          << threads << " threads";
+      EXPECT_EQ(damaged, 2u);
     }
   }
 }
