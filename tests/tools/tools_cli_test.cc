@@ -2,14 +2,17 @@
 // --help lists the exit codes, a number option takes only a finite number in its range), and
 // the user-named files each tool reads, named when they cannot be.
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "../common/run_tool.h"
@@ -190,6 +193,48 @@ TEST_F(ToolsCli, BadInputsTheTableFoundAreNamed) {
                         "--out", (tmp_.path() / "rig.yaml").string()});
   EXPECT_EQ(calib.exit_code, 1) << calib.err;
   EXPECT_NE(calib.err.find("no board in tiny.pgm (10x10"), std::string::npos) << calib.err;
+}
+
+// hmc-ptu-sim as a program: it serves a PTU-D46 on a pty behind --link, hmc-ptu drives it there,
+// and SIGTERM ends it with exit 0 and the link removed.
+TEST_F(ToolsCli, PtuSimServesHmcPtuAndEndsCleanlyOnSigterm) {
+  const fs::path link = tmp_.path() / "ttyPTU";
+  const std::string sim = std::string(HMC_BINARY_DIR) + "/tools/hmc-ptu-sim";
+  const fs::path log = tmp_.path() / "ptu-sim.log";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string out = log.string();
+    std::freopen(out.c_str(), "w", stdout);
+    std::freopen(out.c_str(), "a", stderr);
+    ::execl(sim.c_str(), sim.c_str(), "--link", link.c_str(), "--time-scale", "20",
+            static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  // The link appears once the pty is ready (the simulator's start-up, bounded here by 30 s).
+  for (int i = 0; i < 3000 && !fs::is_symlink(link); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_TRUE(fs::is_symlink(link)) << slurp(log);
+  const Output go = run("hmc-ptu", {"--port", link.string(), "goto", "0.3", "-0.1"});
+  EXPECT_EQ(go.exit_code, 0) << go.err << go.out;
+  const Output status = run("hmc-ptu", {"--port", link.string(), "status"});
+  EXPECT_EQ(status.exit_code, 0) << status.err;
+  const std::string key = "position:   pan ";
+  const std::size_t at = status.out.find(key);
+  EXPECT_NE(at, std::string::npos) << status.out;
+  if (at != std::string::npos) {
+    EXPECT_NEAR(std::stod(status.out.substr(at + key.size())), 0.3, 0.002) << status.out;
+    const std::size_t tilt = status.out.find("tilt ", at);
+    ASSERT_NE(tilt, std::string::npos) << status.out;
+    EXPECT_NEAR(std::stod(status.out.substr(tilt + 5)), -0.1, 0.002) << status.out;
+  }
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  int wstatus = 0;
+  ASSERT_EQ(::waitpid(pid, &wstatus, 0), pid);
+  EXPECT_TRUE(WIFEXITED(wstatus)) << slurp(log);
+  EXPECT_EQ(WEXITSTATUS(wstatus), 0) << slurp(log);
+  EXPECT_FALSE(fs::exists(fs::symlink_status(link))) << "the link outlived the simulator";
 }
 
 }  // namespace
