@@ -5,13 +5,13 @@ hmc_test(drivers_aravis_unit_test
   DEPS hmc_drivers_aravis hmc_sim_fake_rig
   TIMEOUT 30)
 hmc_test(drivers_aravis_live_test
-  SOURCES ${CMAKE_CURRENT_LIST_DIR}/aravis_live_test.cc
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/aravis_live_test.cc ${CMAKE_CURRENT_LIST_DIR}/netns_main.cc
   DEPS hmc_drivers_aravis hmc_drivers_recording hmc_sim_fake_rig
   TIMEOUT 60
   LABELS netns
   SERIAL)
 hmc_test(drivers_aravis_imperfect_test
-  SOURCES ${CMAKE_CURRENT_LIST_DIR}/aravis_imperfect_test.cc
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/aravis_imperfect_test.cc ${CMAKE_CURRENT_LIST_DIR}/netns_main.cc
   DEPS hmc_drivers_aravis hmc_sim_fake_rig
   TIMEOUT 180
   LABELS netns

@@ -5,13 +5,11 @@
 // damaged frames are counted and never delivered, and the mapped timestamps step by whole
 // frame periods. Counts, not speed: a loaded machine only makes the capture take longer.
 #include <gtest/gtest.h>
-#include <spdlog/spdlog.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 
-#include "../common/netns.h"
 #include "core/clock.h"
 #include "drivers/aravis/aravis_stereo.h"
 #include "model/calibration.h"
@@ -120,10 +118,4 @@ TEST(AravisImperfectRig, OffsetDriftJitterDropsAndLossStillPairTheSameTick) {
 }  // namespace
 }  // namespace hmc::drivers
 
-// Runs the tests inside a private network namespace (see the file comment).
-int main(int argc, char** argv) {
-  if (hmc::test_support::reexec_in_netns(argc, argv)) return 1;
-  if (std::getenv("HMC_TEST_DEBUG") != nullptr) spdlog::set_level(spdlog::level::debug);
-  testing::InitGoogleTest(&argc, argv);
-  return RUN_ALL_TESTS();
-}
+// main() is tests/drivers/netns_main.cc: the tests run inside a private network namespace.

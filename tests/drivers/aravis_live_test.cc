@@ -21,7 +21,6 @@
 #include <thread>
 #include <vector>
 
-#include "../common/netns.h"
 #include "core/clock.h"
 #include "drivers/aravis/aravis_stereo.h"
 #include "drivers/recording/recorder.h"
@@ -463,11 +462,4 @@ TEST(AravisStereoLive, BadInputGivesErrorsNamingTheCamera) {
 }  // namespace
 }  // namespace hmc::drivers
 
-// Runs the tests inside a private network namespace (see the file comment). Listing the
-// tests (ctest's discovery) needs no namespace.
-int main(int argc, char** argv) {
-  if (hmc::test_support::reexec_in_netns(argc, argv)) return 1;
-  if (std::getenv("HMC_TEST_DEBUG") != nullptr) spdlog::set_level(spdlog::level::debug);
-  testing::InitGoogleTest(&argc, argv);
-  return RUN_ALL_TESTS();
-}
+// main() is tests/drivers/netns_main.cc: the tests run inside a private network namespace.
