@@ -1,4 +1,5 @@
 hmc_test(core_test SOURCES config_test.cc config_doc_test.cc data_dir_test.cc files_test.cc logging_test.cc
+          rounding_test.cc
   DEPS hmc_core)
 # The build step that reads the config structs' `///` lines (tools/gen-config-docs.py).
 add_test(NAME core_gen_config_docs_test

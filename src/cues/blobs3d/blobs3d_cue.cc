@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <limits>
 
+#include "core/rounding.h"
+
 namespace hmc::cues {
 namespace {
 
@@ -102,7 +104,7 @@ std::optional<double> median_block_disparity(const cv::Mat& disparity, const cv:
 // The left-image pixel p_C (C, m; z > 0) projects to, rounded.
 cv::Point left_pixel(const model::StereoRig& rig, const Eigen::Vector3d& p_C) {
   const Eigen::Vector2d uv = rig.project_left(p_C);
-  return {static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y()))};
+  return {round_to_int(uv.x()), round_to_int(uv.y())};
 }
 
 // The block-matching depth at pixel p, m, or nothing outside the map or where it found no match.

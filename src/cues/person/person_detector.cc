@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/rounding.h"
 #include "cues/blobs3d/blobs3d_cue.h"
 
 namespace hmc::cues {
@@ -500,8 +501,8 @@ bool on_person(const PersonMeasurement& m, int candidate, const Eigen::Vector3d&
                double tolerance_m) {
   if (candidate < 0 || candidate >= static_cast<int>(m.candidates.size())) return false;
   if (p_C.z() <= 0.1 || m.labels.empty() || m.fx <= 0.0) return false;
-  const int u = static_cast<int>(std::lround(m.fx * p_C.x() / p_C.z() + m.cx));
-  const int v = static_cast<int>(std::lround(m.fy * p_C.y() / p_C.z() + m.cy));
+  const int u = round_to_int(m.fx * p_C.x() / p_C.z() + m.cx);
+  const int v = round_to_int(m.fy * p_C.y() / p_C.z() + m.cy);
   const uint8_t label = static_cast<uint8_t>(m.candidates[candidate].label);
   auto consistent = [&](int x, int y) {
     return m.labels.at<uint8_t>(y, x) == label &&

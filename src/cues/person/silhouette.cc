@@ -3,6 +3,16 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/rounding.h"
+
+// Every x86-64 CPU has SSE2; other targets compile the portable path, which gives the same bits.
+#if defined(__SSE2__) && !defined(HMC_SILHOUETTE_SCALAR)
+#define HMC_SILHOUETTE_SSE2 1
+#include <xmmintrin.h>
+#else
+#define HMC_SILHOUETTE_SSE2 0
+#endif
+
 namespace hmc::cues {
 
 void silhouette_samples(const PersonMeasurement& person, const SilhouetteConfig& config,
@@ -58,13 +68,56 @@ void silhouette_samples(const PersonMeasurement& person, const SilhouetteConfig&
 
 namespace {
 
-// Distance from p to the segment a-b, and the segment parameter of the nearest point.
-float point_segment(float pu, float pv, float au, float av, float bu, float bv, float& t) {
-  const float du = bu - au, dv = bv - av;
-  const float len2 = du * du + dv * dv;
-  t = len2 > 1e-6f ? std::clamp(((pu - au) * du + (pv - av) * dv) / len2, 0.0f, 1.0f) : 0.0f;
-  const float eu = au + t * du - pu, ev = av + t * dv - pv;
-  return std::sqrt(eu * eu + ev * ev);
+// A projected capsule: axis ends and radii, px, with what the distance needs of them.
+struct Capsule {
+  float au, av, bu, bv, ra, rb;
+  float du, dv, len2, dr;  ///< b - a, |b - a|^2, rb - ra
+};
+
+// For the four region pixels (pu, pv): the image distance, px, from each pixel to the nearest
+// capsule's surface (0 inside one). The distance to a capsule is that to its axis segment less
+// the radius interpolated at the nearest point; every lane computes exactly what the one-pixel
+// loop of the portable path does, operation for operation, so both give the same bits.
+void nearest_capsule_distances(const float pu4[4], const float pv4[4], const Capsule* caps,
+                               int n_caps, float out[4]) {
+#if HMC_SILHOUETTE_SSE2
+  const __m128 pu = _mm_loadu_ps(pu4), pv = _mm_loadu_ps(pv4);
+  const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
+  __m128 best = _mm_set1_ps(1e9f);
+  for (int i = 0; i < n_caps; ++i) {
+    const Capsule& c = caps[i];
+    const __m128 au = _mm_set1_ps(c.au), av = _mm_set1_ps(c.av);
+    const __m128 du = _mm_set1_ps(c.du), dv = _mm_set1_ps(c.dv);
+    __m128 t = zero;
+    if (c.len2 > 1e-6f) {
+      const __m128 dot =
+          _mm_add_ps(_mm_mul_ps(_mm_sub_ps(pu, au), du), _mm_mul_ps(_mm_sub_ps(pv, av), dv));
+      t = _mm_min_ps(_mm_max_ps(_mm_div_ps(dot, _mm_set1_ps(c.len2)), zero), one);
+    }
+    const __m128 eu = _mm_sub_ps(_mm_add_ps(au, _mm_mul_ps(t, du)), pu);
+    const __m128 ev = _mm_sub_ps(_mm_add_ps(av, _mm_mul_ps(t, dv)), pv);
+    const __m128 d = _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(eu, eu), _mm_mul_ps(ev, ev)));
+    const __m128 r = _mm_add_ps(_mm_set1_ps(c.ra), _mm_mul_ps(t, _mm_set1_ps(c.dr)));
+    best = _mm_min_ps(_mm_max_ps(_mm_sub_ps(d, r), zero), best);
+  }
+  _mm_storeu_ps(out, best);
+#else
+  for (int l = 0; l < 4; ++l) {
+    const float pu = pu4[l], pv = pv4[l];
+    float best = 1e9f;
+    for (int i = 0; i < n_caps; ++i) {
+      const Capsule& c = caps[i];
+      const float t =
+          c.len2 > 1e-6f
+              ? std::clamp(((pu - c.au) * c.du + (pv - c.av) * c.dv) / c.len2, 0.0f, 1.0f)
+              : 0.0f;
+      const float eu = c.au + t * c.du - pu, ev = c.av + t * c.dv - pv;
+      const float d = std::sqrt(eu * eu + ev * ev);
+      best = std::min(best, std::max(0.0f, d - (c.ra + t * c.dr)));
+    }
+    out[l] = best;
+  }
+#endif
 }
 
 }  // namespace
@@ -77,10 +130,6 @@ std::optional<float> silhouette_score(const SegmentAxes& axes, const Silhouette&
   const float cx = static_cast<float>(m.cx), cy = static_cast<float>(m.cy);
   const float trunc = static_cast<float>(truncate_m);
   const cv::Mat& dt = m.best_distance;
-  // The projected capsules: axis ends, px, and radii, px.
-  struct Capsule {
-    float au, av, bu, bv, ra, rb;
-  };
   std::array<Capsule, model::kSegmentCount> caps{};
   int n_caps = 0;
   constexpr int kSamples = 5;
@@ -96,12 +145,16 @@ std::optional<float> silhouette_score(const SegmentAxes& axes, const Silhouette&
     c.bv = fy * static_cast<float>(a.b_C.y()) / bz + cy;
     c.ra = fx * static_cast<float>(a.x_a) / az;
     c.rb = fx * static_cast<float>(a.x_b) / bz;
+    c.du = c.bu - c.au;
+    c.dv = c.bv - c.av;
+    c.len2 = c.du * c.du + c.dv * c.dv;
+    c.dr = c.rb - c.ra;
     for (int k = 0; k < kSamples; ++k) {
       const float t = (k + 0.5f) / kSamples;
       const float u = c.au + t * (c.bu - c.au), v = c.av + t * (c.bv - c.av);
       const float z = az + t * (bz - az);
       const float r = c.ra + t * (c.rb - c.ra);
-      const int iu = static_cast<int>(std::lround(u)), iv = static_cast<int>(std::lround(v));
+      const int iu = round_to_int(u), iv = round_to_int(v);
       float d = trunc;  // off the image: not on the person the camera sees
       if (iu >= 0 && iv >= 0 && iu < dt.cols && iv < dt.rows) {
         d = std::min(trunc, std::max(0.0f, dt.at<float>(iv, iu) - r) * z / fx);
@@ -114,15 +167,15 @@ std::optional<float> silhouette_score(const SegmentAxes& axes, const Silhouette&
   const double model_to_region = sum / n;
   if (!both_ways || s.samples.empty()) return static_cast<float>(model_to_region);
   double back = 0.0;
-  for (const SilhouetteSample& q : s.samples) {
-    float best = 1e9f;
-    for (int i = 0; i < n_caps; ++i) {
-      const Capsule& c = caps[i];
-      float t = 0.0f;
-      const float d = point_segment(q.u, q.v, c.au, c.av, c.bu, c.bv, t);
-      best = std::min(best, std::max(0.0f, d - (c.ra + t * (c.rb - c.ra))));
+  const size_t n_samples = s.samples.size();
+  for (size_t b = 0; b < n_samples; b += 4) {
+    const size_t lanes = std::min<size_t>(4, n_samples - b);
+    float pu[4] = {}, pv[4] = {}, best[4];
+    for (size_t l = 0; l < lanes; ++l) pu[l] = s.samples[b + l].u, pv[l] = s.samples[b + l].v;
+    nearest_capsule_distances(pu, pv, caps.data(), n_caps, best);
+    for (size_t l = 0; l < lanes; ++l) {
+      back += std::min(trunc, best[l] * s.samples[b + l].z / fx);
     }
-    back += std::min(trunc, best * q.z / fx);
   }
   return static_cast<float>(0.5 * (model_to_region + back / s.samples.size()));
 }
