@@ -1,7 +1,10 @@
 #include "cues/skin/skin_cue.h"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <utility>
 
 #include "cues/preprocess/sample.h"
 
@@ -35,28 +38,49 @@ void SkinPrepare::process(const PreprocessedFrame& in, SkinMeasurement& out) {
   }
   // Region distance from the pixels of kept blobs (small dropped blobs are not in the mask
   // as blobs, but they are few pixels; keeping the raw mask is cheaper than relabelling).
-  cv::bitwise_not(out.mask, inverted_);
-  cv::distanceTransform(inverted_, out.distance, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+  const auto pixel = [&](const Eigen::Vector2f& p) {
+    return cv::Point(std::clamp(static_cast<int>(p.x() + 0.5f), 0, out.mask.cols - 1),
+                     std::clamp(static_cast<int>(p.y() + 0.5f), 0, out.mask.rows - 1));
+  };
+  std::array<std::pair<cv::Point, cv::Point>, SkinBlobs::kMaxBlobs> lines;
+  cv::Rect box = cv::boundingRect(out.mask);
+  const auto include = [&box](cv::Point p) { box |= cv::Rect(p, cv::Size(1, 1)); };
+  for (int i = 0; i < out.blobs.count && config_.centroid_weight > 0.0; ++i) {
+    const SkinBlob& blob = out.blobs.blobs[i];
+    const float reach = config_.centroid_along_axis
+                            ? std::max(0.0f, blob.half_length_px - blob.half_width_px)
+                            : 0.0f;
+    lines[i] = {pixel(blob.centroid + reach * blob.axis), pixel(blob.centroid - reach * blob.axis)};
+    include(lines[i].first);
+    include(lines[i].second);
+  }
+  // Every distance is truncated at truncate_px, and every zero of both transforms lies in `box`:
+  // farther than that from it each pixel truncates, and within it the transforms of the box
+  // equal those of the whole image (the nearest zero is in the box). So only the box is
+  // transformed, the same values at a fraction of the cost.
+  const int margin = static_cast<int>(std::ceil(trunc)) + 1;
+  box = cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin, box.height + 2 * margin) &
+        cv::Rect(0, 0, out.mask.cols, out.mask.rows);
+  out.distance.create(in.left.size(), CV_32F);
+  out.distance.setTo(trunc);
+  // Full-size scratch images viewed through the box, so that no box size reallocates them.
+  inverted_.create(in.left.size(), CV_8UC1);
+  cv::Mat distance = out.distance(box), inverted = inverted_(box);
+  cv::bitwise_not(out.mask(box), inverted);
+  cv::distanceTransform(inverted, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
   if (config_.centroid_weight > 0.0) {
     markers_.create(in.left.size(), CV_8UC1);
-    markers_.setTo(255);
-    const auto pixel = [&](const Eigen::Vector2f& p) {
-      return cv::Point(std::clamp(static_cast<int>(p.x() + 0.5f), 0, markers_.cols - 1),
-                       std::clamp(static_cast<int>(p.y() + 0.5f), 0, markers_.rows - 1));
-    };
+    centroid_distance_.create(in.left.size(), CV_32F);
+    cv::Mat markers = markers_(box), centroid_distance = centroid_distance_(box);
+    markers.setTo(255);
     for (int i = 0; i < out.blobs.count; ++i) {
-      const SkinBlob& blob = out.blobs.blobs[i];
-      const float reach = config_.centroid_along_axis
-                              ? std::max(0.0f, blob.half_length_px - blob.half_width_px)
-                              : 0.0f;
-      const cv::Point a = pixel(blob.centroid + reach * blob.axis);
-      const cv::Point b = pixel(blob.centroid - reach * blob.axis);
-      cv::line(markers_, a, b, cv::Scalar(0), 1, cv::LINE_8);
+      cv::line(markers, lines[i].first - box.tl(), lines[i].second - box.tl(), cv::Scalar(0), 1,
+               cv::LINE_8);
     }
-    cv::distanceTransform(markers_, centroid_distance_, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
-    cv::scaleAdd(centroid_distance_, config_.centroid_weight, out.distance, out.distance);
+    cv::distanceTransform(markers, centroid_distance, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+    cv::scaleAdd(centroid_distance, config_.centroid_weight, distance, distance);
   }
-  cv::threshold(out.distance, out.distance, trunc, 0.0, cv::THRESH_TRUNC);
+  cv::threshold(distance, distance, trunc, 0.0, cv::THRESH_TRUNC);
   out.valid = true;
 }
 
