@@ -7,26 +7,21 @@
 namespace hmc::model {
 namespace {
 
-const Eigen::Vector3d& hand_of(const Pose& pose, Arm arm) {
-  return arm == Arm::kLeft ? pose.hand_centre_l : pose.hand_centre_r;
-}
-
-// Damped Gauss-Newton from x's arm; returns the final distance.
+// Damped Gauss-Newton from x's arm; returns the final distance. The torso stays where x has
+// it, so its frame is computed once and only the arm's chain per evaluation.
 double solve(const BodyModel& model, Arm arm, const Eigen::Vector3d& target_W,
              const ArmReachConfig& config, State& x) {
   const std::array<int, 4> idx = arm_indices(arm);
   const JointLimits& limits = model.limits();
   constexpr double kStepRad = 1e-5;
-  Pose pose;
-  model.pose(x, pose);
-  Eigen::Vector3d error = target_W - hand_of(pose, arm);
+  const Eigen::Isometry3d T_W_B = model.torso_frame(x);
+  Eigen::Vector3d error = target_W - model.hand_centre(T_W_B, x, arm);
   for (int it = 0; it < config.iterations && error.norm() > 1e-4; ++it) {
     Eigen::Matrix<double, 3, 4> J;
     for (int c = 0; c < 4; ++c) {
       State xp = x;
       xp[idx[c]] += kStepRad;
-      model.pose(xp, pose);
-      J.col(c) = (hand_of(pose, arm) - (target_W - error)) / kStepRad;
+      J.col(c) = (model.hand_centre(T_W_B, xp, arm) - (target_W - error)) / kStepRad;
     }
     const Eigen::Matrix3d JJt =
         J * J.transpose() + config.damping_m * config.damping_m * Eigen::Matrix3d::Identity();
@@ -39,8 +34,7 @@ double solve(const BodyModel& model, Arm arm, const Eigen::Vector3d& target_W,
       const int d = idx[c];
       x[d] = std::clamp(x[d] + step[c], limits.min[d], limits.max[d]);
     }
-    model.pose(x, pose);
-    error = target_W - hand_of(pose, arm);
+    error = target_W - model.hand_centre(T_W_B, x, arm);
   }
   return error.norm();
 }

@@ -12,8 +12,6 @@
 
 namespace hmc::model {
 
-enum class Arm { kLeft, kRight };
-
 /// Settings of reach(); the defaults converge to millimetres on reachable targets.
 struct ArmReachConfig {
   /// Gauss-Newton iterations per start, count.

@@ -44,35 +44,56 @@ BodyModel::BodyModel(const BodyModelConfig& config) : config_(config) {
   cones_[kHandL] = cones_[kHandR] = hand;
 }
 
-void BodyModel::pose(const State& x, Pose& out) const {
-  const BodyShape& s = config_.shape;
+Eigen::Isometry3d BodyModel::torso_frame(const State& x) const {
   Eigen::Isometry3d T_W_B = Eigen::Isometry3d::Identity();
   T_W_B.linear() = rot_y(x[kTorsoYaw]) * rot_x(x[kTorsoPitch]) * rot_z(x[kTorsoRoll]);
   T_W_B.translation() = x.head<3>();
+  return T_W_B;
+}
+
+void BodyModel::arm_frames(const Eigen::Isometry3d& T_W_B, const State& x, Arm arm,
+                           Eigen::Isometry3d& T_W_upper, Eigen::Isometry3d& T_W_fore,
+                           Eigen::Isometry3d& T_W_hand) const {
+  const BodyShape& s = config_.shape;
+  const bool left = arm == Arm::kLeft;
+  // side = +1 for the left arm (at +x in B), -1 for the right; mirroring keeps positive
+  // abduction outwards and positive rotation internal on both sides.
+  const double side = left ? 1.0 : -1.0;
+  const int flex_i = left ? kShoulderLFlex : kShoulderRFlex;
+  const int abd_i = left ? kShoulderLAbd : kShoulderRAbd;
+  const int rot_i = left ? kShoulderLRot : kShoulderRRot;
+  const int elbow_i = left ? kElbowL : kElbowR;
+  Eigen::Isometry3d T_B_U = Eigen::Isometry3d::Identity();
+  T_B_U.translation() = Eigen::Vector3d(side * s.shoulder_half_width, -s.pelvis_to_shoulder, 0.0);
+  T_B_U.linear() = rot_x(-x[flex_i]) * rot_z(-side * x[abd_i]) * rot_y(side * x[rot_i]);
+  Eigen::Isometry3d T_U_F = Eigen::Isometry3d::Identity();
+  T_U_F.translation() = Eigen::Vector3d(0.0, s.upper_arm_length, 0.0);
+  T_U_F.linear() = rot_x(-x[elbow_i]);
+  Eigen::Isometry3d T_F_H = Eigen::Isometry3d::Identity();
+  T_F_H.translation() = Eigen::Vector3d(0.0, s.forearm_length, 0.0);
+  T_W_upper = T_W_B * T_B_U;
+  T_W_fore = T_W_upper * T_U_F;
+  T_W_hand = T_W_fore * T_F_H;
+}
+
+Eigen::Vector3d BodyModel::hand_centre(const Eigen::Isometry3d& T_W_B, const State& x,
+                                       Arm arm) const {
+  const BodyShape& s = config_.shape;
+  Eigen::Isometry3d T_W_upper, T_W_fore, T_W_hand;
+  arm_frames(T_W_B, x, arm, T_W_upper, T_W_fore, T_W_hand);
+  return T_W_hand * Eigen::Vector3d(0.0, s.palm_centre_fraction * s.hand_length, 0.0);
+}
+
+void BodyModel::pose(const State& x, Pose& out) const {
+  const BodyShape& s = config_.shape;
+  const Eigen::Isometry3d T_W_B = torso_frame(x);
   out.T_W_S[kTorsoSeg] = T_W_B;
 
   Eigen::Isometry3d T_B_head = Eigen::Isometry3d::Identity();
   T_B_head.translation() = Eigen::Vector3d(0.0, -s.pelvis_to_neck, 0.0);
   out.T_W_S[kHeadSeg] = T_W_B * T_B_head;
-
-  // side = +1 for the left arm (at +x in B), -1 for the right; mirroring keeps positive
-  // abduction outwards and positive rotation internal on both sides.
-  const auto arm = [&](double side, int flex_i, int abd_i, int rot_i, int elbow_i, Segment upper,
-                       Segment fore, Segment hand) {
-    Eigen::Isometry3d T_B_U = Eigen::Isometry3d::Identity();
-    T_B_U.translation() = Eigen::Vector3d(side * s.shoulder_half_width, -s.pelvis_to_shoulder, 0.0);
-    T_B_U.linear() = rot_x(-x[flex_i]) * rot_z(-side * x[abd_i]) * rot_y(side * x[rot_i]);
-    Eigen::Isometry3d T_U_F = Eigen::Isometry3d::Identity();
-    T_U_F.translation() = Eigen::Vector3d(0.0, s.upper_arm_length, 0.0);
-    T_U_F.linear() = rot_x(-x[elbow_i]);
-    Eigen::Isometry3d T_F_H = Eigen::Isometry3d::Identity();
-    T_F_H.translation() = Eigen::Vector3d(0.0, s.forearm_length, 0.0);
-    out.T_W_S[upper] = T_W_B * T_B_U;
-    out.T_W_S[fore] = out.T_W_S[upper] * T_U_F;
-    out.T_W_S[hand] = out.T_W_S[fore] * T_F_H;
-  };
-  arm(+1.0, kShoulderLFlex, kShoulderLAbd, kShoulderLRot, kElbowL, kUpperArmL, kForearmL, kHandL);
-  arm(-1.0, kShoulderRFlex, kShoulderRAbd, kShoulderRRot, kElbowR, kUpperArmR, kForearmR, kHandR);
+  arm_frames(T_W_B, x, Arm::kLeft, out.T_W_S[kUpperArmL], out.T_W_S[kForearmL], out.T_W_S[kHandL]);
+  arm_frames(T_W_B, x, Arm::kRight, out.T_W_S[kUpperArmR], out.T_W_S[kForearmR], out.T_W_S[kHandR]);
 
   const Eigen::Vector3d palm(0.0, s.palm_centre_fraction * s.hand_length, 0.0);
   out.joints[kHeadJoint] = out.T_W_S[kHeadSeg] * Eigen::Vector3d(0.0, -s.neck_to_head_centre, 0.0);

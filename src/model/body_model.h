@@ -155,6 +155,8 @@ struct Pose {
   Eigen::Vector3d hand_centre_r = Eigen::Vector3d::Zero();
 };
 
+enum class Arm { kLeft, kRight };
+
 class BodyModel {
  public:
   explicit BodyModel(const BodyModelConfig& config = {});
@@ -166,6 +168,14 @@ class BodyModel {
     pose(x, p);
     return p;
   }
+
+  /// The torso frame of `x` in W: pose()'s T_W_S[kTorsoSeg].
+  Eigen::Isometry3d torso_frame(const State& x) const;
+
+  /// The palm centre of `arm` in W, m, for `x` with its torso frame `T_W_B` (torso_frame(x)):
+  /// the same bits as pose()'s hand_centre_l/_r, at a third of its cost, for solvers that move
+  /// one arm of a fixed torso.
+  Eigen::Vector3d hand_centre(const Eigen::Isometry3d& T_W_B, const State& x, Arm arm) const;
 
   /// The cone of each segment, in its segment frame.
   const std::array<Cone, kSegmentCount>& cones() const { return cones_; }
@@ -191,6 +201,11 @@ class BodyModel {
   static double facing_yaw(const Eigen::Vector3d& head_W, const Eigen::Vector3d& camera_W);
 
  private:
+  /// The upper arm, forearm and hand frames of `arm` in W, given the torso frame.
+  void arm_frames(const Eigen::Isometry3d& T_W_B, const State& x, Arm arm,
+                  Eigen::Isometry3d& T_W_upper, Eigen::Isometry3d& T_W_fore,
+                  Eigen::Isometry3d& T_W_hand) const;
+
   BodyModelConfig config_;
   std::array<Cone, kSegmentCount> cones_{};
 };

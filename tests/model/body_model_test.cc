@@ -201,6 +201,23 @@ TEST_F(BodyModelTest, SegmentLengthsHoldForRandomPoses) {
   }
 }
 
+// The one-arm chain the arm solver uses gives exactly pose()'s palm centres and torso frame.
+TEST_F(BodyModelTest, HandCentreOfOneArmIsPosesToTheBit) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    State x;
+    for (int i = 0; i < kStateDim; ++i) {
+      x[i] = model_.limits().min[i] + u(rng) * (model_.limits().max[i] - model_.limits().min[i]);
+    }
+    const Pose p = model_.pose(x);
+    const Eigen::Isometry3d T_W_B = model_.torso_frame(x);
+    ASSERT_EQ(T_W_B.matrix(), p.T_W_S[kTorsoSeg].matrix());
+    ASSERT_EQ(model_.hand_centre(T_W_B, x, Arm::kLeft), p.hand_centre_l);
+    ASSERT_EQ(model_.hand_centre(T_W_B, x, Arm::kRight), p.hand_centre_r);
+  }
+}
+
 TEST(JointLimits, ClampContainsValidate) {
   JointLimits limits;
   State x = State::Zero();
