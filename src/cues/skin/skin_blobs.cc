@@ -58,12 +58,15 @@ void SkinBlobDetector::give_back_cut_pixels(cv::Mat& mask) {
   // textured patch inside a face) fill from their rims. The cut only decides which pixels are
   // connected, not which are skin.
   const int rows = labels_.rows, cols = labels_.cols;
+  // Only the box around the uncut pixels can change: outside it no pixel is skin and no label
+  // is set, so the passes run over the box alone, with the same outcome.
+  const cv::Rect box = cv::boundingRect(uncut_);
   for (int round = 0; round < kGiveBackRounds; ++round) {
-    for (int y = 0; y < rows; ++y) {
+    for (int y = box.y; y < box.y + box.height; ++y) {
       const uint8_t* whole = uncut_.ptr<uint8_t>(y);
       int* l = labels_.ptr<int>(y);
       const int* l_up = y > 0 ? labels_.ptr<int>(y - 1) : nullptr;
-      for (int x = 0; x < cols; ++x) {
+      for (int x = box.x; x < box.x + box.width; ++x) {
         if (whole[x] == 0 || l[x] > 0) continue;
         if (x > 0 && l[x - 1] > 0) {
           l[x] = l[x - 1];
@@ -72,11 +75,11 @@ void SkinBlobDetector::give_back_cut_pixels(cv::Mat& mask) {
         }
       }
     }
-    for (int y = rows - 1; y >= 0; --y) {
+    for (int y = box.y + box.height - 1; y >= box.y; --y) {
       const uint8_t* whole = uncut_.ptr<uint8_t>(y);
       int* l = labels_.ptr<int>(y);
       const int* l_down = y + 1 < rows ? labels_.ptr<int>(y + 1) : nullptr;
-      for (int x = cols - 1; x >= 0; --x) {
+      for (int x = box.x + box.width - 1; x >= box.x; --x) {
         if (whole[x] == 0 || l[x] > 0) continue;
         if (x + 1 < cols && l[x + 1] > 0) {
           l[x] = l[x + 1];
