@@ -114,6 +114,7 @@ std::optional<double> map_depth(const Blobs3DMeasurement& m, cv::Point p) {
   }
   const int16_t d16 = m.disparity.at<int16_t>(p.y, p.x);
   if (d16 <= 0) return std::nullopt;
+  if (static_cast<size_t>(d16) < m.depth_of_disparity16.size()) return m.depth_of_disparity16[d16];
   return m.fx_baseline * 16.0 / d16;
 }
 
@@ -153,6 +154,12 @@ void Blobs3DPrepare::process(const PreprocessedFrame& in, Blobs3DMeasurement& ou
   if (block_matcher_) {
     block_matcher_->compute(in.grey_left, in.grey_right, out.disparity);
     out.fx_baseline = rig_.fx() * rig_.baseline_m();
+    // The same expression as map_depth's fallback, so the table changes no bit.
+    out.depth_of_disparity16.resize(16 * static_cast<size_t>(block_matcher_->getNumDisparities()) +
+                                    1);
+    for (size_t d = 1; d < out.depth_of_disparity16.size(); ++d) {
+      out.depth_of_disparity16[d] = out.fx_baseline * 16.0 / static_cast<int16_t>(d);
+    }
   } else {
     out.disparity.release();
   }

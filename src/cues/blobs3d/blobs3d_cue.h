@@ -54,6 +54,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <optional>
+#include <vector>
 
 #include "core/config.h"
 #include "cues/blobs3d/face_detector.h"
@@ -333,6 +334,9 @@ struct Blobs3DMeasurement {
   /// without body_depth.
   cv::Mat disparity;
   double fx_baseline = 0.0;  ///< fx * baseline, px m (depth = fx_baseline / disparity)
+  /// fx_baseline * 16 / d for every value d of `disparity` from 0 to 16 x the matcher's
+  /// disparities (entry 0 unused), m: the depth of a map pixel without a division per particle.
+  std::vector<double> depth_of_disparity16;
   bool valid = false;
 
   int hand_count() const { return (hands[0] >= 0 ? 1 : 0) + (hands[1] >= 0 ? 1 : 0); }
