@@ -19,6 +19,15 @@ class BodyModelTest : public ::testing::Test {
  protected:
   BodyModel model_;
   const BodyShape& s_ = model_.config().shape;
+  /// A state drawn uniformly within the joint limits.
+  State random_state(std::mt19937& rng) const {
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    State x;
+    for (int i = 0; i < kStateDim; ++i) {
+      x[i] = model_.limits().min[i] + u(rng) * (model_.limits().max[i] - model_.limits().min[i]);
+    }
+    return x;
+  }
   State at(double z) const {
     State x = State::Zero();
     x[kTorsoZ] = z;
@@ -186,12 +195,8 @@ TEST_F(BodyModelTest, FacingYawTurnsTheChestToTheCamera) {
 
 TEST_F(BodyModelTest, SegmentLengthsHoldForRandomPoses) {
   std::mt19937 rng(7);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int trial = 0; trial < 200; ++trial) {
-    State x;
-    for (int i = 0; i < kStateDim; ++i) {
-      x[i] = model_.limits().min[i] + u(rng) * (model_.limits().max[i] - model_.limits().min[i]);
-    }
+    const State x = random_state(rng);
     const Pose p = model_.pose(x);
     EXPECT_NEAR((p.joints[kElbowLJoint] - p.joints[kShoulderL]).norm(), s_.upper_arm_length, 1e-9);
     EXPECT_NEAR((p.joints[kWristR] - p.joints[kElbowRJoint]).norm(), s_.forearm_length, 1e-9);
@@ -204,12 +209,8 @@ TEST_F(BodyModelTest, SegmentLengthsHoldForRandomPoses) {
 // The one-arm chain the arm solver uses gives exactly pose()'s palm centres and torso frame.
 TEST_F(BodyModelTest, HandCentreOfOneArmIsPosesToTheBit) {
   std::mt19937 rng(3);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int trial = 0; trial < 200; ++trial) {
-    State x;
-    for (int i = 0; i < kStateDim; ++i) {
-      x[i] = model_.limits().min[i] + u(rng) * (model_.limits().max[i] - model_.limits().min[i]);
-    }
+    const State x = random_state(rng);
     const Pose p = model_.pose(x);
     const Eigen::Isometry3d T_W_B = model_.torso_frame(x);
     ASSERT_EQ(T_W_B.matrix(), p.T_W_S[kTorsoSeg].matrix());
