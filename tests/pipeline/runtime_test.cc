@@ -216,6 +216,51 @@ TEST(FrameGate, LatestWinsDropsStaleFramesWhileDownstreamIsBusy) {
   gate.wait_idle();  // returns: nothing in flight or pending
 }
 
+// At the live default of two frames in flight: each complete() hands back the frame that was
+// pending at once (no further offer needed), the graph stays full while frames wait, and an
+// offer into a graph with room is admitted by offer() itself.
+TEST(FrameGate, LatestWinsAdmitsThePendingFrameTheMomentASlotFrees) {
+  constexpr int kInFlight = 2;
+  FrameGate gate(GatePolicy::kLatestWins,
+                 FrameGate::slots_needed(GatePolicy::kLatestWins, kInFlight), kInFlight);
+  auto offer_one = [&] {
+    const std::optional<int> slot = gate.acquire();
+    EXPECT_TRUE(slot.has_value());
+    return std::make_pair(*slot, gate.offer(*slot));
+  };
+  const auto [slot_a, a] = offer_one();
+  const auto [slot_b, b] = offer_one();
+  ASSERT_TRUE(a.has_value());
+  ASSERT_TRUE(b.has_value());
+  const auto [slot_c, c] = offer_one();
+  EXPECT_FALSE(c.has_value());  // the graph is full: c waits as the pending frame
+
+  const std::optional<Admission> c_in = gate.complete(a->slot);
+  ASSERT_TRUE(c_in.has_value());
+  EXPECT_EQ(c_in->slot, slot_c);
+  EXPECT_EQ(c_in->ordinal, 2u);
+  const auto [slot_d, d] = offer_one();
+  EXPECT_FALSE(d.has_value());  // b and c are inside: full again
+  const std::optional<Admission> d_in = gate.complete(b->slot);
+  ASSERT_TRUE(d_in.has_value());
+  EXPECT_EQ(d_in->slot, slot_d);
+  EXPECT_EQ(d_in->ordinal, 3u);
+
+  EXPECT_FALSE(gate.complete(c_in->slot).has_value());  // nothing pending: one slot frees
+  const auto [slot_e, e] = offer_one();
+  ASSERT_TRUE(e.has_value());  // admitted by the offer, not left pending
+  EXPECT_EQ(e->slot, slot_e);
+  EXPECT_EQ(e->ordinal, 4u);
+  EXPECT_FALSE(gate.complete(d_in->slot).has_value());
+  EXPECT_FALSE(gate.complete(e->slot).has_value());
+  const GateStats s = gate.stats();
+  EXPECT_EQ(s.offered, 5u);
+  EXPECT_EQ(s.admitted, 5u);
+  EXPECT_EQ(s.dropped, 0u);
+  EXPECT_EQ(s.completed, 5u);
+  gate.wait_idle();
+}
+
 // Every-frame: a slow consumer thread; nothing is dropped and ordinals run 0..N-1 in order.
 TEST(FrameGate, BlockPolicyNeverDropsAndKeepsOrder) {
   constexpr int kInFlight = 2;
