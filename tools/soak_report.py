@@ -57,7 +57,8 @@ def print_latency(s):
           f"p99 {lat['p99']:.1f}, max {lat['max']:.1f}; frames dropped by the gate "
           f"{s['frames_dropped']} of {s['frames_in']}")
     stages = sorted(s.get("stages_ms", {}).items(), key=lambda kv: -kv[1]["p99"])
-    print(f"  per-stage budget, ms (largest p99 first; stages overlap, so they do not add up):")
+    print("  per-stage budget, ms (largest p99 first; stages overlap, so they do not add up; "
+          "source includes the wait for the cameras' next pair, before the latency starts):")
     print(f"    {'stage':<14} {'p50':>7} {'p95':>7} {'p99':>7} {'frames':>9}")
     for name, st in stages:
         print(f"    {name:<14} {st['p50']:7.2f} {st['p95']:7.2f} {st['p99']:7.2f} {st['count']:9d}")
