@@ -11,10 +11,10 @@
 # --frames N      frames to process (default 1000000)
 # --particles P   particles per layer (default 100)
 # --size WxH      the recording's and the processing image size (default 160x120)
-# --every S       sampling interval, s (default 5; every second until the baseline)
-# --recording REC what is replayed (default: out/soak/wave-WxH-zst, made with hmc-synth if
-#                 missing: the procedural wave, 300 frames at 30 fps, plain room, raw.zst images,
-#                 through config/rigs/bumblebee-like.yaml scaled to WxH)
+# --every S       sampling interval, s (default 5; at most 1 until the baseline)
+# --recording REC what is replayed (default out/soak/wave-WxH-zst); made with hmc-synth when REC
+#                 does not exist: the procedural wave, 300 frames at 30 fps, plain room, raw.zst
+#                 images, through config/rigs/bumblebee-like.yaml scaled to WxH
 # --out DIR       samples, the tracker's output and logs (default out/soak/replay)
 # --build DIR     build tree with the tools (default build/release; or HMC_BUILD_DIR)
 # --keep-poses    keep OUT/track/poses.jsonl (about 0.8 KB a frame); by default it is deleted
@@ -65,16 +65,18 @@ done
 }
 soak_need_tools soak-replay "$build" hmc-track hmc-synth
 command -v curl > /dev/null || { echo "soak-replay: needs curl" >&2; exit 2; }
+early=$(awk -v s="$every" 'BEGIN { print (s < 1 ? s : 1) }')  # sampling before the baseline, s
 width=${size%x*}
 height=${size#*x}
 
-if [[ -z $recording ]]; then
-  recording="$repo/out/soak/wave-$size-zst"
-  if [[ ! -f $recording/frames.csv ]]; then
-    mkdir -p "$recording.tmp"
-    # The default head binned to WxH: the whole person in view at the smaller size.
-    /usr/bin/python3 - "$repo/config/rigs/bumblebee-like.yaml" "$width" "$height" \
-      > "$recording.tmp/rig.yaml" << 'EOF'
+[[ -n $recording ]] || recording="$repo/out/soak/wave-$size-zst"
+if [[ ! -e $recording ]]; then
+  echo "soak-replay: making $recording with hmc-synth"
+  rm -rf "$recording.tmp"
+  mkdir -p "$recording.tmp"
+  # The default head binned to WxH: the whole person in view at the smaller size.
+  /usr/bin/python3 - "$repo/config/rigs/bumblebee-like.yaml" "$width" "$height" \
+    > "$recording.tmp/rig.yaml" << 'EOF'
 import sys, yaml
 rig = yaml.safe_load(open(sys.argv[1]))
 w, h = int(sys.argv[2]), int(sys.argv[3])
@@ -85,12 +87,11 @@ for cam in (rig["left"], rig["right"]):
     cam["width"], cam["height"] = w, h
 print(yaml.safe_dump(rig, default_flow_style=None, sort_keys=False), end="")
 EOF
-    "$build/tools/hmc-synth" --procedural wave --frames 300 --scene plain \
-      --rig "$recording.tmp/rig.yaml" --set recorder.image_format=raw.zst \
-      --out "$recording.tmp/rec" > /dev/null
-    mv "$recording.tmp/rec" "$recording"
-    rm -rf "$recording.tmp"
-  fi
+  "$build/tools/hmc-synth" --procedural wave --frames 300 --scene plain \
+    --rig "$recording.tmp/rig.yaml" --set recorder.image_format=raw.zst \
+    --out "$recording.tmp/rec" > /dev/null
+  mv "$recording.tmp/rec" "$recording"
+  rm -rf "$recording.tmp"
 fi
 [[ -f $recording/frames.csv ]] || { echo "soak-replay: $recording has no frames.csv" >&2; exit 2; }
 
@@ -137,7 +138,7 @@ while :; do
   [[ -n $processed ]] || { echo "soak-replay: no frames_processed in $status" >&2; exit 1; }
   elapsed=$(awk -v t0="$t0" -v t1="$(date +%s.%N)" 'BEGIN { printf "%.1f", t1 - t0 }')
   echo "$elapsed,$processed,$proc" >> "$out/samples.csv"
-  if ((processed < baseline_frames)); then sleep 1; else sleep "$every"; fi
+  if ((processed < baseline_frames)); then sleep "$early"; else sleep "$every"; fi
 done
 set +e
 wait "$track_pid"
