@@ -29,3 +29,7 @@ add_test(NAME tools_bad_inputs
   COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/bad-inputs.py --build ${CMAKE_BINARY_DIR}
           --timeout 120)
 set_tests_properties(tools_bad_inputs PROPERTIES TIMEOUT 600 LABELS bad-inputs PROCESSORS 2)
+# tools/soak-replay.sh on 2000 frames of a tiny recording it makes (about 10 s, two threads).
+add_test(NAME tools_soak_replay
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/soak_replay_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(tools_soak_replay PROPERTIES TIMEOUT 300 PROCESSORS 2)
