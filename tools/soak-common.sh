@@ -1,6 +1,10 @@
 # The shell helpers of the soak scripts (soak-live.sh, soak-replay.sh): sourced, not run.
 # Their reports are tools/soak_report.py's.
 
+# The repository and the default build tree (HMC_BUILD_DIR, else build/release).
+repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="${HMC_BUILD_DIR:-$repo/build/release}"
+
 # Prints the header comment of script $1 (from line 2 to the first line that is not a comment)
 # as its usage on stderr and exits 2.
 soak_usage() {

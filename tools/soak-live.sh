@@ -26,10 +26,8 @@
 # Needs root (a network namespace). The report is tools/soak_report.py's.
 set -euo pipefail
 
-repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck source=tools/soak-common.sh
-source "$repo/tools/soak-common.sh"
-build="${HMC_BUILD_DIR:-$repo/build/release}"
+source "$(dirname "${BASH_SOURCE[0]}")/soak-common.sh"  # sets repo and the default build
 minutes=60
 every=15
 recording=""

@@ -30,10 +30,8 @@
 # when one does not, 2 for a usage error.
 set -euo pipefail
 
-repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck source=tools/soak-common.sh
-source "$repo/tools/soak-common.sh"
-build="${HMC_BUILD_DIR:-$repo/build/release}"
+source "$(dirname "${BASH_SOURCE[0]}")/soak-common.sh"  # sets repo and the default build
 frames=1000000
 particles=100
 size=160x120
