@@ -285,6 +285,50 @@ TEST(SkinPrepare, DistanceImageIsZeroAtBlobCentresAndGrowsAway) {
   EXPECT_FLOAT_EQ(skin_score(view, m), hidden);
 }
 
+// The distance image is transformed only on the box around the skin and the centroid lines:
+// it must hold exactly the whole-image transforms' values, for blobs near the borders and far
+// apart (a box nearly the whole image) as for one blob in the middle.
+TEST(SkinPrepare, BoxedDistanceImageIsTheWholeImageTransform) {
+  const SkinModel model = SkinModel::load(default_skin_file());
+  for (const bool apart : {false, true}) {
+    cv::Mat img(120, 160, CV_8UC3, cv::Scalar(150, 80, 40));
+    cv::circle(img, {50, 50}, 12, testing::kSkinBgr, cv::FILLED);
+    if (apart) {
+      cv::ellipse(img, {150, 110}, {14, 5}, 30.0, 0.0, 360.0, testing::kSkinBgr, cv::FILLED);
+      cv::rectangle(img, {0, 0}, {6, 20}, testing::kSkinBgr, cv::FILLED);
+    }
+    SkinConfig config;
+    SkinPrepare prepare(model, config);
+    SkinMeasurement m;
+    prepare.process(frame_from(img), m);
+    ASSERT_GE(m.blobs.count, apart ? 2 : 1);
+    // The whole-image formula: d_blob + centroid_weight * d_centroid, truncated.
+    cv::Mat inverted, d_blob, markers(img.size(), CV_8UC1, cv::Scalar(255)), d_centroid;
+    cv::bitwise_not(m.mask, inverted);
+    cv::distanceTransform(inverted, d_blob, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+    const auto pixel = [&](const Eigen::Vector2f& p) {
+      return cv::Point(std::clamp(static_cast<int>(p.x() + 0.5f), 0, img.cols - 1),
+                       std::clamp(static_cast<int>(p.y() + 0.5f), 0, img.rows - 1));
+    };
+    for (int i = 0; i < m.blobs.count; ++i) {
+      const SkinBlob& b = m.blobs.blobs[i];
+      const float reach = std::max(0.0f, b.half_length_px - b.half_width_px);
+      cv::line(markers, pixel(b.centroid + reach * b.axis), pixel(b.centroid - reach * b.axis),
+               cv::Scalar(0), 1, cv::LINE_8);
+    }
+    cv::distanceTransform(markers, d_centroid, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+    cv::Mat expected;
+    cv::scaleAdd(d_centroid, config.centroid_weight, d_blob, expected);
+    cv::threshold(expected, expected, config.truncate_px, 0.0, cv::THRESH_TRUNC);
+    ASSERT_EQ(m.distance.size(), expected.size());
+    EXPECT_EQ(cv::countNonZero(m.distance != expected), 0) << (apart ? "far apart" : "one blob");
+    // Not trivially so: the image holds values below the truncation.
+    double lowest = 0.0;
+    cv::minMaxLoc(m.distance, &lowest);
+    EXPECT_LT(lowest, 1.0);
+  }
+}
+
 // A bare forearm and its hand make one long skin blob. Measured from the centroid point, a
 // palm near the far end cost centroid_weight times its distance up the arm; measured from the
 // principal axis, it costs nothing while it lies on the bar, and a disc (a face) keeps its point.
