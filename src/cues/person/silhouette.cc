@@ -70,7 +70,7 @@ namespace {
 
 // A projected capsule: axis ends and radii, px, with what the distance needs of them.
 struct Capsule {
-  float au, av, bu, bv, ra, rb;
+  float au, av, ra;        ///< proximal end and radius
   float du, dv, len2, dr;  ///< b - a, |b - a|^2, rb - ra
 };
 
@@ -141,19 +141,16 @@ std::optional<float> silhouette_score(const SegmentAxes& axes, const Silhouette&
     Capsule& c = caps[n_caps++];
     c.au = fx * static_cast<float>(a.a_C.x()) / az + cx;
     c.av = fy * static_cast<float>(a.a_C.y()) / az + cy;
-    c.bu = fx * static_cast<float>(a.b_C.x()) / bz + cx;
-    c.bv = fy * static_cast<float>(a.b_C.y()) / bz + cy;
     c.ra = fx * static_cast<float>(a.x_a) / az;
-    c.rb = fx * static_cast<float>(a.x_b) / bz;
-    c.du = c.bu - c.au;
-    c.dv = c.bv - c.av;
+    c.du = fx * static_cast<float>(a.b_C.x()) / bz + cx - c.au;
+    c.dv = fy * static_cast<float>(a.b_C.y()) / bz + cy - c.av;
     c.len2 = c.du * c.du + c.dv * c.dv;
-    c.dr = c.rb - c.ra;
+    c.dr = fx * static_cast<float>(a.x_b) / bz - c.ra;
     for (int k = 0; k < kSamples; ++k) {
       const float t = (k + 0.5f) / kSamples;
-      const float u = c.au + t * (c.bu - c.au), v = c.av + t * (c.bv - c.av);
+      const float u = c.au + t * c.du, v = c.av + t * c.dv;
       const float z = az + t * (bz - az);
-      const float r = c.ra + t * (c.rb - c.ra);
+      const float r = c.ra + t * c.dr;
       const int iu = round_to_int(u), iv = round_to_int(v);
       float d = trunc;  // off the image: not on the person the camera sees
       if (iu >= 0 && iv >= 0 && iu < dt.cols && iv < dt.rows) {
