@@ -1,12 +1,16 @@
 // Per-particle cost of the body model: forward kinematics and projection into both cameras,
-// the work every likelihood evaluation starts with.
+// the work every likelihood evaluation starts with; and the per-frame cost of the inverse
+// kinematics (an arm reaching a skin blob, the proposals' work; a whole-body fit to joints,
+// the oracle's).
 #include <benchmark/benchmark.h>
 
 #include <random>
 #include <vector>
 
+#include "model/arm_reach.h"
 #include "model/body_model.h"
 #include "model/calibration.h"
+#include "model/joint_fit.h"
 #include "model/projector.h"
 #include "model/stereo_rig.h"
 
@@ -61,6 +65,37 @@ BENCHMARK(BM_Project)
     ->Args({0, 0})
     ->Args({1, 0})
     ->Args({1, 1});
+
+// One arm reaching the hand centre of another random state (a blob the arm may not reach).
+void BM_ArmReach(benchmark::State& st) {
+  const BodyModel model;
+  const auto states = random_states(model, 256);
+  std::vector<Eigen::Vector3d> targets(states.size());
+  for (size_t k = 0; k < states.size(); ++k) targets[k] = model.pose(states[k]).hand_centre_l;
+  size_t i = 0;
+  for (auto _ : st) {
+    State x = states[i % states.size()];
+    const double miss = reach(model, Arm::kLeft, targets[(i * 7 + 3) % targets.size()], x);
+    ++i;
+    benchmark::DoNotOptimize(miss);
+  }
+}
+BENCHMARK(BM_ArmReach);
+
+// The whole body fitted to the joints of another random state, from the neutral pose.
+void BM_JointFit(benchmark::State& st) {
+  const BodyModel model;
+  const auto states = random_states(model, 64);
+  std::vector<JointSet> targets(states.size());
+  for (size_t k = 0; k < states.size(); ++k) targets[k] = model.pose(states[k]).joints;
+  size_t i = 0;
+  for (auto _ : st) {
+    const JointFit fit =
+        fit_state_to_joints(model, targets[i++ % targets.size()], model.neutral_state(2.5));
+    benchmark::DoNotOptimize(fit);
+  }
+}
+BENCHMARK(BM_JointFit);
 
 }  // namespace
 }  // namespace hmc::model

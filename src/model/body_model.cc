@@ -84,6 +84,60 @@ Eigen::Vector3d BodyModel::hand_centre(const Eigen::Isometry3d& T_W_B, const Sta
   return T_W_hand * Eigen::Vector3d(0.0, s.palm_centre_fraction * s.hand_length, 0.0);
 }
 
+namespace {
+
+// A joint's rotation axis in W (unit) and a point on it, m.
+struct JointAxis {
+  Eigen::Vector3d axis;
+  Eigen::Vector3d origin;
+};
+
+// The four joint axes of an arm, in arm_indices order (flexion, abduction, rotation, elbow),
+// from the torso rotation, the upper-arm frame and the flexion. R_B_U = Rx(-flex)
+// Rz(-side abd) Ry(side rot) and the elbow is Rx(-elbow) in U, so the flexion turns about -x
+// of B, the abduction about -side z of B Rx(-flex), the rotation about side y of U and the
+// elbow about -x of U.
+std::array<JointAxis, 4> arm_axes(const Eigen::Matrix3d& R_W_B, const Eigen::Isometry3d& T_W_upper,
+                                  const Eigen::Vector3d& elbow_W, double flex, double side) {
+  const Eigen::Matrix3d& R_W_U = T_W_upper.linear();
+  const Eigen::Vector3d& shoulder_W = T_W_upper.translation();
+  return {{{-R_W_B.col(0), shoulder_W},
+           {-side * (R_W_B * Eigen::Vector3d(0.0, std::sin(flex), std::cos(flex))), shoulder_W},
+           {side * R_W_U.col(1), shoulder_W},
+           {-R_W_U.col(0), elbow_W}}};
+}
+
+}  // namespace
+
+void BodyModel::point_jacobian(const State& x, const Pose& pose, Segment segment,
+                               const Eigen::Vector3d& p_W, PointJacobian& J) const {
+  J.setZero();
+  J.leftCols<3>().setIdentity();
+  // R_W_B = Ry(yaw) Rx(pitch) Rz(roll): yaw turns about W's y, pitch about Ry(yaw) x, roll
+  // about B's z; all three through the pelvis.
+  const Eigen::Isometry3d& T_W_B = pose.T_W_S[kTorsoSeg];
+  const Eigen::Vector3d arm_W = p_W - T_W_B.translation();
+  const double yaw = x[kTorsoYaw];
+  J.col(kTorsoYaw) = Eigen::Vector3d::UnitY().cross(arm_W);
+  J.col(kTorsoPitch) = Eigen::Vector3d(std::cos(yaw), 0.0, -std::sin(yaw)).cross(arm_W);
+  J.col(kTorsoRoll) = T_W_B.linear().col(2).cross(arm_W);
+  if (segment == kTorsoSeg || segment == kHeadSeg) return;
+
+  const bool left = segment == kUpperArmL || segment == kForearmL || segment == kHandL;
+  const Arm arm = left ? Arm::kLeft : Arm::kRight;
+  const int upper = left ? kUpperArmL : kUpperArmR;
+  const auto axes = arm_axes(T_W_B.linear(), pose.T_W_S[upper], pose.T_W_S[upper + 1].translation(),
+                             x[left ? kShoulderLFlex : kShoulderRFlex], left ? 1.0 : -1.0);
+  // The elbow moves only the forearm and the hand.
+  const int turning = segment == upper ? 3 : 4;
+  const std::array<int, 4> columns =
+      arm == Arm::kLeft ? std::array<int, 4>{kShoulderLFlex, kShoulderLAbd, kShoulderLRot, kElbowL}
+                        : std::array<int, 4>{kShoulderRFlex, kShoulderRAbd, kShoulderRRot, kElbowR};
+  for (int c = 0; c < turning; ++c) {
+    J.col(columns[c]) = axes[c].axis.cross(p_W - axes[c].origin);
+  }
+}
+
 void BodyModel::pose(const State& x, Pose& out) const {
   const BodyShape& s = config_.shape;
   const Eigen::Isometry3d T_W_B = torso_frame(x);

@@ -157,6 +157,10 @@ struct Pose {
 
 enum class Arm { kLeft, kRight };
 
+/// d p_W / d x of a point in W: column k is the point's velocity for a unit rate of x[k],
+/// m per m (torso position) or m per rad (angles).
+using PointJacobian = Eigen::Matrix<double, 3, kStateDim>;
+
 class BodyModel {
  public:
   explicit BodyModel(const BodyModelConfig& config = {});
@@ -176,6 +180,13 @@ class BodyModel {
   /// the same bits as pose()'s hand_centre_l/_r, at a third of its cost, for solvers that move
   /// one arm of a fixed torso.
   Eigen::Vector3d hand_centre(const Eigen::Isometry3d& T_W_B, const State& x, Arm arm) const;
+
+  /// The Jacobian of the point `p_W` (W, m) rigidly attached to `segment` of the pose `pose`
+  /// (= pose(x)): the torso's translation moves it one for one, each angle from the pelvis to
+  /// the segment turns it about that joint's axis through the joint; the other arm's columns are
+  /// zero. Closed form, to finite differences of pose() (body_model_test). Allocates nothing.
+  void point_jacobian(const State& x, const Pose& pose, Segment segment, const Eigen::Vector3d& p_W,
+                      PointJacobian& J) const;
 
   /// The cone of each segment, in its segment frame.
   const std::array<Cone, kSegmentCount>& cones() const { return cones_; }

@@ -19,6 +19,11 @@ using Normal = Eigen::Matrix<double, kStateDim, kStateDim>;
 
 bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 
+// The segment each scored joint rides on (pose()'s joints are these segments' origins, the
+// head's centre on the head frame).
+constexpr std::array<Segment, kJointCount> kJointSegment{
+    kHeadSeg, kUpperArmL, kUpperArmL, kForearmL, kUpperArmR, kUpperArmR, kForearmR, kTorsoSeg};
+
 /// Joint residuals (zero for unknown targets) then the weak pull towards the start.
 void residual(const BodyModel& body, const JointSet& target, const State& start, double pull,
               const State& x, Pose& scratch, Residual& r) {
@@ -28,6 +33,19 @@ void residual(const BodyModel& body, const JointSet& target, const State& start,
                                             : Eigen::Vector3d::Zero();
   }
   r.tail<kStateDim>() = pull * (x - start);
+}
+
+/// The residual's Jacobian at x, whose pose is `pose`.
+void jacobian(const BodyModel& body, const JointSet& target, double pull, const State& x,
+              const Pose& pose, Jacobian& jac) {
+  jac.setZero();
+  PointJacobian point;
+  for (int j = 0; j < kJointCount; ++j) {
+    if (!finite(target[j])) continue;
+    body.point_jacobian(x, pose, kJointSegment[j], pose.joints[j], point);
+    jac.middleRows<3>(3 * j) = point;
+  }
+  jac.bottomRows<kStateDim>().diagonal().setConstant(pull);
 }
 
 double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
@@ -42,7 +60,6 @@ JointFit fit_state_to_joints(const BodyModel& body, const JointSet& target, cons
   const double pull = std::sqrt(options.start_pull);
   Pose scratch;
   Residual r;
-  Residual r_probe;
   Jacobian jac;
   State x = start;
   residual(body, target, start, pull, x, scratch, r);
@@ -50,16 +67,8 @@ JointFit fit_state_to_joints(const BodyModel& body, const JointSet& target, cons
   double lambda = 1e-3;
   int it = 0;
   for (; it < options.max_iterations; ++it) {
-    for (int k = 0; k < kStateDim; ++k) {
-      State probe = x;
-      // Step away from a bound that the probe would cross, so the derivative is one-sided inside.
-      const double h = probe[k] + options.jacobian_step > limits.max[static_cast<std::size_t>(k)]
-                           ? -options.jacobian_step
-                           : options.jacobian_step;
-      probe[k] += h;
-      residual(body, target, start, pull, probe, scratch, r_probe);
-      jac.col(k) = (r_probe - r) / h;
-    }
+    body.pose(x, scratch);
+    jacobian(body, target, pull, x, scratch, jac);
     const Normal jtj = jac.transpose() * jac;
     const State g = jac.transpose() * r;
     bool improved = false;

@@ -21,8 +21,6 @@ struct JointFitOptions {
   int max_iterations = 60;
   /// Stop when a step lowers the cost by less than this fraction.
   double relative_tolerance = 1e-10;
-  /// Forward-difference step of the numeric Jacobian, m or rad.
-  double jacobian_step = 1e-6;
   /// Weak pull towards the start state per unit of residual weight, unitless. Keeps the
   /// components the joints do not determine (shoulder rotation of a straight arm) where the
   /// previous frame left them instead of drifting.
@@ -39,7 +37,8 @@ struct JointFit {
 };
 
 /// Least-squares fit of the state to `target` joints (non-finite targets ignored), by projected
-/// Levenberg-Marquardt with a numeric Jacobian from `start` clamped to the limits.
+/// Levenberg-Marquardt (the forward kinematics' Jacobian in closed form,
+/// BodyModel::point_jacobian) from `start` clamped to the limits.
 JointFit fit_state_to_joints(const BodyModel& body, const JointSet& target, const State& start,
                              const JointFitOptions& options = {});
 

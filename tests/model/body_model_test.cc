@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -217,6 +218,57 @@ TEST_F(BodyModelTest, HandCentreOfOneArmIsPosesToTheBit) {
     ASSERT_EQ(model_.hand_centre(T_W_B, x, Arm::kLeft), p.hand_centre_l);
     ASSERT_EQ(model_.hand_centre(T_W_B, x, Arm::kRight), p.hand_centre_r);
   }
+}
+
+// A point fixed in segment `seg`'s frame, in W, for the state x.
+Eigen::Vector3d point_on(const BodyModel& model, const State& x, Segment seg,
+                         const Eigen::Vector3d& p_S) {
+  return model.pose(x).T_W_S[seg] * p_S;
+}
+
+// Central differences of pose(): the closed-form Jacobian must match them to the truncation
+// error (about h^2 times the third derivative, here well under a micrometre per radian).
+TEST_F(BodyModelTest, PointJacobianMatchesFiniteDifferencesOnEverySegment) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> offset(-0.2, 0.2);
+  constexpr double h = 1e-6;
+  double largest = 0.0;
+  for (int trial = 0; trial < 100; ++trial) {
+    const State x = random_state(rng);
+    const Pose pose = model_.pose(x);
+    for (int seg = 0; seg < kSegmentCount; ++seg) {
+      const Eigen::Vector3d p_S(offset(rng), offset(rng), offset(rng));
+      const auto segment = static_cast<Segment>(seg);
+      PointJacobian J;
+      model_.point_jacobian(x, pose, segment, pose.T_W_S[seg] * p_S, J);
+      for (int k = 0; k < kStateDim; ++k) {
+        State plus = x;
+        State minus = x;
+        plus[k] += h;
+        minus[k] -= h;
+        const Eigen::Vector3d numeric =
+            (point_on(model_, plus, segment, p_S) - point_on(model_, minus, segment, p_S)) /
+            (2 * h);
+        largest = std::max(largest, numeric.norm());
+        ASSERT_LT((J.col(k) - numeric).norm(), 1e-7)
+            << "segment " << kSegmentNames[seg] << ", column " << kStateNames[k];
+      }
+    }
+  }
+  // Not a match of zeros: a turn of the torso moves a hand by more than its distance, 0.5 m.
+  EXPECT_GT(largest, 0.5);
+}
+
+TEST_F(BodyModelTest, PointJacobianOfTheHeadAndTorsoIgnoresTheArms) {
+  std::mt19937 rng(5);
+  const State x = random_state(rng);
+  const Pose pose = model_.pose(x);
+  PointJacobian J;
+  model_.point_jacobian(x, pose, kHeadSeg, pose.joints[kHeadJoint], J);
+  EXPECT_TRUE(J.rightCols<kStateDim - kArmsPartitionBegin>().isZero());
+  EXPECT_TRUE(J.leftCols<3>().isIdentity());
+  // The head centre is not on the pelvis, so the torso's turns move it.
+  EXPECT_GT(J.col(kTorsoYaw).norm() + J.col(kTorsoPitch).norm(), 0.3);
 }
 
 TEST(JointLimits, ClampContainsValidate) {
