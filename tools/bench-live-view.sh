@@ -9,8 +9,9 @@
 # Set HMC_BUILD_DIR for another build (default build/release).
 set -euo pipefail
 
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-build="${HMC_BUILD_DIR:-$root/build/release}"
+# shellcheck source=tools/common.sh
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"  # sets repo and the default build
+root="$repo"
 recording=""
 runs=3
 while (($#)); do
@@ -20,6 +21,7 @@ while (($#)); do
   esac
   shift
 done
+need_built bench-live-view "$build" tools/hmc-track tools/hmc-synth
 if [[ -z "$recording" ]]; then
   recording="$root/out/bench/wave-plain-300"
   if [[ ! -f "$recording/frames.csv" ]]; then

@@ -17,8 +17,9 @@
 # --quick runs 100, 400, 1000 particles and the default size only.
 set -euo pipefail
 
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-build="${HMC_BUILD_DIR:-$root/build/release}"
+# shellcheck source=tools/common.sh
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"  # sets repo and the default build
+root="$repo"
 recording=""
 quick=0
 while (($#)); do
@@ -31,13 +32,7 @@ while (($#)); do
     *) recording="$1"; shift ;;
   esac
 done
-for tool in hmc-track hmc-synth; do
-  if [[ ! -x "$build/tools/$tool" ]]; then
-    echo "bench-track: $build/tools/$tool not found; build with cmake --preset release &&" \
-         "cmake --build --preset release, or pass --build DIR" >&2
-    exit 2
-  fi
-done
+need_built bench-track "$build" tools/hmc-track tools/hmc-synth
 if [[ -z "$recording" ]]; then
   recording="$root/out/bench/wave-plain-300-zst"
   if [[ ! -f "$recording/frames.csv" ]]; then

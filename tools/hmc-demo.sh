@@ -7,8 +7,9 @@
 # overlay.avi, trace.json, hmc-track.log).
 set -euo pipefail
 
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-build="${HMC_BUILD_DIR:-$root/build/release}"
+# shellcheck source=tools/common.sh
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"  # sets repo and the default build
+root="$repo"
 frames=150
 motion=wave
 scene=plain
@@ -24,14 +25,7 @@ done
 
 synth="$build/tools/hmc-synth"
 track="$build/tools/hmc-track"
-for tool in "$synth" "$track"; do
-  if [[ ! -x "$tool" ]]; then
-    echo "hmc-demo: $tool is missing; build first:" >&2
-    echo "  cmake --preset release && cmake --build --preset release -j2" >&2
-    echo "  (or point HMC_BUILD_DIR at your build directory)" >&2
-    exit 2
-  fi
-done
+need_built hmc-demo "$build" tools/hmc-synth tools/hmc-track
 
 out="$root/out/demo"
 recording="$out/$motion-$scene-$frames"

@@ -61,7 +61,7 @@ done
   echo "soak-replay: --frames must be more than the $baseline_frames frames before the baseline" >&2
   exit 2
 }
-soak_need_tools soak-replay "$build" hmc-track hmc-synth
+need_built soak-replay "$build" tools/hmc-track tools/hmc-synth
 command -v curl > /dev/null || { echo "soak-replay: needs curl" >&2; exit 2; }
 early=$(awk -v s="$every" 'BEGIN { print (s < 1 ? s : 1) }')  # sampling before the baseline, s
 width=${size%x*}

@@ -14,8 +14,9 @@
 # RMS per joint (summary.json rms.mean_m), cm. Runs are --every-frame, so figures reproduce.
 set -euo pipefail
 
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-build="${HMC_BUILD_DIR:-$root/build/release}"
+# shellcheck source=tools/common.sh
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"  # sets repo and the default build
+root="$repo"
 seeds="1-8"
 frames=0
 parallel="$(nproc)"
@@ -38,13 +39,7 @@ if [[ ! "$seeds" =~ ^([0-9]+)-([0-9]+)$ ]]; then
 fi
 first="${BASH_REMATCH[1]}"
 last="${BASH_REMATCH[2]}"
-for tool in hmc-synth hmc-track; do
-  if [[ ! -x "$build/tools/$tool" ]]; then
-    echo "standard-accuracy.sh: $build/tools/$tool is missing; build first (README) or set" \
-         "HMC_BUILD_DIR" >&2
-    exit 1
-  fi
-done
+need_built standard-accuracy.sh "$build" tools/hmc-synth tools/hmc-track
 
 recordings="$out/recordings-$frames"
 if [[ ! -f "$recordings/.complete" ]]; then
