@@ -45,7 +45,7 @@ while (($#)); do
     *) echo "soak-live: unknown argument '$1'" >&2; usage ;;
   esac
 done
-soak_need_tools soak-live "$build" hmc-track hmc-fake-rig hmc-synth
+need_built soak-live "$build" tools/hmc-track tools/hmc-fake-rig tools/hmc-synth
 if [[ ${HMC_IN_NETNS:-} != 1 ]]; then
   exec "$repo/tools/run-in-netns.sh" "${BASH_SOURCE[0]}" --minutes "$minutes" --every "$every" \
     ${recording:+--recording "$recording"} --out "$out" --build "$build"

@@ -10,6 +10,7 @@
 #include "cues/blobs3d/blobs3d_cue.h"
 #include "cues/blobs3d/face_detector.h"
 #include "cues/colour/colour_cue.h"
+#include "cues/skin/skin_cue.h"
 #include "cues/skin/skin_model.h"
 #include "test_scene.h"
 
@@ -80,6 +81,49 @@ TEST(Blobs3D, TriangulatesHeadAndHandsAtTwoMetres) {
 // A skin-coloured object larger than the face (furniture, a photograph) becomes the labelled
 // head; the true head is still a head candidate, proposals can start there, and with
 // head_nearest_candidate a model head on it scores as well as one on the labelled blob.
+// Cue 3d given cue sd's left skin (same model and blob settings) measures exactly what it
+// measures finding that skin itself, and only the right image's skin is its own.
+TEST(Blobs3D, TakingOverCueSdsLeftSkinChangesNothing) {
+  const testing::Scene scene;
+  const SkinModel skin = shipped_skin();
+  const std::vector<Eigen::Vector3d> truth{
+      {0.02, -0.45, 2.0}, {-0.38, -0.05, 1.9}, {0.33, 0.05, 2.1}};
+  PreprocessedFrame f;
+  draw_spheres(scene, truth, {0.09, 0.05, 0.05}, f);
+  SkinPrepare sd(skin);
+  SkinMeasurement left;
+  sd.find_skin(f, left);
+  ASSERT_EQ(left.blobs.count, 3);
+
+  Blobs3DPrepare own(skin, *scene.rig);
+  Blobs3DPrepare taking_over(skin, *scene.rig);
+  Blobs3DMeasurement a, b;
+  own.process(f, a);
+  taking_over.process(f, b, &left);
+  ASSERT_TRUE(a.valid && b.valid);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(cv::norm(a.probability[k], b.probability[k], cv::NORM_INF), 0.0) << k;
+    EXPECT_EQ(cv::norm(a.mask[k], b.mask[k], cv::NORM_INF), 0.0) << k;
+    ASSERT_EQ(a.blobs[k].count, b.blobs[k].count) << k;
+    for (int i = 0; i < a.blobs[k].count; ++i) {
+      EXPECT_EQ(a.blobs[k].blobs[i].centroid, b.blobs[k].blobs[i].centroid);
+    }
+  }
+  ASSERT_EQ(a.point_count, 3);
+  ASSERT_EQ(a.point_count, b.point_count);
+  for (int i = 0; i < a.point_count; ++i) EXPECT_EQ(a.points[i].p_W, b.points[i].p_W);
+  EXPECT_EQ(a.head, b.head);
+
+  // The left skin really is taken over: a left skin with no blob leaves cue 3d none to match.
+  SkinMeasurement empty = left;
+  empty.blobs.count = 0;
+  empty.mask.setTo(0);
+  Blobs3DMeasurement c;
+  taking_over.process(f, c, &empty);
+  EXPECT_EQ(c.blobs[0].count, 0);
+  EXPECT_EQ(c.point_count, 0);
+}
+
 TEST(Blobs3D, HeadIsScoredAgainstTheNearestHeadSizedBlob) {
   const testing::Scene scene;
   const SkinModel skin = shipped_skin();

@@ -139,7 +139,8 @@ Blobs3DPrepare::Blobs3DPrepare(const SkinModel& model, const model::StereoRig& r
   }
 }
 
-void Blobs3DPrepare::process(const PreprocessedFrame& in, Blobs3DMeasurement& out) {
+void Blobs3DPrepare::process(const PreprocessedFrame& in, Blobs3DMeasurement& out,
+                             const SkinMeasurement* left_skin) {
   check_preprocessed(in, "3d (3D skin blobs)", rig_.processing_size());
   out.valid = false;
   out.truncate_m = static_cast<float>(config_.truncate_m);
@@ -147,6 +148,12 @@ void Blobs3DPrepare::process(const PreprocessedFrame& in, Blobs3DMeasurement& ou
   out.head_hand_area_m2 = static_cast<float>(config_.head_hand_area_m2);
   const cv::Mat* colour[2] = {&in.left, &in.right};
   for (int k = 0; k < 2; ++k) {
+    if (k == 0 && left_skin != nullptr) {
+      left_skin->probability.copyTo(out.probability[0]);
+      left_skin->mask.copyTo(out.mask[0]);
+      out.blobs[0] = left_skin->blobs;
+      continue;
+    }
     skin_.back_project(*colour[k], out.probability[k]);
     detectors_[k].process(out.probability[k], *colour[k], out.mask[k], out.blobs[k]);
   }

@@ -62,6 +62,7 @@
 #include "cues/preprocess/preprocessed_frame.h"
 #include "cues/skin/skin_adaptation.h"
 #include "cues/skin/skin_blobs.h"
+#include "cues/skin/skin_cue.h"
 #include "cues/skin/skin_model.h"
 #include "model/projector.h"
 #include "model/stereo_rig.h"
@@ -358,8 +359,11 @@ class Blobs3DPrepare {
   void set_skin_chroma(const SkinChroma& chroma) { skin_.set_chroma(chroma); }
   bool adapted() const { return skin_.adapted(); }
   /// Throws std::invalid_argument for bad input (see check_preprocessed) or a frame whose size
-  /// is not the rig's processing size.
-  void process(const PreprocessedFrame& in, Blobs3DMeasurement& out);
+  /// is not the rig's processing size. `left_skin`, when given, is this frame's left skin as
+  /// cue sd found it (SkinPrepare::find_skin) with the same skin model, chroma and blob settings
+  /// and no motion mask: it is copied instead of found again (CueStages::shared_left_skin).
+  void process(const PreprocessedFrame& in, Blobs3DMeasurement& out,
+               const SkinMeasurement* left_skin = nullptr);
   const Blobs3DConfig& config() const { return config_; }
 
  private:

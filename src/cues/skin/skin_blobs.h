@@ -42,6 +42,7 @@ struct SkinBlobConfig {
     a("open_px", open_px, config::Range{0, 20});
     a("chroma_cut", chroma_cut, config::Range{0.0, 2.0});
   }
+  bool operator==(const SkinBlobConfig&) const = default;
 };
 
 /// One skin blob in one image.

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 #include <utility>
 
 #include "cues/preprocess/sample.h"
@@ -15,6 +16,11 @@ SkinPrepare::SkinPrepare(const SkinModel& model, const SkinConfig& config,
     : config_(config), skin_(model, adapt), motion_(config.motion), detector_(config.blobs) {}
 
 void SkinPrepare::process(const PreprocessedFrame& in, SkinMeasurement& out) {
+  find_skin(in, out);
+  measure(out);
+}
+
+void SkinPrepare::find_skin(const PreprocessedFrame& in, SkinMeasurement& out) {
   check_preprocessed(in, "sd (2D skin colour)");
   out.valid = false;
   skin_.back_project(in.left, out.probability);
@@ -26,12 +32,17 @@ void SkinPrepare::process(const PreprocessedFrame& in, SkinMeasurement& out) {
     out.motion.setTo(255);
   }
   detector_.process(out.probability, in.left, out.mask, out.blobs);
+}
+
+void SkinPrepare::measure(SkinMeasurement& out) {
+  if (out.mask.empty()) throw std::logic_error("SkinPrepare::measure before find_skin");
+  const cv::Size size = out.mask.size();
   const float trunc = static_cast<float>(config_.truncate_px);
   out.truncate_px = trunc;
   out.hidden_part_px = static_cast<float>(config_.hidden_part_px);
   out.occluded_hand_px = static_cast<float>(config_.occluded_hand_px);
   if (out.blobs.count == 0) {
-    out.distance.create(in.left.size(), CV_32F);
+    out.distance.create(size, CV_32F);
     out.distance.setTo(trunc);
     out.valid = true;
     return;
@@ -61,16 +72,16 @@ void SkinPrepare::process(const PreprocessedFrame& in, SkinMeasurement& out) {
   const int margin = static_cast<int>(std::ceil(trunc)) + 1;
   box = cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin, box.height + 2 * margin) &
         cv::Rect(0, 0, out.mask.cols, out.mask.rows);
-  out.distance.create(in.left.size(), CV_32F);
+  out.distance.create(size, CV_32F);
   out.distance.setTo(trunc);
   // Full-size scratch images viewed through the box, so that no box size reallocates them.
-  inverted_.create(in.left.size(), CV_8UC1);
+  inverted_.create(size, CV_8UC1);
   cv::Mat distance = out.distance(box), inverted = inverted_(box);
   cv::bitwise_not(out.mask(box), inverted);
   cv::distanceTransform(inverted, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
   if (config_.centroid_weight > 0.0) {
-    markers_.create(in.left.size(), CV_8UC1);
-    centroid_distance_.create(in.left.size(), CV_32F);
+    markers_.create(size, CV_8UC1);
+    centroid_distance_.create(size, CV_32F);
     cv::Mat markers = markers_(box), centroid_distance = centroid_distance_(box);
     markers.setTo(255);
     for (int i = 0; i < out.blobs.count; ++i) {

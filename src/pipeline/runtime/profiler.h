@@ -25,6 +25,7 @@ enum StageId : int {
   kStagePreprocessL,
   kStagePreprocessR,
   kStageEdges,
+  kStageSkinLeft,
   kStageSkin,
   kStageBlobs3D,
   kStagePerson,
@@ -39,9 +40,9 @@ enum StageId : int {
   kStageCount
 };
 inline constexpr std::array<const char*, kStageCount> kStageNames{
-    "source",     "preprocess_l", "preprocess_r", "cue_ed",    "cue_sd",
-    "cue_3d",     "person",       "cue_c",        "proposals", "filter",
-    "appearance", "pose_writer",  "overlay",      "gaze",      "truth"};
+    "source",      "preprocess_l", "preprocess_r", "cue_ed",    "skin_l", "cue_sd",
+    "cue_3d",      "person",       "cue_c",        "proposals", "filter", "appearance",
+    "pose_writer", "overlay",      "gaze",         "truth"};
 static_assert(kStageCount <= StageTimes::kCapacity);
 
 /// Thread id used in spans for threads outside the TBB arena (the capture thread).

@@ -33,6 +33,10 @@ CueStages::CueStages(const TrackerConfig& config, const model::BodyModel& body,
     person_ = std::make_unique<cues::PersonDetector>(config.person);
   }
   likelihood_ = std::make_unique<cues::CueLikelihood>(body, projector, config.cues);
+  // Both skin stages back-project the same left image with the same model and the same
+  // per-frame chroma; with the same blob settings they find the same blobs.
+  share_left_skin_ = skin_ && blobs3d_ && !config.cues.sd.use_motion_mask &&
+                     config.cues.sd.blobs == config.cues.blobs3d.blobs;
 }
 
 void CueStages::process_person(const cues::PreprocessedFrame& pre,
@@ -75,7 +79,7 @@ void CueStages::process_serial(const StereoFrame& raw, CueFrame& f) {
   if (edges_) edges_->process(f.pre, f.ed);
   if (skin_) skin_->process(f.pre, f.sd);
   if (blobs3d_) {
-    blobs3d_->process(f.pre, f.blobs3d);
+    blobs3d_->process(f.pre, f.blobs3d, shared_left_skin(f.sd));
     process_person(f.pre, f.blobs3d, f.person, f.silhouette);
   }
   if (colour_) colour_->process(f.pre, f.colour);

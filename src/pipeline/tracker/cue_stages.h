@@ -55,6 +55,12 @@ class CueStages {
   cues::ColourPrepare* colour() { return colour_.get(); }
   /// Null unless the person stage runs: monitor.enabled with cue 3d's stage.
   cues::PersonDetector* person() { return person_.get(); }
+  /// What cue 3d takes over of cue sd's measurement `sd` (its left skin, see
+  /// Blobs3DPrepare::process): `&sd` when both run with the same blob settings and sd without
+  /// the motion mask, so that they would find the same skin; otherwise null.
+  const cues::SkinMeasurement* shared_left_skin(const cues::SkinMeasurement& sd) const {
+    return share_left_skin_ ? &sd : nullptr;
+  }
   /// The generic skin model, null when neither skin cue runs.
   const cues::SkinModel* skin_model() const { return skin_model_.get(); }
   cues::CueLikelihood& likelihood() { return *likelihood_; }
@@ -94,6 +100,7 @@ class CueStages {
   std::unique_ptr<cues::ColourPrepare> colour_;
   std::unique_ptr<cues::PersonDetector> person_;
   std::unique_ptr<cues::CueLikelihood> likelihood_;
+  bool share_left_skin_ = false;
 };
 
 }  // namespace hmc::pipeline

@@ -293,12 +293,20 @@ void Tracker::Impl::build_graph() {
     }
     return s;
   });
+  // Cue sd in two halves: the left image's skin, which cue 3d takes over when it would find the
+  // same (CueStages::shared_left_skin), then the skin distance image beside cue 3d.
+  auto skin_l = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
+    if (cues::SkinPrepare* skin = stages.skin()) {
+      run_stage(*s, kStageSkinLeft, [&] {
+        if (appearance.adapts_skin()) skin->set_skin_chroma(appearance.skin_for_frame(s->ordinal));
+        skin->find_skin(s->pre, s->sd);
+      });
+    }
+    return s;
+  });
   auto cue_sd = std::make_unique<flow::function_node<Slot, Slot>>(g, flow::serial, [this](Slot s) {
     if (cues::SkinPrepare* skin = stages.skin()) {
-      run_stage(*s, kStageSkin, [&] {
-        if (appearance.adapts_skin()) skin->set_skin_chroma(appearance.skin_for_frame(s->ordinal));
-        skin->process(s->pre, s->sd);
-      });
+      run_stage(*s, kStageSkin, [&] { skin->measure(s->sd); });
     }
     return s;
   });
@@ -307,7 +315,7 @@ void Tracker::Impl::build_graph() {
       run_stage(*s, kStageBlobs3D, [&] {
         if (appearance.adapts_skin())
           blobs3d->set_skin_chroma(appearance.skin_for_frame(s->ordinal));
-        blobs3d->process(s->pre, s->blobs3d);
+        blobs3d->process(s->pre, s->blobs3d, stages.shared_left_skin(s->sd));
       });
       if (stages.person() != nullptr) {
         run_stage(*s, kStagePerson,
@@ -411,8 +419,9 @@ void Tracker::Impl::build_graph() {
   flow::make_edge(*pre_join, *pre_order);
   flow::make_edge(*pre_order, *pre_done);
   flow::make_edge(*pre_done, *cue_ed);
-  flow::make_edge(*pre_done, *cue_sd);
-  flow::make_edge(*pre_done, *cue_3d);
+  flow::make_edge(*pre_done, *skin_l);
+  flow::make_edge(*skin_l, *cue_sd);
+  flow::make_edge(*skin_l, *cue_3d);
   flow::make_edge(*cue_ed, flow::input_port<0>(*cue_join));
   flow::make_edge(*cue_sd, flow::input_port<1>(*cue_join));
   flow::make_edge(*cue_3d, flow::input_port<2>(*cue_join));
@@ -447,6 +456,7 @@ void Tracker::Impl::build_graph() {
   nodes.push_back(std::move(pre_order));
   nodes.push_back(std::move(pre_done));
   nodes.push_back(std::move(cue_ed));
+  nodes.push_back(std::move(skin_l));
   nodes.push_back(std::move(cue_sd));
   nodes.push_back(std::move(cue_3d));
   nodes.push_back(std::move(cue_join));
