@@ -64,6 +64,7 @@ command -v ninja >/dev/null && generator=(-G Ninja)
 jobs=$(nproc)
 
 t0=$(date +%s)
+mkdir -p "$(dirname "$build")"  # a fresh clone has no build/ for the configure log
 if [[ ! -f $build/CMakeCache.txt ]]; then
   cmake -S "$src" -B "$build" "${generator[@]}" -DCMAKE_CXX_COMPILER="$cxx" "${launcher[@]}" \
     -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHMC_FUZZ=ON -DHMC_BUILD_TESTS=OFF \
