@@ -41,11 +41,6 @@ double solve(const BodyModel& model, Arm arm, const Eigen::Vector3d& target_W,
 
 }  // namespace
 
-std::array<int, 4> arm_indices(Arm arm) {
-  if (arm == Arm::kLeft) return {kShoulderLFlex, kShoulderLAbd, kShoulderLRot, kElbowL};
-  return {kShoulderRFlex, kShoulderRAbd, kShoulderRRot, kElbowR};
-}
-
 double reach(const BodyModel& model, Arm arm, const Eigen::Vector3d& target_W, State& x,
              const ArmReachConfig& config) {
   State from_own = x;

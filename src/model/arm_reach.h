@@ -47,7 +47,4 @@ inline constexpr int kMaxArmPairCandidates = 32;
 ArmPair reach_arm_pair(const BodyModel& model, std::span<const Eigen::Vector3d> candidates,
                        double max_miss_m, State& x, const ArmReachConfig& config = {});
 
-/// The state indices of an arm's four angles: flexion, abduction, rotation, elbow.
-std::array<int, 4> arm_indices(Arm arm);
-
 }  // namespace hmc::model

@@ -59,10 +59,7 @@ void BodyModel::arm_frames(const Eigen::Isometry3d& T_W_B, const State& x, Arm a
   // side = +1 for the left arm (at +x in B), -1 for the right; mirroring keeps positive
   // abduction outwards and positive rotation internal on both sides.
   const double side = left ? 1.0 : -1.0;
-  const int flex_i = left ? kShoulderLFlex : kShoulderRFlex;
-  const int abd_i = left ? kShoulderLAbd : kShoulderRAbd;
-  const int rot_i = left ? kShoulderLRot : kShoulderRRot;
-  const int elbow_i = left ? kElbowL : kElbowR;
+  const auto [flex_i, abd_i, rot_i, elbow_i] = arm_indices(arm);
   Eigen::Isometry3d T_B_U = Eigen::Isometry3d::Identity();
   T_B_U.translation() = Eigen::Vector3d(side * s.shoulder_half_width, -s.pelvis_to_shoulder, 0.0);
   T_B_U.linear() = rot_x(-x[flex_i]) * rot_z(-side * x[abd_i]) * rot_y(side * x[rot_i]);
@@ -124,15 +121,12 @@ void BodyModel::point_jacobian(const State& x, const Pose& pose, Segment segment
   if (segment == kTorsoSeg || segment == kHeadSeg) return;
 
   const bool left = segment == kUpperArmL || segment == kForearmL || segment == kHandL;
-  const Arm arm = left ? Arm::kLeft : Arm::kRight;
   const int upper = left ? kUpperArmL : kUpperArmR;
+  const std::array<int, 4> columns = arm_indices(left ? Arm::kLeft : Arm::kRight);
   const auto axes = arm_axes(T_W_B.linear(), pose.T_W_S[upper], pose.T_W_S[upper + 1].translation(),
-                             x[left ? kShoulderLFlex : kShoulderRFlex], left ? 1.0 : -1.0);
+                             x[columns[0]], left ? 1.0 : -1.0);
   // The elbow moves only the forearm and the hand.
   const int turning = segment == upper ? 3 : 4;
-  const std::array<int, 4> columns =
-      arm == Arm::kLeft ? std::array<int, 4>{kShoulderLFlex, kShoulderLAbd, kShoulderLRot, kElbowL}
-                        : std::array<int, 4>{kShoulderRFlex, kShoulderRAbd, kShoulderRRot, kElbowR};
   for (int c = 0; c < turning; ++c) {
     J.col(columns[c]) = axes[c].axis.cross(p_W - axes[c].origin);
   }

@@ -157,6 +157,12 @@ struct Pose {
 
 enum class Arm { kLeft, kRight };
 
+/// The state indices of an arm's four angles: flexion, abduction, rotation, elbow.
+constexpr std::array<int, 4> arm_indices(Arm arm) {
+  if (arm == Arm::kLeft) return {kShoulderLFlex, kShoulderLAbd, kShoulderLRot, kElbowL};
+  return {kShoulderRFlex, kShoulderRAbd, kShoulderRRot, kElbowR};
+}
+
 /// d p_W / d x of a point in W: column k is the point's velocity for a unit rate of x[k],
 /// m per m (torso position) or m per rad (angles).
 using PointJacobian = Eigen::Matrix<double, 3, kStateDim>;
