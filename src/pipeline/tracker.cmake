@@ -26,6 +26,7 @@ hmc_library(hmc_pipeline_tracker
           ${CMAKE_CURRENT_LIST_DIR}/tracker/appearance_stage.cc
           ${CMAKE_CURRENT_LIST_DIR}/tracker/skin_adaptation_loop.cc
           ${CMAKE_CURRENT_LIST_DIR}/tracker/track_monitor.cc
+          ${CMAKE_CURRENT_LIST_DIR}/tracker/pose_refiner.cc
           ${CMAKE_CURRENT_LIST_DIR}/tracker/tracker.cc
   DEPS hmc_pipeline_runtime hmc_pipeline_gaze hmc_pipeline_live_view hmc_drivers_ptu
        hmc_cues_combined hmc_cues_person hmc_pf_core hmc_drivers_recording hmc_core hmc_model

@@ -36,6 +36,11 @@ hmc_test(pipeline_track_monitor_test
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/track_monitor_test.cc
   DEPS hmc_pipeline_tracker
   TIMEOUT 30)
+# The pose refiner: its gradient against finite differences, converging onto a drawn body.
+hmc_test(pipeline_pose_refiner_test
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/pose_refiner_test.cc
+  DEPS hmc_pipeline_tracker opencv_imgproc
+  TIMEOUT 30)
 # The overlay writer (the video decoded again) and the UDP publisher (a real socket).
 hmc_test(pipeline_outputs_test
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/outputs_test.cc

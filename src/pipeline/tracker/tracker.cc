@@ -30,6 +30,7 @@
 #include "pipeline/tracker/cue_stages.h"
 #include "pipeline/tracker/overlay_writer.h"
 #include "pipeline/tracker/pose_output.h"
+#include "pipeline/tracker/pose_refiner.h"
 #include "pipeline/tracker/proposal_stage.h"
 #include "pipeline/tracker/track_monitor.h"
 
@@ -54,6 +55,9 @@ struct FrameSlot {
   ProposalSet proposals;
   model::Pose body_pose;
   PoseRecord pose;
+  /// The filter's own estimate, before refinement: what the appearance is learnt from, so
+  /// that the refiner never feeds back into the filter.
+  model::State filter_state = model::State::Zero();
   AppearanceUpdate appearance;
   StageTimes stages;
   /// Set by the first stage that fails; parallel siblings may race to set it.
@@ -116,6 +120,8 @@ struct Tracker::Impl {
   /// Points the likelihood at the frame's measurements and makes the frame's proposals.
   void propose(FrameSlot& slot);
   void filter_step(FrameSlot& slot);
+  // Moves a tracking estimate (state and joints) to the refiner's optimum.
+  void refine_estimate(FrameSlot& slot);
   void learn_appearance(FrameSlot& slot);
   void write_pose(FrameSlot& slot);
   void draw_overlay(FrameSlot& slot);
@@ -142,6 +148,9 @@ struct Tracker::Impl {
   pf::Proposal prior;
   // Checks that the estimate stands on one of the person regions (CueStages::process_person).
   TrackMonitor monitor;
+  // Refines a tracking estimate against the person's region in depth.
+  PoseRefiner refiner;
+  RefineOutput refined;
   model::State last_state = model::State::Zero();
   bool filter_initialised = false;
   // The colour reference and the person's skin, learnt from the estimates.
@@ -205,6 +214,7 @@ Tracker::Impl::Impl(const TrackerConfig& cfg, std::unique_ptr<drivers::StereoSou
       stages(cfg, body, rig, projector, opts.config_dir),
       proposal_stage(body, config),
       monitor(cfg.monitor),
+      refiner(body, cfg.refine),
       appearance(body, projector, rig, stages.colour(), stages.skin_model(), cfg.cues.skin_adapt,
                  cfg.run.max_in_flight),
       profiler(options.trace_file.empty() ? 0 : cfg.run.trace_max_frames) {
@@ -517,6 +527,7 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   r.t_capture_ns = s.raw.t_capture_ns;
   r.status = e.status;
   r.state = e.state();
+  s.filter_state = r.state;
   pf::joint_estimate(*particles, filter->estimate_weights(), body, r.joints, r.spread);
   // A track whose upper body is on no person region for several frames follows something else.
   const PersonVerdict verdict = monitor.judge(s.person, r.joints, s.pre.T_W_C.inverse());
@@ -533,6 +544,7 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
     spdlog::info("frame {}: the estimate has been off every person region for {} frames: lost",
                  s.raw.seq, config.monitor.off_person_frames);
   }
+  if (config.refine.enabled && e.status == pf::TrackStatus::kTracking) refine_estimate(s);
   r.ess = e.ess;
   r.pan_rad = s.raw.pan_rad;
   r.tilt_rad = s.raw.tilt_rad;
@@ -540,11 +552,34 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   r.t_estimate_ns = monotonic_now_ns();
 }
 
+void Tracker::Impl::refine_estimate(FrameSlot& s) {
+  PoseRecord& r = s.pose;
+  RefineInput in;
+  in.person = &s.person;
+  in.state = r.state;
+  in.T_C_W = s.pre.T_W_C.inverse();
+  refiner.refine(in, refined);
+  spdlog::debug(
+      "frame {}: refined over {} region points, cost {:.1f} -> {:.1f}, pelvis moved "
+      "{:.3f} m",
+      s.raw.seq, refined.points, refined.cost_before, refined.cost_after,
+      (refined.state.head<3>() - r.state.head<3>()).norm());
+  if (!refined.refined) return;
+  // The joints stay the particles' mean, moved by what the refinement moved them.
+  const model::Pose before = body.pose(r.state);
+  const model::Pose after = body.pose(refined.state);
+  for (int j = 0; j < model::kJointCount; ++j) {
+    r.joints[static_cast<std::size_t>(j)] +=
+        after.joints[static_cast<std::size_t>(j)] - before.joints[static_cast<std::size_t>(j)];
+  }
+  r.state = refined.state;
+}
+
 void Tracker::Impl::learn_appearance(FrameSlot& s) {
   AppearanceInput in;
   in.ordinal = s.ordinal;
   in.status = s.pose.status;
-  in.state = s.pose.state;
+  in.state = s.filter_state;
   in.pre = &s.pre;
   in.blobs3d = &s.blobs3d;
   in.colour = &s.colour;

@@ -17,6 +17,7 @@
 #include "model/projector.h"
 #include "pf/filters/filter_config.h"
 #include "pipeline/gaze/gaze_controller.h"
+#include "pipeline/tracker/pose_refiner.h"
 #include "pipeline/tracker/track_monitor.h"
 
 namespace hmc::pipeline {
@@ -168,6 +169,8 @@ struct TrackerConfig {
   cues::PersonDetectorConfig person;
   /// Whether the estimate stands on a person (track_monitor.h).
   TrackMonitorConfig monitor;
+  /// The estimate refined against the person's shape in depth (pose_refiner.h).
+  PoseRefinerConfig refine;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -182,6 +185,7 @@ struct TrackerConfig {
     a("gaze", gaze);
     a("person", person);
     a("monitor", monitor);
+    a("refine", refine);
   }
 };
 
