@@ -398,6 +398,23 @@ TEST_F(PersonDetectorTest, SilhouetteIsSmallOnTheBodyAndGrowsAwayFromIt) {
   const float on_body_one = score(Eigen::Vector3d::Zero(), false, false);
   EXPECT_GT(lowered_both, on_body + 0.01f);
   EXPECT_LT(lowered_one - on_body_one, lowered_both - on_body);
+  // Another candidate's samples lie on its own label (no holes filled: it has no distance
+  // transform); an index past the candidates gives nothing.
+  PersonMeasurement two = m;
+  two.labels = m.labels.clone();
+  cv::Mat mine = m.labels == m.candidates[0].label;
+  two.labels.setTo(9, mine);
+  two.candidates.push_back(m.candidates[0]);
+  two.candidates.back().label = 9;
+  Silhouette second;
+  silhouette_samples(two, config, second, 1);
+  ASSERT_TRUE(second.valid);
+  ASSERT_GT(second.samples.size(), 20u);
+  for (const SilhouetteSample& q : second.samples) {
+    EXPECT_EQ(two.labels.at<uint8_t>(static_cast<int>(q.v), static_cast<int>(q.u)), 9);
+  }
+  silhouette_samples(two, config, second, 2);
+  EXPECT_FALSE(second.valid);
   // A score of nothing: no region.
   PersonMeasurement empty;
   Silhouette none;

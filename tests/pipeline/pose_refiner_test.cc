@@ -96,7 +96,7 @@ TEST(PoseRefiner, GradientMatchesCentralDifferencesOfTheCost) {
   const model::State x0 = perturbed(truth);
   PoseRefiner refiner(body, PoseRefinerConfig{});
   RefineOutput out;
-  refiner.refine({&person, x0, Eigen::Isometry3d::Identity()}, out);  // samples the points
+  refiner.refine({&person, 0, x0, Eigen::Isometry3d::Identity()}, out);  // samples the points
   ASSERT_GT(out.points, 50);
   // Away from the prior's centre, so that its part of the gradient is not all there is.
   model::State x = x0;
@@ -131,7 +131,7 @@ TEST(PoseRefiner, ConvergesFromAPerturbedPoseOntoTheDrawnBody) {
   config.prior_angle_rad = 3.0;
   PoseRefiner refiner(body, config);
   RefineOutput out;
-  refiner.refine({&person, x0, Eigen::Isometry3d::Identity()}, out);
+  refiner.refine({&person, 0, x0, Eigen::Isometry3d::Identity()}, out);
   ASSERT_TRUE(out.refined);
   EXPECT_LT(out.cost_after, out.cost_before);
   const double before = mean_joint_error(body, x0, truth);
@@ -141,7 +141,7 @@ TEST(PoseRefiner, ConvergesFromAPerturbedPoseOntoTheDrawnBody) {
   EXPECT_TRUE(body.limits().contains(out.state));
   // The same input, the same output.
   RefineOutput again;
-  refiner.refine({&person, x0, Eigen::Isometry3d::Identity()}, again);
+  refiner.refine({&person, 0, x0, Eigen::Isometry3d::Identity()}, again);
   EXPECT_EQ(again.state, out.state);
 }
 
@@ -152,7 +152,7 @@ TEST(PoseRefiner, LeavesTheEstimateAloneWithoutAPersonRegion) {
   nobody.fx = nobody.fy = kF;
   PoseRefiner refiner(body, PoseRefinerConfig{});
   RefineOutput out;
-  refiner.refine({&nobody, x0, Eigen::Isometry3d::Identity()}, out);
+  refiner.refine({&nobody, 0, x0, Eigen::Isometry3d::Identity()}, out);
   EXPECT_FALSE(out.refined);
   EXPECT_EQ(out.state, x0);
   EXPECT_EQ(out.points, 0);

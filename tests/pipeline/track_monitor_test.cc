@@ -69,6 +69,33 @@ TEST(TrackMonitor, AnEstimateOnThePersonIsOnAndOneOnTheWallIsOff) {
   EXPECT_EQ(monitor.judge(none, body_at({1.2, 0.3, 4.4}), I), PersonVerdict::kUnknown);
 }
 
+TEST(TrackMonitor, SaysWhichPersonTheEstimateIsOn) {
+  const TrackMonitor monitor(TrackMonitorConfig{});
+  const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+  // A second, lower-scoring person (label 2) 1.1 m to the left of the first, at 3 m.
+  cues::PersonMeasurement m = scene();
+  const auto px = [](double x, double z) { return static_cast<int>(kF * x / z + kCx); };
+  const auto py = [](double y, double z) { return static_cast<int>(kF * y / z + kCy); };
+  const cv::Rect box(cv::Point(px(-1.4, 3.0), py(-0.9, 3.0)),
+                     cv::Point(px(-0.8, 3.0), py(0.6, 3.0)));
+  m.labels(box).setTo(2);
+  m.depth(box).setTo(3.0f);
+  cues::PersonCandidate other = m.candidates.front();
+  other.label = 2;
+  other.box = box;
+  other.score = 0.6;
+  m.candidates.push_back(other);
+  int on = -1;
+  EXPECT_EQ(monitor.judge(m, body_at({-1.1, 0.3, 3.1}), I, &on), PersonVerdict::kOnPerson);
+  EXPECT_EQ(on, 1);
+  EXPECT_EQ(monitor.judge(m, body_at({0.0, 0.3, 2.6}), I, &on), PersonVerdict::kOnPerson);
+  EXPECT_EQ(on, 0);
+  // Off every person, the index is left alone.
+  on = -1;
+  EXPECT_EQ(monitor.judge(m, body_at({1.2, 0.3, 4.4}), I, &on), PersonVerdict::kOffPerson);
+  EXPECT_EQ(on, -1);
+}
+
 TEST(TrackMonitor, TheCameraPoseTakesTheJointsIntoTheCameraFrame) {
   const TrackMonitor monitor(TrackMonitorConfig{});
   // W is C shifted 1 m to the right: a body at x = 1 in W is at x = 0 in C.

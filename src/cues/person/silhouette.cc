@@ -16,15 +16,15 @@
 namespace hmc::cues {
 
 void silhouette_samples(const PersonMeasurement& person, const SilhouetteConfig& config,
-                        Silhouette& out) {
+                        Silhouette& out, int candidate) {
   out.person = &person;
   out.samples.clear();
   out.valid = false;
-  if (person.candidates.empty() || person.best_distance.empty() || person.labels.empty() ||
-      person.fx <= 0.0) {
+  if (candidate < 0 || candidate >= static_cast<int>(person.candidates.size()) ||
+      person.best_distance.empty() || person.labels.empty() || person.fx <= 0.0) {
     return;
   }
-  const PersonCandidate& best = person.candidates.front();
+  const PersonCandidate& best = person.candidates[static_cast<std::size_t>(candidate)];
   const cv::Rect box = best.box & cv::Rect(0, 0, person.labels.cols, person.labels.rows);
   const uint8_t label = static_cast<uint8_t>(best.label);
   // The hips: a share of the region's height above the floor, or of its box without one.
@@ -39,10 +39,13 @@ void silhouette_samples(const PersonMeasurement& person, const SilhouetteConfig&
   // The region with its holes filled (best_distance 0: textureless clothing matches nowhere),
   // a hole's depth the region's median.
   const float median_z = static_cast<float>(best.distance_m);
+  const bool filled = candidate == 0;
   const auto depth_at = [&](int u, int v) {
-    if (person.best_distance.at<float>(v, u) > 0.0f) return 0.0f;
     const float z = person.depth.at<float>(v, u);
-    return person.labels.at<uint8_t>(v, u) == label && z > 0.0f ? z : median_z;
+    const bool on = person.labels.at<uint8_t>(v, u) == label && z > 0.0f;
+    if (!filled) return on ? z : 0.0f;
+    if (person.best_distance.at<float>(v, u) > 0.0f) return 0.0f;
+    return on ? z : median_z;
   };
   int count = 0;
   for (int v = box.y; v < box.y + box.height; ++v) {

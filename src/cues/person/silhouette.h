@@ -61,10 +61,11 @@ struct Silhouette {
 };
 
 /// Fills `out` from `person` (which must outlive it): up to config.max_samples pixels on a
-/// regular grid over the best region's upper body. Invalid without a best region. Reuses
-/// out.samples' storage.
+/// regular grid over the upper body of the region of candidates[candidate] (the best by
+/// default; only the best has its holes filled, since only it has a distance transform).
+/// Invalid without that candidate. Reuses out.samples' storage.
 void silhouette_samples(const PersonMeasurement& person, const SilhouetteConfig& config,
-                        Silhouette& out);
+                        Silhouette& out, int candidate = 0);
 
 /// D of the file comment, m; nothing when `s` is invalid or no axis sample is in front of the
 /// camera. `both_ways` adds the region -> model direction.

@@ -122,41 +122,44 @@ double PoseRefiner::accumulate(const model::State& x, const model::State& x0,
     add(best, &row);
   }
 
-  // Model -> region: the arms' axes where their capsule sticks out of the region.
-  const cv::Mat& dt = person.best_distance;
-  const double fx = person.fx, fy = person.fy, cx = person.cx, cy = person.cy;
-  const double cap = 2.0 * trunc;
-  for (const int s : kArmSegments) {
-    const model::Cone& cone = cones[static_cast<std::size_t>(s)];
-    const Eigen::Isometry3d& T_W_S = pose_.T_W_S[static_cast<std::size_t>(s)];
-    for (const double t : {1.0 / 6.0, 0.5, 5.0 / 6.0}) {
-      const Eigen::Vector3d p_S(0.0, cone.y0 + t * (cone.y1 - cone.y0), 0.0);
-      const Eigen::Vector3d p_W = T_W_S * p_S;
-      const Eigen::Vector3d p_C = T_C_W * p_W;
-      if (p_C.z() < 0.1) continue;
-      const double u = fx * p_C.x() / p_C.z() + cx, v = fy * p_C.y() / p_C.z() + cy;
-      double value = 0.0, du = 0.0, dv = 0.0;
-      if (!sample_distance(dt, u, v, value, du, dv)) {
-        add(cap, nullptr);
-        continue;
+  // Model -> region: the arms' axes where their capsule sticks out of the region (only the
+  // best candidate has a distance transform).
+  if (with_distance_) {
+    const cv::Mat& dt = person.best_distance;
+    const double fx = person.fx, fy = person.fy, cx = person.cx, cy = person.cy;
+    const double cap = 2.0 * trunc;
+    for (const int s : kArmSegments) {
+      const model::Cone& cone = cones[static_cast<std::size_t>(s)];
+      const Eigen::Isometry3d& T_W_S = pose_.T_W_S[static_cast<std::size_t>(s)];
+      for (const double t : {1.0 / 6.0, 0.5, 5.0 / 6.0}) {
+        const Eigen::Vector3d p_S(0.0, cone.y0 + t * (cone.y1 - cone.y0), 0.0);
+        const Eigen::Vector3d p_W = T_W_S * p_S;
+        const Eigen::Vector3d p_C = T_C_W * p_W;
+        if (p_C.z() < 0.1) continue;
+        const double u = fx * p_C.x() / p_C.z() + cx, v = fy * p_C.y() / p_C.z() + cy;
+        double value = 0.0, du = 0.0, dv = 0.0;
+        if (!sample_distance(dt, u, v, value, du, dv)) {
+          add(cap, nullptr);
+          continue;
+        }
+        const double radius = cone.r0 + t * (cone.r1 - cone.r0);
+        // e = dt z / fx - r: the image distance out of the region, in metres at the depth.
+        const double e = value * p_C.z() / fx - radius;
+        if (e <= 0.0) continue;
+        if (e >= cap) {
+          add(cap, nullptr);
+          continue;
+        }
+        if (H != nullptr) {
+          // d/dp_C of dt(u(p), v(p)) z / fx, with u = fx x / z + cx and v = fy y / z + cy.
+          const double z = p_C.z(), dv_scaled = dv * fy / fx;
+          Eigen::Matrix<double, 1, 3> de_dp;
+          de_dp << du, dv_scaled, -(du * p_C.x() + dv_scaled * p_C.y()) / z + value / fx;
+          body_.point_jacobian(x, pose_, static_cast<model::Segment>(s), p_W, jacobian_);
+          row = de_dp * T_C_W.linear() * jacobian_;
+        }
+        add(e, &row);
       }
-      const double radius = cone.r0 + t * (cone.r1 - cone.r0);
-      // e = dt z / fx - r: the image distance out of the region, in metres at the depth.
-      const double e = value * p_C.z() / fx - radius;
-      if (e <= 0.0) continue;
-      if (e >= cap) {
-        add(cap, nullptr);
-        continue;
-      }
-      if (H != nullptr) {
-        // d/dp_C of dt(u(p), v(p)) z / fx, with u = fx x / z + cx and v = fy y / z + cy.
-        const double z = p_C.z(), dv_scaled = dv * fy / fx;
-        Eigen::Matrix<double, 1, 3> de_dp;
-        de_dp << du, dv_scaled, -(du * p_C.x() + dv_scaled * p_C.y()) / z + value / fx;
-        body_.point_jacobian(x, pose_, static_cast<model::Segment>(s), p_W, jacobian_);
-        row = de_dp * T_C_W.linear() * jacobian_;
-      }
-      add(e, &row);
     }
   }
 
@@ -187,16 +190,19 @@ void PoseRefiner::refine(const RefineInput& in, RefineOutput& out) {
   out.state = in.state;
   out.refined = false;
   out.points = 0;
+  out.region_points = 0;
   out.cost_before = out.cost_after = 0.0;
   points_W_.clear();
   if (in.person == nullptr) return;
   const cues::PersonMeasurement& person = *in.person;
-  cues::silhouette_samples(person, sampling_, region_);
+  cues::silhouette_samples(person, sampling_, region_, in.candidate);
   if (!region_.valid || region_.samples.empty()) return;
   const Eigen::Isometry3d T_W_C = in.T_C_W.inverse();
   // Hole pixels carry the region's median depth: an estimate, good for the silhouette but not
   // for the surface, so only measured depths become points.
-  const uint8_t label = static_cast<uint8_t>(person.candidates.front().label);
+  const uint8_t label =
+      static_cast<uint8_t>(person.candidates[static_cast<std::size_t>(in.candidate)].label);
+  with_distance_ = in.candidate == 0;
   for (const cues::SilhouetteSample& s : region_.samples) {
     const int u = static_cast<int>(s.u), v = static_cast<int>(s.v);
     if (person.labels.at<uint8_t>(v, u) != label || person.depth.at<float>(v, u) <= 0.0f) continue;
@@ -206,6 +212,7 @@ void PoseRefiner::refine(const RefineInput& in, RefineOutput& out) {
     points_W_.push_back(T_W_C * q_C);
   }
 
+  out.region_points = static_cast<int>(points_W_.size());
   model::State x = in.state;
   Hessian H = Hessian::Zero();
   model::State g = model::State::Zero();

@@ -60,7 +60,9 @@ struct PoseRefinerConfig {
 };
 
 struct RefineInput {
-  const cues::PersonMeasurement* person = nullptr;          ///< depth, labels, distance transform
+  const cues::PersonMeasurement* person = nullptr;
+  /// The candidate of `person` the estimate stands on (TrackMonitor::judge), index.
+  int candidate = 0;                                        ///< depth, labels, distance transform
   model::State state = model::State::Zero();                ///< the filter's estimate
   Eigen::Isometry3d T_C_W = Eigen::Isometry3d::Identity();  ///< the frame's camera pose
 };
@@ -68,8 +70,9 @@ struct RefineInput {
 struct RefineOutput {
   model::State state = model::State::Zero();  ///< refined (the input when nothing was done)
   bool refined = false;                       ///< a best region was there and a step was taken
-  int points = 0;                             ///< data -> model residuals of the last iteration
-  double cost_before = 0.0;                   ///< half the sum of squared weighted residuals
+  int points = 0;         ///< region points within inlier_m of the refined model's surface, count
+  int region_points = 0;  ///< region points with a measured depth, count
+  double cost_before = 0.0;  ///< half the sum of squared weighted residuals
   double cost_after = 0.0;
 };
 
@@ -106,6 +109,7 @@ class PoseRefiner {
   cues::SilhouetteConfig sampling_;
   cues::Silhouette region_;
   std::vector<Eigen::Vector3d> points_W_;
+  bool with_distance_ = false;  ///< the points' region has the distance transform (the best)
   model::Pose pose_;
   std::array<Eigen::Isometry3d, model::kSegmentCount> T_S_W_;  ///< pose_'s, inverted
   model::PointJacobian jacobian_;

@@ -4,7 +4,7 @@ namespace hmc::pipeline {
 
 PersonVerdict TrackMonitor::judge(const cues::PersonMeasurement& person,
                                   const std::array<Eigen::Vector3d, model::kJointCount>& joints_W,
-                                  const Eigen::Isometry3d& T_C_W) const {
+                                  const Eigen::Isometry3d& T_C_W, int* on_candidate) const {
   if (person.depth.empty()) return PersonVerdict::kUnknown;
   // The upper body: head, both shoulders and the chest between shoulders and pelvis. The
   // pelvis itself is often behind a table or out of the frame.
@@ -34,7 +34,10 @@ PersonVerdict TrackMonitor::judge(const cues::PersonMeasurement& person,
     for (const Eigen::Vector3d& p : points_C) {
       on += cues::on_person(person, c, p, config_.depth_tolerance_m);
     }
-    if (on >= config_.min_on_share * in_view) return PersonVerdict::kOnPerson;
+    if (on >= config_.min_on_share * in_view) {
+      if (on_candidate != nullptr) *on_candidate = c;
+      return PersonVerdict::kOnPerson;
+    }
   }
   return any_person ? PersonVerdict::kOffPerson : PersonVerdict::kUnknown;
 }

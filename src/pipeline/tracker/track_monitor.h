@@ -59,9 +59,10 @@ class TrackMonitor {
   explicit TrackMonitor(const TrackMonitorConfig& config) : config_(config) {}
 
   /// Judges the estimate's joints (W) against `person`, with T_C_W the frame's camera pose.
+  /// On a person, `on_candidate` (when given) is set to the index of the candidate it is on.
   PersonVerdict judge(const cues::PersonMeasurement& person,
                       const std::array<Eigen::Vector3d, model::kJointCount>& joints_W,
-                      const Eigen::Isometry3d& T_C_W) const;
+                      const Eigen::Isometry3d& T_C_W, int* on_candidate = nullptr) const;
 
   /// Counts the verdicts of a tracking filter; true when the track should be declared lost
   /// (then the count starts again). Frames not tracking reset the count.

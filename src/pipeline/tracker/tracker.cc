@@ -120,8 +120,9 @@ struct Tracker::Impl {
   /// Points the likelihood at the frame's measurements and makes the frame's proposals.
   void propose(FrameSlot& slot);
   void filter_step(FrameSlot& slot);
-  // Moves a tracking estimate (state and joints) to the refiner's optimum.
-  void refine_estimate(FrameSlot& slot);
+  // Moves a tracking estimate (state and joints) to the refiner's optimum against the person
+  // region `candidate` of the frame.
+  void refine_estimate(FrameSlot& slot, int candidate);
   void learn_appearance(FrameSlot& slot);
   void write_pose(FrameSlot& slot);
   void draw_overlay(FrameSlot& slot);
@@ -530,7 +531,9 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   s.filter_state = r.state;
   pf::joint_estimate(*particles, filter->estimate_weights(), body, r.joints, r.spread);
   // A track whose upper body is on no person region for several frames follows something else.
-  const PersonVerdict verdict = monitor.judge(s.person, r.joints, s.pre.T_W_C.inverse());
+  int on_candidate = -1;
+  const PersonVerdict verdict =
+      monitor.judge(s.person, r.joints, s.pre.T_W_C.inverse(), &on_candidate);
   spdlog::debug("frame {}: {} person region(s), best score {:.2f}; the estimate is {}", s.raw.seq,
                 s.person.candidates.size(),
                 s.person.candidates.empty() ? 0.0 : s.person.candidates.front().score,
@@ -544,7 +547,11 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
     spdlog::info("frame {}: the estimate has been off every person region for {} frames: lost",
                  s.raw.seq, config.monitor.off_person_frames);
   }
-  if (config.refine.enabled && e.status == pf::TrackStatus::kTracking) refine_estimate(s);
+  // Refined against the region it stands on: off every person there is nothing to fit.
+  if (config.refine.enabled && e.status == pf::TrackStatus::kTracking &&
+      verdict == PersonVerdict::kOnPerson) {
+    refine_estimate(s, on_candidate);
+  }
   r.ess = e.ess;
   r.pan_rad = s.raw.pan_rad;
   r.tilt_rad = s.raw.tilt_rad;
@@ -552,17 +559,18 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   r.t_estimate_ns = monotonic_now_ns();
 }
 
-void Tracker::Impl::refine_estimate(FrameSlot& s) {
+void Tracker::Impl::refine_estimate(FrameSlot& s, int candidate) {
   PoseRecord& r = s.pose;
   RefineInput in;
   in.person = &s.person;
+  in.candidate = candidate;
   in.state = r.state;
   in.T_C_W = s.pre.T_W_C.inverse();
   refiner.refine(in, refined);
   spdlog::debug(
-      "frame {}: refined over {} region points, cost {:.1f} -> {:.1f}, pelvis moved "
-      "{:.3f} m",
-      s.raw.seq, refined.points, refined.cost_before, refined.cost_after,
+      "frame {}: refined, {} of {} region points on the body, cost {:.1f} -> {:.1f}, pelvis "
+      "moved {:.3f} m",
+      s.raw.seq, refined.points, refined.region_points, refined.cost_before, refined.cost_after,
       (refined.state.head<3>() - r.state.head<3>()).norm());
   if (!refined.refined) return;
   // The joints stay the particles' mean, moved by what the refinement moved them.
