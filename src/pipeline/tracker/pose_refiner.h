@@ -2,13 +2,13 @@
 // item 3): the filter finds the basin, a few Levenberg-Marquardt steps find its bottom (Gall et
 // al., "Optimization and filtering for human motion capture", IJCV 2010). No colour is used.
 // The residuals, in metres:
-//  - data -> model: each 3D point of the best person region's upper body (the depth map
-//    back-projected, on a grid) against the nearest capsule of the model (its cone's axis and
-//    elliptical cross-section): the signed distance to that capsule's surface, points farther than
-//    inlier_m from every capsule left out (another body part the model lacks, or clutter);
-//  - model -> region: samples along each arm segment's axis against the region's distance
-//    transform, where the projected capsule sticks out of the region, in metres at the sample's
-//    depth;
+//  - data -> model: each 3D point of the upper body of the person region the estimate stands
+//    on (the depth map back-projected, on a grid) against the nearest capsule of the model (its
+//    cone's axis and elliptical cross-section): the signed distance to that capsule's surface,
+//    truncated at inlier_m (another body part the model lacks, or clutter, does not pull);
+//  - model -> region, when that region is the best one (the one with a distance transform):
+//    samples along each arm segment's axis against the region's distance transform, where the
+//    projected capsule sticks out of the region, in metres at the sample's depth;
 //  - a prior holding each component near the filter's estimate.
 // The refined estimate is what the tracker reports (state and joints). The filter, its
 // proposals and the appearance it learns keep the filter's own estimate, so a refinement into
@@ -31,14 +31,15 @@
 namespace hmc::pipeline {
 
 struct PoseRefinerConfig {
-  /// Refine the estimate of a tracking filter against the best person region (needs the person
-  /// stage, which runs with monitor.enabled), true/false.
+  /// Refine the estimate of a tracking filter against the person region it stands on (needs the
+  /// person stage, which runs with monitor.enabled), true/false.
   bool enabled = true;
   /// Levenberg-Marquardt iterations per frame, count.
   int iterations = 4;
   /// Region points taken for the data -> model residuals, count.
   int max_points = 160;
-  /// Region points farther than this from every capsule surface are left out, m.
+  /// Region points farther than this from every capsule surface cost a constant and do not
+  /// pull, m.
   double inlier_m = 0.15;
   /// Standard deviation of a residual, m.
   double sigma_m = 0.03;
