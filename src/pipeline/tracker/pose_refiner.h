@@ -31,8 +31,8 @@
 namespace hmc::pipeline {
 
 struct PoseRefinerConfig {
-  /// Refine the estimate of a tracking filter against the person region it stands on (needs the
-  /// person stage, which runs with monitor.enabled), true/false.
+  /// Refine the estimate against the person region it stands on, whatever the track's status
+  /// (needs the person stage, which runs with monitor.enabled), true/false.
   bool enabled = true;
   /// Levenberg-Marquardt iterations per frame, count.
   int iterations = 4;

@@ -120,7 +120,7 @@ struct Tracker::Impl {
   /// Points the likelihood at the frame's measurements and makes the frame's proposals.
   void propose(FrameSlot& slot);
   void filter_step(FrameSlot& slot);
-  // Moves a tracking estimate (state and joints) to the refiner's optimum against the person
+  // Moves the estimate (state and joints) to the refiner's optimum against the person
   // region `candidate` of the frame.
   void refine_estimate(FrameSlot& slot, int candidate);
   void learn_appearance(FrameSlot& slot);
@@ -149,7 +149,7 @@ struct Tracker::Impl {
   pf::Proposal prior;
   // Checks that the estimate stands on one of the person regions (CueStages::process_person).
   TrackMonitor monitor;
-  // Refines a tracking estimate against the person's region in depth.
+  // Refines an estimate on a person region against that region in depth.
   PoseRefiner refiner;
   RefineOutput refined;
   model::State last_state = model::State::Zero();
@@ -547,9 +547,9 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
     spdlog::info("frame {}: the estimate has been off every person region for {} frames: lost",
                  s.raw.seq, config.monitor.off_person_frames);
   }
-  // Refined against the region it stands on: off every person there is nothing to fit.
-  if (config.refine.enabled && e.status == pf::TrackStatus::kTracking &&
-      verdict == PersonVerdict::kOnPerson) {
+  // Refined against the region it stands on, searching or tracking: off every person there is
+  // nothing to fit.
+  if (config.refine.enabled && verdict == PersonVerdict::kOnPerson) {
     refine_estimate(s, on_candidate);
   }
   r.ess = e.ess;
