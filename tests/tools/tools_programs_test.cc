@@ -154,7 +154,7 @@ std::vector<std::string> csv_fields(const std::string& line) {
 
 // hmc-oracle on the poses of an hmc-track run: the report counts every frame as estimated, the
 // per-frame CSV has a row per frame with as many fields as its header, and its estimate error
-// is near the mean joint distance of the run's poses.jsonl from truth.csv. Poses of part of the
+// is the mean joint distance from truth.csv of the pose of the run's estimated state. Poses of part of the
 // recording score that part, and the report says how many of them were scored.
 TEST_F(ToolsPrograms, OracleReportsTheRunsPosesConsistently) {
   const fs::path rec = recording();
@@ -166,20 +166,32 @@ TEST_F(ToolsPrograms, OracleReportsTheRunsPosesConsistently) {
   ASSERT_EQ(track.exit_code, 0) << track.err;
   const std::string poses_text = hmc::test_support::slurp(out / "poses.jsonl");
   const auto truth = hmc::drivers::read_truth_csv(rec / "truth.csv");
-  std::map<uint64_t, double> mean_error;  // from poses.jsonl's joints
+  // Per frame, from poses.jsonl: the mean joint distance from truth of its joints and of its
+  // state's own pose (what the oracle poses), and the mean distance between the two.
+  std::map<uint64_t, double> mean_error, state_error, joints_from_state;
   {
+    const hmc::model::BodyModel body;  // config/default.yaml keeps the default body
     std::stringstream lines(poses_text);
     std::string line;
     while (std::getline(lines, line)) {
       const nlohmann::json j = nlohmann::json::parse(line);
       const uint64_t seq = j["seq"].get<uint64_t>();
-      double sum = 0.0;
+      hmc::model::State x;
+      for (int k = 0; k < hmc::model::kStateDim; ++k) x[k] = j["state"][k].get<double>();
+      const hmc::model::Pose pose = body.pose(x);
+      double sum = 0.0, sum_state = 0.0, sum_apart = 0.0;
       for (int k = 0; k < hmc::model::kJointCount; ++k) {
         const nlohmann::json& xyz = j["joints"][std::string(hmc::model::kJointNames[k])];
         const Eigen::Vector3d p(xyz[0].get<double>(), xyz[1].get<double>(), xyz[2].get<double>());
-        sum += (p - truth[seq].joints_W[static_cast<std::size_t>(k)]).norm();
+        const std::size_t jk = static_cast<std::size_t>(k);
+        sum += (p - truth[seq].joints_W[jk]).norm();
+        sum_state += (pose.joints[jk] - truth[seq].joints_W[jk]).norm();
+        sum_apart += (p - pose.joints[jk]).norm();
       }
-      mean_error[seq] = sum / static_cast<int>(hmc::model::kJointCount);
+      const double n = static_cast<double>(hmc::model::kJointCount);
+      mean_error[seq] = sum / n;
+      state_error[seq] = sum_state / n;
+      joints_from_state[seq] = sum_apart / n;
     }
   }
   ASSERT_EQ(mean_error.size(), 3u);
@@ -212,10 +224,14 @@ TEST_F(ToolsPrograms, OracleReportsTheRunsPosesConsistently) {
     const double fit_rms = std::stod(f[1]);
     EXPECT_TRUE(std::isfinite(fit_rms) && fit_rms >= 0.0 && fit_rms < 0.1) << line;
     mean_fit_error += std::stod(f[2]) / 3;
-    // The oracle poses the run's estimated state; poses.jsonl's joints are the estimate's own
-    // (weighted over particles), so the two errors agree to centimetres, not exactly (seen:
-    // 0.2 to 1.7 cm apart).
-    EXPECT_NEAR(std::stod(f[3]), mean_error[expect_seq], 0.03) << line;
+    // The oracle poses the run's estimated state. poses.jsonl's joints are the particles' mean
+    // (moved by the refinement), so its error differs from the state's by at most how far the
+    // joints lie from the state's pose.
+    EXPECT_NEAR(std::stod(f[3]), state_error[expect_seq], 1e-4) << line;
+    EXPECT_LE(std::abs(std::stod(f[3]) - mean_error[expect_seq]),
+              joints_from_state[expect_seq] + 1e-4)
+        << line;
+    EXPECT_LT(joints_from_state[expect_seq], 0.15) << line;
     ++expect_seq;
   }
   EXPECT_EQ(expect_seq, 3u);
