@@ -24,12 +24,12 @@ void silhouette_samples(const PersonMeasurement& person, const SilhouetteConfig&
       person.best_distance.empty() || person.labels.empty() || person.fx <= 0.0) {
     return;
   }
-  const PersonCandidate& best = person.candidates[static_cast<std::size_t>(candidate)];
-  const cv::Rect box = best.box & cv::Rect(0, 0, person.labels.cols, person.labels.rows);
-  const uint8_t label = static_cast<uint8_t>(best.label);
+  const PersonCandidate& region = person.candidates[static_cast<std::size_t>(candidate)];
+  const cv::Rect box = region.box & cv::Rect(0, 0, person.labels.cols, person.labels.rows);
+  const uint8_t label = static_cast<uint8_t>(region.label);
   // The hips: a share of the region's height above the floor, or of its box without one.
-  const bool floor = person.floor_C.has_value() && best.height_m > 0.0;
-  const double min_height_m = config.upper_body_from * best.height_m;
+  const bool floor = person.floor_C.has_value() && region.height_m > 0.0;
+  const double min_height_m = config.upper_body_from * region.height_m;
   const int max_row = box.y + static_cast<int>((1.0 - config.upper_body_from) * box.height);
   const auto upper = [&](int u, int v, float z) {
     if (!floor) return v <= max_row;
@@ -38,7 +38,7 @@ void silhouette_samples(const PersonMeasurement& person, const SilhouetteConfig&
   };
   // The region with its holes filled (best_distance 0: textureless clothing matches nowhere),
   // a hole's depth the region's median.
-  const float median_z = static_cast<float>(best.distance_m);
+  const float median_z = static_cast<float>(region.distance_m);
   const bool filled = candidate == 0;
   const auto depth_at = [&](int u, int v) {
     const float z = person.depth.at<float>(v, u);

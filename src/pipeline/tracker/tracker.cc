@@ -121,8 +121,8 @@ struct Tracker::Impl {
   void propose(FrameSlot& slot);
   void filter_step(FrameSlot& slot);
   // Moves the estimate (state and joints) to the refiner's optimum against the person
-  // region `candidate` of the frame.
-  void refine_estimate(FrameSlot& slot, int candidate);
+  // region `candidate` of the frame, whose camera pose is T_C_W.
+  void refine_estimate(FrameSlot& slot, int candidate, const Eigen::Isometry3d& T_C_W);
   void learn_appearance(FrameSlot& slot);
   void write_pose(FrameSlot& slot);
   void draw_overlay(FrameSlot& slot);
@@ -531,9 +531,9 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   s.filter_state = r.state;
   pf::joint_estimate(*particles, filter->estimate_weights(), body, r.joints, r.spread);
   // A track whose upper body is on no person region for several frames follows something else.
+  const Eigen::Isometry3d T_C_W = s.pre.T_W_C.inverse();
   int on_candidate = -1;
-  const PersonVerdict verdict =
-      monitor.judge(s.person, r.joints, s.pre.T_W_C.inverse(), &on_candidate);
+  const PersonVerdict verdict = monitor.judge(s.person, r.joints, T_C_W, &on_candidate);
   spdlog::debug("frame {}: {} person region(s), best score {:.2f}; the estimate is {}", s.raw.seq,
                 s.person.candidates.size(),
                 s.person.candidates.empty() ? 0.0 : s.person.candidates.front().score,
@@ -550,7 +550,7 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   // Refined against the region it stands on, searching or tracking: off every person there is
   // nothing to fit.
   if (config.refine.enabled && verdict == PersonVerdict::kOnPerson) {
-    refine_estimate(s, on_candidate);
+    refine_estimate(s, on_candidate, T_C_W);
   }
   r.ess = e.ess;
   r.pan_rad = s.raw.pan_rad;
@@ -559,13 +559,13 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   r.t_estimate_ns = monotonic_now_ns();
 }
 
-void Tracker::Impl::refine_estimate(FrameSlot& s, int candidate) {
+void Tracker::Impl::refine_estimate(FrameSlot& s, int candidate, const Eigen::Isometry3d& T_C_W) {
   PoseRecord& r = s.pose;
   RefineInput in;
   in.person = &s.person;
   in.candidate = candidate;
   in.state = r.state;
-  in.T_C_W = s.pre.T_W_C.inverse();
+  in.T_C_W = T_C_W;
   refiner.refine(in, refined);
   spdlog::debug(
       "frame {}: refined, {} of {} region points on the body, cost {:.1f} -> {:.1f}, pelvis "
