@@ -390,29 +390,22 @@ TYPED_TEST(EveryFilter, RestartsTheLikelihoodStatisticsWhenItLocks) {
   GaussianLikelihood gaussian(kDim, 2, 0.1);
   const std::vector<double> target(kDim, 0.0);
   gaussian.set_target(target);
-  for (const bool restart : {true, false}) {
-    FilterConfig c = toy_config(this->kKind, 1000, 9);
-    c.lost_log_likelihood = -20.0;
-    c.restart_likelihood_statistics = restart;
-    c.likelihood_min_frames = 1;  // this test is about which frames the statistics hold
-    const auto filter = make_filter(c, space);
-    const Filter* observed = filter.get();
-    const LockShiftedLikelihood likelihood(gaussian, observed);
-    ParticleSet set(kDim, filter->particles());
-    filter->initialize(set, proposal_at(target, 0.1));
-    int first_tracking = -1, lost_at = -1;
-    for (int t = 1; t <= 30; ++t) {
-      const Estimate e = filter->step(set, likelihood, at_frame(t));
-      if (e.status == TrackStatus::kTracking && first_tracking < 0) first_tracking = t;
-      if (e.status == TrackStatus::kLost && lost_at < 0) lost_at = t;
-    }
-    ASSERT_GT(first_tracking, 0) << "restart " << restart;
-    if (restart) {
-      EXPECT_EQ(lost_at, -1) << "a likelihood that changes with the lock is not a lost track";
-    } else {
-      EXPECT_GT(lost_at, first_tracking) << "the searching statistics must flag the shift";
-    }
+  FilterConfig c = toy_config(this->kKind, 1000, 9);
+  c.lost_log_likelihood = -20.0;
+  c.likelihood_min_frames = 1;  // this test is about which frames the statistics hold
+  const auto filter = make_filter(c, space);
+  const Filter* observed = filter.get();
+  const LockShiftedLikelihood likelihood(gaussian, observed);
+  ParticleSet set(kDim, filter->particles());
+  filter->initialize(set, proposal_at(target, 0.1));
+  int first_tracking = -1, lost_at = -1;
+  for (int t = 1; t <= 30; ++t) {
+    const Estimate e = filter->step(set, likelihood, at_frame(t));
+    if (e.status == TrackStatus::kTracking && first_tracking < 0) first_tracking = t;
+    if (e.status == TrackStatus::kLost && lost_at < 0) lost_at = t;
   }
+  ASSERT_GT(first_tracking, 0);
+  EXPECT_EQ(lost_at, -1) << "a likelihood that changes with the lock is not a lost track";
 }
 
 // A likelihood that drops under the lost floor from some frame on and stays there, as when a

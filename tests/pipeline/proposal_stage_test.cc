@@ -89,20 +89,13 @@ TEST_F(ProposalStageTest, LostProposesLikeSearchingAndTheCountsFollowTheConfig) 
   EXPECT_LT((face_of_mean(out.head[0]) - *detections_.head_W).norm(), 1e-9);
 }
 
-TEST_F(ProposalStageTest, AHeadWithoutAFaceIsProposedOnlyWhenNoFaceIsNeeded) {
+TEST_F(ProposalStageTest, AHeadWithoutAFaceIsProposed) {
   detections_.head_from_face = false;
   config_.monitor.enabled = false;
-  {
-    const ProposalStage stage(body_, config_);
-    ProposalSet out;
-    stage.process(input(pf::TrackStatus::kSearching), out);
-    EXPECT_EQ(out.head_count, 2);
-  }
-  config_.init.proposal_needs_face = true;
   const ProposalStage stage(body_, config_);
   ProposalSet out;
   stage.process(input(pf::TrackStatus::kSearching), out);
-  EXPECT_EQ(out.head_count, 0) << "no face, no detections proposal; the monitor is off";
+  EXPECT_EQ(out.head_count, 2);
 }
 
 TEST_F(ProposalStageTest, TrackingGivesTheTrackingProposersMovesAndNoHeads) {

@@ -89,7 +89,9 @@ void FilterBase::enter_status(TrackStatus status) {
   status_ = status;
   bad_frames_ = 0;
   good_frames_ = 0;
-  if (config_.restart_likelihood_statistics) restart_likelihood_statistics();
+  // The pipeline scores a tracking filter with more terms than a searching one
+  // (cues::ScoringMode), so one status' log-likelihoods say nothing about the other's.
+  restart_likelihood_statistics();
 }
 
 void FilterBase::restart_likelihood_statistics() {

@@ -69,8 +69,7 @@ class FilterBase : public Filter {
                                int end);
   /// Forgets the running log-likelihood mean and deviation of the status test.
   void restart_likelihood_statistics();
-  /// A status change: both frame counters start again, and so do the statistics when
-  /// FilterConfig::restart_likelihood_statistics says so.
+  /// A status change: both frame counters and the statistics start again.
   void enter_status(TrackStatus status);
   /// Two-partition weighting; see the file comment.
   void run_partitioned(ParticleSet& set, const StateLikelihood& likelihood,

@@ -124,11 +124,6 @@ struct FilterConfig {
   double lock_z = 1.0;
   /// How far below the running mean a bad frame is, running deviations.
   double lost_z = 3.0;
-  /// Restart the running mean and deviation when the status changes between searching and
-  /// tracking: the caller may score a locked track with more terms (FrameMeasurements::locked),
-  /// so the searching frames' log-likelihoods say nothing about the tracking ones.
-  bool restart_likelihood_statistics = true;
-
   template <typename Archive>
   void serialize(Archive& a) {
     a("filter", filter, kFilterNames);
@@ -160,7 +155,6 @@ struct FilterConfig {
     a("likelihood_min_frames", likelihood_min_frames, config::Range{1, 100000});
     a("lock_z", lock_z, config::Range{0.0, 100.0});
     a("lost_z", lost_z, config::Range{0.0, 100.0});
-    a("restart_likelihood_statistics", restart_likelihood_statistics);
   }
   /// Cross-field checks; throws config::ConfigError naming the field.
   void validate() const;

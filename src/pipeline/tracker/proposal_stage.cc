@@ -29,7 +29,7 @@ void ProposalStage::process(const ProposalInput& in, ProposalSet& out) const {
     out.tracking_count = tracking_.propose(in.last, d, in.T_W_C.translation(), out.tracking);
     return;
   }
-  if (init_.use_detections && d.head_W && (d.head_from_face || !init_.proposal_needs_face)) {
+  if (init_.use_detections && d.head_W) {
     const int n = std::min(d.head_candidate_count, init_.max_head_proposals);
     for (int i = 0; i < n; ++i) out.head[out.head_count++] = head_proposal(d.head_candidates_W[i]);
     if (out.head_count == 0) out.head[out.head_count++] = head_proposal(*d.head_W);

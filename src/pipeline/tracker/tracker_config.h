@@ -71,9 +71,6 @@ struct InitConfig {
   double prior_angle_spread_rad = 0.4;
   /// Propose states from the triangulated head blob (cue 3d stage) while searching or lost.
   bool use_detections = true;
-  /// Propose only from a head blob that a face detection confirms (an unconfirmed blob may be
-  /// a hand).
-  bool proposal_needs_face = false;
   /// Largest number of head candidates (largest skin blobs of head size first) proposed under
   /// while searching or lost, so a skin-coloured object larger than the face cannot hide the
   /// person's head from the search, count.
@@ -128,7 +125,6 @@ struct InitConfig {
     a("prior_position_spread_m", prior_position_spread_m, config::Range{0.0, 10.0});
     a("prior_angle_spread_rad", prior_angle_spread_rad, config::Range{0.0, 3.2});
     a("use_detections", use_detections);
-    a("proposal_needs_face", proposal_needs_face);
     a("max_head_proposals", max_head_proposals, config::Range{1, 16});
     a("proposal_position_spread_m", proposal_position_spread_m, config::Range{0.0, 2.0});
     a("proposal_yaw_spread_rad", proposal_yaw_spread_rad, config::Range{0.0, 3.2});
