@@ -153,7 +153,6 @@ TEST(SkinAdaptation, SkinPrepareDropsTheWoodBlobOnceAdapted) {
   SkinChromaLearner learner(generic, adapt);
   for (int i = 0; i < adapt.warmup_frames; ++i) learner.learn(scene(i), {40.0f, 40.0f}, 10.0f);
   SkinConfig config;
-  config.use_motion_mask = false;
   SkinPrepare prepare(generic, config, adapt);
   PreprocessedFrame f;
   f.left = scene(7);

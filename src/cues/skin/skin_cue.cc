@@ -13,7 +13,7 @@ namespace hmc::cues {
 
 SkinPrepare::SkinPrepare(const SkinModel& model, const SkinConfig& config,
                          const SkinAdaptationConfig& adapt)
-    : config_(config), skin_(model, adapt), motion_(config.motion), detector_(config.blobs) {}
+    : config_(config), skin_(model, adapt), detector_(config.blobs) {}
 
 void SkinPrepare::process(const PreprocessedFrame& in, SkinMeasurement& out) {
   find_skin(in, out);
@@ -24,13 +24,6 @@ void SkinPrepare::find_skin(const PreprocessedFrame& in, SkinMeasurement& out) {
   check_preprocessed(in, "sd (2D skin colour)");
   out.valid = false;
   skin_.back_project(in.left, out.probability);
-  if (config_.use_motion_mask) {
-    motion_.process(in.grey_left, in.t_left_ns, out.motion);
-    cv::bitwise_and(out.probability, out.motion, out.probability);
-  } else {
-    out.motion.create(in.left.size(), CV_8UC1);
-    out.motion.setTo(255);
-  }
   detector_.process(out.probability, in.left, out.mask, out.blobs);
 }
 

@@ -1,7 +1,6 @@
 // Cue `sd`, 2D skin colour (paper IV-A.3). Per frame: skin probability of the processed left
 // image by back-projecting the offline skin model (narrowed to the person's skin chroma while
-// tracking, see skin_adaptation.h), optionally masked by motion, skin blobs,
-// then the skin distance image
+// tracking, see skin_adaptation.h), skin blobs, then the skin distance image
 //   I_SD(p) = min(truncate_px, d_blob(p) + centroid_weight * d_centroid(p))   (px)
 // where d_blob is the distance to the nearest skin-blob pixel and d_centroid the distance to
 // the nearest blob centroid, or with centroid_along_axis to the nearest blob's principal-axis
@@ -11,7 +10,7 @@
 // torso+head part mask), px; points outside the image count as the truncation, and a face
 // turned away or a palm hidden behind the torso (model::CameraView) costs hidden_part_px, and a
 // palm behind the scene (CameraView::hand_l_occluded, set by the likelihood) occluded_hand_px.
-// Thread-safety: SkinPrepare is stateful (motion history, scratch) and runs on one thread at a
+// Thread-safety: SkinPrepare is stateful (the adapted model, scratch) and runs on one thread at a
 // time; skin_score is pure, thread-safe and allocation-free.
 #pragma once
 
@@ -19,7 +18,6 @@
 #include <string>
 
 #include "core/config.h"
-#include "cues/preprocess/motion_mask.h"
 #include "cues/preprocess/preprocessed_frame.h"
 #include "cues/skin/skin_adaptation.h"
 #include "cues/skin/skin_blobs.h"
@@ -33,10 +31,6 @@ struct SkinConfig {
   double sigma = 6.0;
   /// Skin model file; relative paths are taken from the config directory by the caller.
   std::string skin_model = "skin/default.yaml";
-  /// Keep skin only where the motion mask is set.
-  bool use_motion_mask = false;
-  /// The motion mask of use_motion_mask, on the left grey image.
-  MotionMaskConfig motion;
   /// How skin pixels are grouped into blobs.
   SkinBlobConfig blobs;
   /// Weight of the distance to the blob centroid inside I_SD, unitless.
@@ -64,8 +58,6 @@ struct SkinConfig {
   void serialize(Archive& a) {
     a("sigma", sigma, config::Range{0.01, 1000.0});
     a("skin_model", skin_model);
-    a("use_motion_mask", use_motion_mask);
-    a("motion", motion);
     a("blobs", blobs);
     a("centroid_weight", centroid_weight, config::Range{0.0, 10.0});
     a("centroid_along_axis", centroid_along_axis);
@@ -77,8 +69,7 @@ struct SkinConfig {
 
 /// Measurement of cue `sd` for one frame.
 struct SkinMeasurement {
-  cv::Mat probability;  ///< CV_8UC1 skin probability 0..255 (after the motion mask)
-  cv::Mat motion;       ///< CV_8UC1 motion mask (all 255 when not used)
+  cv::Mat probability;  ///< CV_8UC1 skin probability 0..255
   cv::Mat mask;         ///< CV_8UC1 skin pixels that formed blobs
   SkinBlobs blobs;      ///< left-image skin blobs, largest first
   cv::Mat distance;     ///< I_SD, CV_32F, px
@@ -101,8 +92,7 @@ class SkinPrepare {
   /// The whole stage: find_skin(), then measure(). Throws std::invalid_argument for bad input
   /// (see check_preprocessed).
   void process(const PreprocessedFrame& in, SkinMeasurement& out);
-  /// Its first half: the left image's skin probability (motion-masked with use_motion_mask),
-  /// skin mask and blobs, which cue 3d takes over when it would find the same ones
+  /// Its first half: the left image's skin probability, skin mask and blobs, which cue 3d takes over when it would find the same ones
   /// (Blobs3DPrepare::process). Leaves `out` invalid until measure().
   void find_skin(const PreprocessedFrame& in, SkinMeasurement& out);
   /// Its second half: I_SD from find_skin()'s blobs in `out`.
@@ -112,7 +102,6 @@ class SkinPrepare {
  private:
   SkinConfig config_;
   AdaptiveSkinModel skin_;
-  MotionMask motion_;
   SkinBlobDetector detector_;
   cv::Mat inverted_;
   cv::Mat markers_;

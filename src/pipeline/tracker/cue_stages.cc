@@ -35,8 +35,7 @@ CueStages::CueStages(const TrackerConfig& config, const model::BodyModel& body,
   likelihood_ = std::make_unique<cues::CueLikelihood>(body, projector, config.cues);
   // Both skin stages back-project the same left image with the same model and the same
   // per-frame chroma; with the same blob settings they find the same blobs.
-  share_left_skin_ = skin_ && blobs3d_ && !config.cues.sd.use_motion_mask &&
-                     config.cues.sd.blobs == config.cues.blobs3d.blobs;
+  share_left_skin_ = skin_ && blobs3d_ && config.cues.sd.blobs == config.cues.blobs3d.blobs;
 }
 
 void CueStages::process_person(const cues::PreprocessedFrame& pre,

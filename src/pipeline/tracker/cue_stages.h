@@ -56,8 +56,8 @@ class CueStages {
   /// Null unless the person stage runs: monitor.enabled with cue 3d's stage.
   cues::PersonDetector* person() { return person_.get(); }
   /// What cue 3d takes over of cue sd's measurement `sd` (its left skin, see
-  /// Blobs3DPrepare::process): `&sd` when both run with the same blob settings and sd without
-  /// the motion mask, so that they would find the same skin; otherwise null.
+  /// Blobs3DPrepare::process): `&sd` when both run with the same blob settings, so that they
+  /// would find the same skin; otherwise null.
   const cues::SkinMeasurement* shared_left_skin(const cues::SkinMeasurement& sd) const {
     return share_left_skin_ ? &sd : nullptr;
   }
