@@ -92,8 +92,9 @@ class SkinPrepare {
   /// The whole stage: find_skin(), then measure(). Throws std::invalid_argument for bad input
   /// (see check_preprocessed).
   void process(const PreprocessedFrame& in, SkinMeasurement& out);
-  /// Its first half: the left image's skin probability, skin mask and blobs, which cue 3d takes over when it would find the same ones
-  /// (Blobs3DPrepare::process). Leaves `out` invalid until measure().
+  /// Its first half: the left image's skin probability, skin mask and blobs, which cue 3d takes
+  /// over when it would find the same ones (Blobs3DPrepare::process). Leaves `out` invalid until
+  /// measure().
   void find_skin(const PreprocessedFrame& in, SkinMeasurement& out);
   /// Its second half: I_SD from find_skin()'s blobs in `out`.
   void measure(SkinMeasurement& out);

@@ -124,6 +124,7 @@ struct FilterConfig {
   double lock_z = 1.0;
   /// How far below the running mean a bad frame is, running deviations.
   double lost_z = 3.0;
+
   template <typename Archive>
   void serialize(Archive& a) {
     a("filter", filter, kFilterNames);
