@@ -154,8 +154,8 @@ std::vector<std::string> csv_fields(const std::string& line) {
 
 // hmc-oracle on the poses of an hmc-track run: the report counts every frame as estimated, the
 // per-frame CSV has a row per frame with as many fields as its header, and its estimate error
-// is the mean joint distance from truth.csv of the pose of the run's estimated state. Poses of part of the
-// recording score that part, and the report says how many of them were scored.
+// is the mean joint distance from truth.csv of the pose of the run's estimated state. Poses of
+// part of the recording score that part, and the report says how many of them were scored.
 TEST_F(ToolsPrograms, OracleReportsTheRunsPosesConsistently) {
   const fs::path rec = recording();
   ASSERT_FALSE(rec.empty()) << "hmc-synth failed";
