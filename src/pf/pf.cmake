@@ -7,6 +7,7 @@ hmc_library(hmc_pf_core
     core/resampling.cc
     core/state_space.cc
     core/estimate.cc
+    core/lock_test.cc
     qmc/sobol.cc
     qmc/sobol_directions.cc
     filters/filter_config.cc

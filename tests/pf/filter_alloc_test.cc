@@ -48,15 +48,13 @@ TEST(FilterAllocations, StepAllocatesNothing) {
         FilterConfig config;
         config.filter = entry.value;
         config.budget = 800;
-        // Unreachable lock thresholds keep the filter searching, so proposals are drawn.
-        config.lock_log_likelihood = 1e6;
-        config.lost_log_likelihood = 1e6;
         const auto filter = make_filter(config, space);
         ParticleSet set(14, filter->particles());
         Proposal prior;
         prior.spread.fill(0.2);
         filter->initialize(set, prior);
         StepContext context;
+        context.status = TrackStatus::kSearching;  // so the proposals are drawn
         context.proposals = candidates;
         context.frame = 1;
         filter->step(set, likelihood, context);  // warm-up: TBB's first use

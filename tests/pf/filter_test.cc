@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "model/body_model.h"
+#include "pf/core/lock_test.h"
 #include "pf/core/random.h"
 
 namespace hmc::pf {
@@ -47,14 +48,36 @@ FilterConfig toy_config(FilterKind kind, int budget, std::uint64_t seed) {
   c.filter = kind;
   c.budget = budget;
   c.seed = seed;
-  // Status thresholds on the toy's scale: at the posterior the mean log-likelihood is a few
-  // units and the spread about the observation sigma.
+  return c;
+}
+
+// Lock thresholds on the toy's scale: at the posterior the mean log-likelihood is a few units
+// and the spread about the observation sigma.
+LockTestConfig toy_lock() {
+  LockTestConfig c;
   c.lock_log_likelihood = -10.0;
   c.lost_log_likelihood = -200.0;
   c.lock_spread_m = 0.3;
   c.lost_spread_m = 1.0;
   return c;
 }
+
+// A filter with the lock test beside it, as the tracker's track monitor runs them: each step
+// gets the status the last one left.
+struct Tracked {
+  Tracked(std::unique_ptr<Filter> f, const LockTestConfig& lock_config)
+      : filter(std::move(f)), lock(lock_config) {}
+  Estimate step(ParticleSet& set, const StateLikelihood& likelihood, StepContext context) {
+    context.status = lock.status();
+    const Estimate e = filter->step(set, likelihood, context);
+    lock.update(e);
+    return e;
+  }
+  TrackStatus status() const { return lock.status(); }
+
+  std::unique_ptr<Filter> filter;
+  LockTest lock;
+};
 
 Proposal proposal_at(const std::vector<double>& mean, double spread) {
   Proposal p;
@@ -225,25 +248,26 @@ TYPED_TEST(EveryFilter, ReinitialisesFromProposalsAndLocks) {
   likelihood.set_target(target);
   const Proposal candidates[] = {proposal_at(target, 0.1)};
   for (bool with_proposals : {true, false}) {
-    const auto filter = make_filter(toy_config(this->kKind, 1000, 4), space);
-    ParticleSet set(kDim, filter->particles());
-    filter->initialize(set, proposal_at(std::vector<double>(kDim, 5.0), 0.1));
-    EXPECT_EQ(filter->status(), TrackStatus::kSearching);
+    Tracked tracked(make_filter(toy_config(this->kKind, 1000, 4), space), toy_lock());
+    const Filter& filter = *tracked.filter;
+    ParticleSet set(kDim, filter.particles());
+    tracked.filter->initialize(set, proposal_at(std::vector<double>(kDim, 5.0), 0.1));
+    EXPECT_EQ(tracked.status(), TrackStatus::kSearching);
     Estimate e;
     for (int t = 1; t <= 10; ++t) {
       StepContext context = at_frame(t);
       if (with_proposals) context.proposals = candidates;
-      e = filter->step(set, likelihood, context);
+      e = tracked.step(set, likelihood, context);
       if (t == 1) {
-        EXPECT_EQ(e.reinitialised, with_proposals ? filter->particles() / 5 : 0);
+        EXPECT_EQ(e.reinitialised, with_proposals ? filter.particles() / 5 : 0);
       }
     }
     if (with_proposals) {
-      EXPECT_EQ(e.status, TrackStatus::kTracking);
+      EXPECT_EQ(tracked.status(), TrackStatus::kTracking);
       EXPECT_EQ(e.reinitialised, 0) << "no proposals are drawn while tracking";
       EXPECT_LT(rms_error(e, target), 0.1);
     } else {
-      EXPECT_EQ(e.status, TrackStatus::kSearching);
+      EXPECT_EQ(tracked.status(), TrackStatus::kSearching);
       EXPECT_GT(rms_error(e, target), 2.0);
     }
   }
@@ -264,27 +288,28 @@ TYPED_TEST(EveryFilter, TrackingProposalsMoveOnlyTheirMaskedComponents) {
     likelihood.set_target(target);
     FilterConfig config = toy_config(this->kKind, 1000, 5);
     config.tracking_proposal_share = 0.2;
-    const auto filter = make_filter(config, space);
-    ParticleSet set(kDim, filter->particles());
-    filter->initialize(set, proposal_at(target, 0.1));
+    Tracked tracked(make_filter(config, space), toy_lock());
+    ParticleSet set(kDim, tracked.filter->particles());
+    tracked.filter->initialize(set, proposal_at(target, 0.1));
     Estimate e;
     for (int t = 1; t <= 5; ++t) {
       StepContext context = at_frame(t);
       context.tracking_proposals = candidates;
-      e = filter->step(set, likelihood, context);
+      e = tracked.step(set, likelihood, context);
       if (t == 1) {
         EXPECT_EQ(e.proposed, 0) << "no tracking proposals while searching";
       }
     }
-    ASSERT_EQ(e.status, TrackStatus::kTracking);
+    ASSERT_EQ(tracked.status(), TrackStatus::kTracking);
     target[3] = 20.0;
     likelihood.set_target(target);
     for (int t = 6; t <= 12; ++t) {
       StepContext context = at_frame(t);
       if (with_proposals) context.tracking_proposals = candidates;
-      e = filter->step(set, likelihood, context);
-      if (with_proposals && e.status == TrackStatus::kTracking) {
-        EXPECT_EQ(e.proposed, static_cast<int>(std::lround(0.2 * filter->particles())));
+      const bool was_tracking = tracked.status() == TrackStatus::kTracking;
+      e = tracked.step(set, likelihood, context);
+      if (with_proposals && was_tracking) {
+        EXPECT_EQ(e.proposed, static_cast<int>(std::lround(0.2 * tracked.filter->particles())));
       }
     }
     if (with_proposals) {
@@ -324,21 +349,21 @@ TYPED_TEST(EveryFilter, LocksRelativeToTheRunningLikelihood) {
   gaussian.set_target(target);
   const ShiftedLikelihood likelihood(gaussian, -20.0);
   for (const int lock_frames : {3, 100000}) {
-    FilterConfig c = toy_config(this->kKind, 1000, 8);
+    LockTestConfig c = toy_lock();
     c.lock_frames = lock_frames;
-    const auto filter = make_filter(c, space);
-    ParticleSet set(kDim, filter->particles());
-    filter->initialize(set, proposal_at(target, 0.1));
+    Tracked tracked(make_filter(toy_config(this->kKind, 1000, 8), space), c);
+    ParticleSet set(kDim, tracked.filter->particles());
+    tracked.filter->initialize(set, proposal_at(target, 0.1));
     int first_tracking = -1;
     for (int t = 1; t <= 20; ++t) {
-      const Estimate e = filter->step(set, likelihood, at_frame(t));
+      const Estimate e = tracked.step(set, likelihood, at_frame(t));
       EXPECT_LT(e.mean_log_likelihood, c.lock_log_likelihood) << "the absolute rule must not fire";
-      if (e.status == TrackStatus::kTracking && first_tracking < 0) first_tracking = t;
+      if (tracked.status() == TrackStatus::kTracking && first_tracking < 0) first_tracking = t;
     }
     if (lock_frames == 3) {
       EXPECT_GE(first_tracking, 3) << "a relative lock needs lock_frames frames";
       EXPECT_LE(first_tracking, 10) << "never locked relative to the running likelihood";
-      EXPECT_EQ(filter->status(), TrackStatus::kTracking);
+      EXPECT_EQ(tracked.status(), TrackStatus::kTracking);
     } else {
       EXPECT_EQ(first_tracking, -1);
     }
@@ -352,18 +377,18 @@ TYPED_TEST(EveryFilter, ReportsLostAfterConsecutiveBadFrames) {
   GaussianLikelihood likelihood(kDim, 2, 0.1);
   std::vector<double> target(kDim, 0.0);
   likelihood.set_target(target);
-  const auto filter = make_filter(toy_config(this->kKind, 1000, 6), space);
-  ParticleSet set(kDim, filter->particles());
-  filter->initialize(set, proposal_at(target, 0.1));
+  Tracked tracked(make_filter(toy_config(this->kKind, 1000, 6), space), toy_lock());
+  ParticleSet set(kDim, tracked.filter->particles());
+  tracked.filter->initialize(set, proposal_at(target, 0.1));
   std::uint64_t frame = 0;
   // Long enough for the running statistics to hold likelihood_min_frames since the lock.
-  for (int t = 0; t < 10; ++t) filter->step(set, likelihood, at_frame(++frame));
-  ASSERT_EQ(filter->status(), TrackStatus::kTracking);
+  for (int t = 0; t < 10; ++t) tracked.step(set, likelihood, at_frame(++frame));
+  ASSERT_EQ(tracked.status(), TrackStatus::kTracking);
   for (double& v : target) v += 5.0;
   likelihood.set_target(target);
   for (int bad = 1; bad <= 5; ++bad) {
-    const Estimate e = filter->step(set, likelihood, at_frame(++frame));
-    EXPECT_EQ(e.status, bad < 5 ? TrackStatus::kTracking : TrackStatus::kLost) << bad;
+    tracked.step(set, likelihood, at_frame(++frame));
+    EXPECT_EQ(tracked.status(), bad < 5 ? TrackStatus::kTracking : TrackStatus::kLost) << bad;
   }
 }
 
@@ -372,16 +397,16 @@ TYPED_TEST(EveryFilter, ReportsLostAfterConsecutiveBadFrames) {
 // track; carrying the searching frames' statistics over flags every tracking frame as bad.
 class LockShiftedLikelihood final : public StateLikelihood {
  public:
-  LockShiftedLikelihood(const StateLikelihood& inner, const Filter*& filter)
-      : inner_(inner), filter_(filter) {}
+  LockShiftedLikelihood(const StateLikelihood& inner, const LockTest& lock)
+      : inner_(inner), lock_(lock) {}
   double log_likelihood(std::span<const double> x, model::PartMask mask) const override {
-    const bool locked = filter_ != nullptr && filter_->status() == TrackStatus::kTracking;
+    const bool locked = lock_.status() == TrackStatus::kTracking;
     return inner_.log_likelihood(x, mask) - (locked ? 30.0 : 0.0);
   }
 
  private:
   const StateLikelihood& inner_;
-  const Filter*& filter_;
+  const LockTest& lock_;
 };
 
 TYPED_TEST(EveryFilter, RestartsTheLikelihoodStatisticsWhenItLocks) {
@@ -390,19 +415,18 @@ TYPED_TEST(EveryFilter, RestartsTheLikelihoodStatisticsWhenItLocks) {
   GaussianLikelihood gaussian(kDim, 2, 0.1);
   const std::vector<double> target(kDim, 0.0);
   gaussian.set_target(target);
-  FilterConfig c = toy_config(this->kKind, 1000, 9);
+  LockTestConfig c = toy_lock();
   c.lost_log_likelihood = -20.0;
   c.likelihood_min_frames = 1;  // this test is about which frames the statistics hold
-  const auto filter = make_filter(c, space);
-  const Filter* observed = filter.get();
-  const LockShiftedLikelihood likelihood(gaussian, observed);
-  ParticleSet set(kDim, filter->particles());
-  filter->initialize(set, proposal_at(target, 0.1));
+  Tracked tracked(make_filter(toy_config(this->kKind, 1000, 9), space), c);
+  const LockShiftedLikelihood likelihood(gaussian, tracked.lock);
+  ParticleSet set(kDim, tracked.filter->particles());
+  tracked.filter->initialize(set, proposal_at(target, 0.1));
   int first_tracking = -1, lost_at = -1;
   for (int t = 1; t <= 30; ++t) {
-    const Estimate e = filter->step(set, likelihood, at_frame(t));
-    if (e.status == TrackStatus::kTracking && first_tracking < 0) first_tracking = t;
-    if (e.status == TrackStatus::kLost && lost_at < 0) lost_at = t;
+    tracked.step(set, likelihood, at_frame(t));
+    if (tracked.status() == TrackStatus::kTracking && first_tracking < 0) first_tracking = t;
+    if (tracked.status() == TrackStatus::kLost && lost_at < 0) lost_at = t;
   }
   ASSERT_GT(first_tracking, 0);
   EXPECT_EQ(lost_at, -1) << "a likelihood that changes with the lock is not a lost track";
@@ -431,29 +455,29 @@ TYPED_TEST(EveryFilter, JudgesTheLikelihoodOnlyOnceTheStatisticsHoldEnoughFrames
   GaussianLikelihood gaussian(kDim, 2, 0.1);
   gaussian.set_target(std::vector<double>(kDim, 0.0));
   for (const int min_frames : {1, 5}) {
-    FilterConfig c = toy_config(this->kKind, 1000, 10);
+    LockTestConfig c = toy_lock();
     c.lost_log_likelihood = c.lock_log_likelihood;
     c.likelihood_min_frames = min_frames;
-    const auto filter = make_filter(c, space);
+    Tracked tracked(make_filter(toy_config(this->kKind, 1000, 10), space), c);
     SteppedLikelihood likelihood(gaussian);
-    ParticleSet set(kDim, filter->particles());
-    filter->initialize(set, proposal_at(std::vector<double>(kDim, 0.0), 0.1));
+    ParticleSet set(kDim, tracked.filter->particles());
+    tracked.filter->initialize(set, proposal_at(std::vector<double>(kDim, 0.0), 0.1));
     int first_tracking = -1, lost_at = -1;
     for (int t = 1; t <= 25; ++t) {
       // The lock frame and one more at the old level, then the drop.
       // Under the floor, and far under the running mean.
       likelihood.shift =
           first_tracking > 0 && t >= first_tracking + 2 ? c.lost_log_likelihood - 3.0 : 0.0;
-      const Estimate e = filter->step(set, likelihood, at_frame(t));
-      if (e.status == TrackStatus::kTracking && first_tracking < 0) first_tracking = t;
-      if (e.status == TrackStatus::kLost && lost_at < 0) lost_at = t;
+      tracked.step(set, likelihood, at_frame(t));
+      if (tracked.status() == TrackStatus::kTracking && first_tracking < 0) first_tracking = t;
+      if (tracked.status() == TrackStatus::kLost && lost_at < 0) lost_at = t;
     }
     ASSERT_GT(first_tracking, 0) << min_frames;
     if (min_frames == 1) {
       EXPECT_GT(lost_at, first_tracking) << "one frame of statistics must flag the drop";
     } else {
       EXPECT_EQ(lost_at, -1) << "a level that drops once after the lock is not a lost track";
-      EXPECT_EQ(filter->status(), TrackStatus::kTracking);
+      EXPECT_EQ(tracked.status(), TrackStatus::kTracking);
     }
   }
 }

@@ -134,7 +134,7 @@ TEST(EvalTool, WritesTheReportAndReusesTheCache) {
   // Another tracker config misses the cache; --report-only still reports the cached cells
   // (computed with the old config) and says so, running nothing.
   std::vector<std::string> changed = args;
-  changed.insert(changed.end(), {"--set", "filter.lock_frames=4", "--report-only"});
+  changed.insert(changed.end(), {"--set", "monitor.likelihood.lock_frames=4", "--report-only"});
   r = run_eval(changed);
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("(0 cached, 5 to run)"), std::string::npos) << r.out;

@@ -104,26 +104,57 @@ TEST(TrackMonitor, TheCameraPoseTakesTheJointsIntoTheCameraFrame) {
   EXPECT_EQ(monitor.judge(scene(), body_at({1.0, 0.3, 2.6}), T_C_W), PersonVerdict::kOnPerson);
 }
 
-TEST(TrackMonitor, OffPersonForSeveralTrackingFramesIsLost) {
+// A filter estimate the lock test takes at once: likely (above lock_log_likelihood) and tight.
+pf::Estimate locking_estimate() {
+  pf::Estimate e;
+  e.mean_log_likelihood = 0.0;
+  e.position_spread = 0.05;
+  return e;
+}
+
+TEST(TrackMonitor, LocksByTheLikelihoodAndLosesAnEstimateOffThePerson) {
   TrackMonitorConfig config;
   config.off_person_frames = 3;
   TrackMonitor monitor(config);
-  EXPECT_FALSE(monitor.update(true, PersonVerdict::kOffPerson));
-  EXPECT_FALSE(monitor.update(true, PersonVerdict::kOffPerson));
+  EXPECT_EQ(monitor.status(), pf::TrackStatus::kSearching);
+  // Not tracking: off-person frames do not count.
+  EXPECT_FALSE(monitor.update_person(PersonVerdict::kOffPerson));
+  EXPECT_EQ(monitor.off_frames(), 0);
+  pf::Estimate vague = locking_estimate();
+  vague.position_spread = 1.0;
+  EXPECT_EQ(monitor.update_likelihood(vague), pf::TrackStatus::kSearching) << "too wide to lock";
+  EXPECT_EQ(monitor.update_likelihood(locking_estimate()), pf::TrackStatus::kTracking);
+  EXPECT_FALSE(monitor.update_person(PersonVerdict::kOffPerson));
+  EXPECT_FALSE(monitor.update_person(PersonVerdict::kOffPerson));
   // An unknown frame neither counts nor clears the count.
-  EXPECT_FALSE(monitor.update(true, PersonVerdict::kUnknown));
-  EXPECT_TRUE(monitor.update(true, PersonVerdict::kOffPerson));
+  EXPECT_FALSE(monitor.update_person(PersonVerdict::kUnknown));
+  EXPECT_TRUE(monitor.update_person(PersonVerdict::kOffPerson));
+  EXPECT_EQ(monitor.status(), pf::TrackStatus::kLost);
   EXPECT_EQ(monitor.off_frames(), 0);
-  // A frame on the person clears the count, and so does a frame not tracking.
-  EXPECT_FALSE(monitor.update(true, PersonVerdict::kOffPerson));
-  EXPECT_FALSE(monitor.update(true, PersonVerdict::kOnPerson));
-  EXPECT_FALSE(monitor.update(true, PersonVerdict::kOffPerson));
-  EXPECT_FALSE(monitor.update(false, PersonVerdict::kOffPerson));
+  // Locked again: a frame on the person clears the count, and so does a frame not tracking.
+  EXPECT_EQ(monitor.update_likelihood(locking_estimate()), pf::TrackStatus::kTracking);
+  EXPECT_FALSE(monitor.update_person(PersonVerdict::kOffPerson));
+  EXPECT_FALSE(monitor.update_person(PersonVerdict::kOnPerson));
+  EXPECT_FALSE(monitor.update_person(PersonVerdict::kOffPerson));
+  EXPECT_EQ(monitor.off_frames(), 1);
+  EXPECT_EQ(monitor.status(), pf::TrackStatus::kTracking);
+  // The likelihood alone loses it: lost_frames frames far too wide.
+  for (int i = 0; i < config.likelihood.lost_frames; ++i) monitor.update_likelihood(vague);
+  EXPECT_EQ(monitor.status(), pf::TrackStatus::kLost);
+  EXPECT_FALSE(monitor.update_person(PersonVerdict::kOffPerson));
   EXPECT_EQ(monitor.off_frames(), 0);
-  // Switched off, it never declares a loss.
+  // Switched off, the person verdicts never declare a loss.
   config.enabled = false;
   TrackMonitor off(config);
-  for (int i = 0; i < 10; ++i) EXPECT_FALSE(off.update(true, PersonVerdict::kOffPerson));
+  off.update_likelihood(locking_estimate());
+  for (int i = 0; i < 10; ++i) EXPECT_FALSE(off.update_person(PersonVerdict::kOffPerson));
+  EXPECT_EQ(off.status(), pf::TrackStatus::kTracking);
+}
+
+TEST(TrackMonitor, RejectsAnInvalidLockTest) {
+  TrackMonitorConfig config;
+  config.likelihood.lost_spread_m = 0.1;  // below lock_spread_m
+  EXPECT_THROW(TrackMonitor{config}, config::ConfigError);
 }
 
 TEST(TrackMonitor, TheFaceOfARegionIsBelowItsTop) {

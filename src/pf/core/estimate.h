@@ -1,4 +1,5 @@
-// The filter output: mean estimate, spread, effective sample size, likelihood summary, status.
+// The filter output: mean estimate, spread, effective sample size, likelihood summary (the
+// track monitor's lock test, pf/core/lock_test.h, judges the status from it).
 // The filters take the mean under mode_weights (the likeliest mode's particles) flattened by
 // temper_weights, and the rest under the set's weights.
 //
@@ -28,7 +29,7 @@ struct Estimate {
   std::array<double, kMaxDim> mean{};
   /// Spread per component, state units.
   std::array<double, kMaxDim> spread{};
-  /// RMS of the spread over the linear components (metres for the body), the status uses it.
+  /// RMS of the spread over the linear components (metres for the body), the lock test uses it.
   double position_spread = 0.0;
   /// Effective sample size of the final weights, particles.
   double ess = 0.0;
@@ -40,7 +41,6 @@ struct Estimate {
   /// Particles per layer and likelihood layers per frame of the filter that produced it.
   int particles = 0;
   int layers = 0;
-  TrackStatus status = TrackStatus::kSearching;
   /// Particles drawn from the detection proposals in this step, count.
   int reinitialised = 0;
   /// Particles given partial components from the tracking proposals in this step, count.

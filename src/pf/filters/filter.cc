@@ -79,25 +79,6 @@ void FilterBase::do_initialize(ParticleSet& set, const Proposal& prior, std::uin
   std::fill(estimate_weights_.begin(), estimate_weights_.end(), 1.0 / n_);
   for (double& v : set.log_likelihoods()) v = 0.0;
   for (double& v : set.partial_log_likelihoods()) v = 0.0;
-  status_ = TrackStatus::kSearching;
-  bad_frames_ = 0;
-  good_frames_ = 0;
-  restart_likelihood_statistics();
-}
-
-void FilterBase::enter_status(TrackStatus status) {
-  status_ = status;
-  bad_frames_ = 0;
-  good_frames_ = 0;
-  // The pipeline scores a tracking filter with more terms than a searching one
-  // (cues::ScoringMode), so one status' log-likelihoods say nothing about the other's.
-  restart_likelihood_statistics();
-}
-
-void FilterBase::restart_likelihood_statistics() {
-  ll_frames_ = 0;
-  ll_mean_ = 0.0;
-  ll_var_ = 0.0;
 }
 
 Estimate FilterBase::do_step(ParticleSet& set, const StateLikelihood& likelihood,
@@ -121,8 +102,6 @@ Estimate FilterBase::do_step(ParticleSet& set, const StateLikelihood& likelihood
   e.layers = layers_;
   e.reinitialised = injected;
   e.proposed = proposed;
-  update_status(e);
-  e.status = status_;
   return e;
 }
 
@@ -167,7 +146,7 @@ void FilterBase::draw_from(ParticleSet& set, std::span<const Proposal> candidate
 }
 
 int FilterBase::reinitialise(ParticleSet& set, const StepContext& context) {
-  if (status_ == TrackStatus::kTracking || context.proposals.empty()) return 0;
+  if (context.status == TrackStatus::kTracking || context.proposals.empty()) return 0;
   const int k = share_of_particles(config_.reinit_share);
   if (k == 0) return 0;
   draw_from(set, context.proposals, k, n_ / 2, StreamKind::kReinit, false, context.frame);
@@ -181,7 +160,7 @@ int FilterBase::reinitialise(ParticleSet& set, const StepContext& context) {
 }
 
 int FilterBase::propose_while_tracking(ParticleSet& set, const StepContext& context) {
-  if (status_ != TrackStatus::kTracking || context.tracking_proposals.empty()) return 0;
+  if (context.status != TrackStatus::kTracking || context.tracking_proposals.empty()) return 0;
   const int k = share_of_particles(config_.tracking_proposal_share);
   if (k == 0) return 0;
   // Slots offset from the re-initialisation ones; each particle keeps its weight, since only
@@ -189,37 +168,6 @@ int FilterBase::propose_while_tracking(ParticleSet& set, const StepContext& cont
   draw_from(set, context.tracking_proposals, k, n_ / 4, StreamKind::kTrackingProposal, true,
             context.frame);
   return k;
-}
-
-void FilterBase::update_status(const Estimate& e) {
-  const double ll = e.mean_log_likelihood;
-  const bool finite = std::isfinite(ll);
-  // Deviation from the running distribution (see FilterConfig), in running deviations.
-  const double sd = std::max(std::sqrt(ll_var_), config_.likelihood_min_sd);
-  const bool have_stats = ll_frames_ > 0;
-  const double z = finite && have_stats ? (ll - ll_mean_) / sd : 0.0;
-  const bool tight = e.position_spread <= config_.lock_spread_m;
-  const bool lock_now = finite && tight && ll >= config_.lock_log_likelihood;
-  const bool lock_worthy = lock_now || (finite && tight && ll >= config_.lost_log_likelihood &&
-                                        have_stats && z >= -config_.lock_z);
-  const bool judged = ll_frames_ >= config_.likelihood_min_frames;
-  const bool bad = !finite || e.position_spread > config_.lost_spread_m ||
-                   (ll < config_.lost_log_likelihood && judged && z < -config_.lost_z);
-  if (finite && !bad) {
-    // Exponentially weighted, the first frames averaged evenly.
-    ++ll_frames_;
-    const double alpha = 1.0 / std::min(ll_frames_, config_.likelihood_window_frames);
-    const double d = ll - ll_mean_;
-    ll_mean_ += alpha * d;
-    ll_var_ = (1.0 - alpha) * (ll_var_ + alpha * d * d);
-  }
-  if (status_ == TrackStatus::kTracking) {
-    bad_frames_ = bad ? bad_frames_ + 1 : 0;
-    if (bad_frames_ >= config_.lost_frames) enter_status(TrackStatus::kLost);
-  } else {
-    good_frames_ = lock_worthy ? good_frames_ + 1 : 0;
-    if (lock_now || good_frames_ >= config_.lock_frames) enter_status(TrackStatus::kTracking);
-  }
 }
 
 void FilterBase::evaluate(const ParticleSet& set, const StateLikelihood& likelihood,

@@ -30,9 +30,9 @@
 // Runtime dimension: a filter works on the StateSpace it was built with (the 14-DOF body via
 // body_space(), or a toy model in tests); the partition boundary is StateSpace::partition_split.
 //
-// Thread-safety: a Filter is thread-compatible (one step at a time, it keeps scratch and the
-// track status); it calls the likelihood concurrently from TBB workers. Nothing allocates in
-// step(). The implementations live in filter_base.h / filter.cc and are not part of this API.
+// Thread-safety: a Filter is thread-compatible (one step at a time, it keeps scratch); it calls
+// the likelihood concurrently from TBB workers. Nothing allocates in step(). The
+// implementations live in filter_base.h / filter.cc and are not part of this API.
 #pragma once
 
 #include <cstdint>
@@ -54,7 +54,11 @@ namespace hmc::pf {
 struct StepContext {
   /// Frame index; keys the random streams (use the frame's seq).
   std::uint64_t frame = 0;
-  /// Candidate states from the detectors; while the filter is searching or lost, a share
+  /// The track's status before this step, as the track monitor's lock test (pf::LockTest) judged
+  /// the last one: it chooses between re-seeding from `proposals` (searching, lost) and drawing
+  /// from `tracking_proposals` (tracking).
+  TrackStatus status = TrackStatus::kSearching;
+  /// Candidate states from the detectors; while the track is searching or lost, a share
   /// (FilterConfig::reinit_share) of the particles is drawn from them, round-robin. May be empty.
   std::span<const Proposal> proposals;
   /// Partial candidates (Proposal::dims_mask, e.g. one arm reaching a detected hand) used while
@@ -69,7 +73,11 @@ struct StepContext {
 ///   auto filter = make_filter(config, body_space(config, body.limits()));
 ///   ParticleSet set(model::kStateDim, filter->particles());
 ///   filter->initialize(set, Proposal::from_state(prior_mean, prior_spread));
-///   for each frame: Estimate e = filter->step(set, likelihood, {.frame = seq, .proposals = p});
+///   LockTest lock(lock_config);
+///   for each frame:
+///     Estimate e = filter->step(set, likelihood, {.frame = seq, .status = lock.status(),
+///                                                 .proposals = p});
+///     lock.update(e);
 class Filter {
  public:
   virtual ~Filter() = default;
@@ -89,12 +97,6 @@ class Filter {
   }
   /// Likelihood evaluations since construction, count.
   virtual std::int64_t total_evaluations() const = 0;
-  /// Status after the last step (searching after initialize()).
-  virtual TrackStatus status() const = 0;
-  /// Evidence from outside the filter (the pipeline's track monitor: the estimate is not on a
-  /// person) says a tracking filter follows something else: its status becomes lost, so the next
-  /// steps re-seed particles from the proposals. No effect unless tracking.
-  virtual void declare_lost() = 0;
   /// The normalised weights, one per particle, the last step's mean was taken under: the set's
   /// weights restricted to its likeliest mode (FilterConfig::estimate_mode_radius) and tempered
   /// (FilterConfig::estimate_weight_power). Valid until the next step or initialize().
@@ -102,15 +104,16 @@ class Filter {
 
   /// Sizes `set` to particles() (its capacity must suffice) and draws it from the prior
   /// N(mean, diag(spread^2)) constrained to the limits (randomised Sobol for the QMC filters,
-  /// Table I step 1), uniform weights; the status becomes searching. Throws
+  /// Table I step 1), uniform weights. Throws
   /// std::invalid_argument for a set of the wrong dimension or too small a capacity.
   void initialize(ParticleSet& set, const Proposal& prior, std::uint64_t frame = 0) {
     do_initialize(set, prior, frame);
   }
 
   /// One frame: optional re-initialisation from context.proposals, the filter's sampling and
-  /// weighting (exactly evaluations_per_step() likelihood calls), the estimate and the status
-  /// update. `set` must come from initialize(). Throws std::invalid_argument otherwise.
+  /// weighting (exactly evaluations_per_step() likelihood calls) and the estimate. The status is
+  /// not the filter's: the caller judges the estimate (pf::LockTest) and passes the status in
+  /// the next context. `set` must come from initialize(). Throws std::invalid_argument otherwise.
   Estimate step(ParticleSet& set, const StateLikelihood& likelihood, const StepContext& context) {
     return do_step(set, likelihood, context);
   }

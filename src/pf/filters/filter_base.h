@@ -41,10 +41,6 @@ class FilterBase : public Filter {
   int particles() const override { return n_; }
   int layers() const override { return layers_; }
   std::int64_t total_evaluations() const override { return total_evaluations_; }
-  TrackStatus status() const override { return status_; }
-  void declare_lost() override {
-    if (status_ == TrackStatus::kTracking) enter_status(TrackStatus::kLost);
-  }
   std::span<const double> estimate_weights() const override { return estimate_weights_; }
 
  protected:
@@ -67,10 +63,6 @@ class FilterBase : public Filter {
   /// Table I steps 5-8 on [begin, end).
   void table1_resample_diffuse(ParticleSet& set, std::uint64_t frame, int layer, int begin,
                                int end);
-  /// Forgets the running log-likelihood mean and deviation of the status test.
-  void restart_likelihood_statistics();
-  /// A status change: both frame counters and the statistics start again.
-  void enter_status(TrackStatus status);
   /// Two-partition weighting; see the file comment.
   void run_partitioned(ParticleSet& set, const StateLikelihood& likelihood,
                        const StepContext& context, bool qmc_population, bool table1);
@@ -80,14 +72,6 @@ class FilterBase : public Filter {
   int layers_;
   int n_;
   std::int64_t total_evaluations_ = 0;
-  TrackStatus status_ = TrackStatus::kSearching;
-  int bad_frames_ = 0;
-  // Status: consecutive lock-worthy frames, and the running mean and variance of the frames'
-  // mean log-likelihood (log-units, log-units^2) over the frames that were not bad.
-  int good_frames_ = 0;
-  int ll_frames_ = 0;
-  double ll_mean_ = 0.0;
-  double ll_var_ = 0.0;
   Sobol sobol_;
   // Scratch, sized once.
   std::vector<int> ancestors_;
@@ -109,7 +93,6 @@ class FilterBase : public Filter {
   /// (frame, particle, kind); with `masked` only each candidate's dims_mask components.
   void draw_from(ParticleSet& set, std::span<const Proposal> candidates, int k, int offset,
                  StreamKind kind, bool masked, std::uint64_t frame) const;
-  void update_status(const Estimate& e);
 };
 
 }  // namespace hmc::pf

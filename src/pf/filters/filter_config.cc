@@ -35,12 +35,6 @@ void FilterConfig::validate() const {
                               std::string(filter_name(filter)) + " (" + std::to_string(layers()) +
                               " layers); raise it");
   }
-  if (lost_spread_m < lock_spread_m) {
-    throw config::ConfigError("lost_spread_m must be at least lock_spread_m");
-  }
-  if (lost_log_likelihood > lock_log_likelihood) {
-    throw config::ConfigError("lost_log_likelihood must not exceed lock_log_likelihood");
-  }
 }
 
 }  // namespace hmc::pf

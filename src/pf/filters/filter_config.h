@@ -90,40 +90,6 @@ struct FilterConfig {
   /// Share of the particles whose masked components are redrawn from the tracking proposals
   /// while tracking (StepContext::tracking_proposals), fraction; 0 = none.
   double tracking_proposal_share = 0.2;
-  // Status. A frame may lock at once when its weighted mean log-likelihood reaches
-  // lock_log_likelihood with a position spread within lock_spread_m; otherwise lock_frames
-  // consecutive frames with that spread, a log-likelihood at or above lost_log_likelihood and
-  // not more than lock_z running standard deviations below the running mean lock it (the
-  // running mean and deviation are over the last ~likelihood_window_frames frames that were
-  // not bad), so how well the body shape can fit a person and scene does not decide locking.
-  // A tracking frame is bad when its spread exceeds lost_spread_m, or its log-likelihood is
-  // below lost_log_likelihood and more than lost_z running deviations below the running mean.
-  /// Weighted mean log-likelihood at or above which the filter may lock at once, log-units.
-  double lock_log_likelihood = -2.0;
-  /// Position spread at or below which the filter may lock, m.
-  double lock_spread_m = 0.15;
-  /// Weighted mean log-likelihood floor of a relative lock, and below which a frame that is
-  /// also lost_z deviations under the running mean counts as bad, log-units.
-  double lost_log_likelihood = -8.0;
-  /// Position spread above which a frame counts as bad, m.
-  double lost_spread_m = 0.5;
-  /// Consecutive bad frames after which a tracking filter is lost, frames.
-  int lost_frames = 5;
-  /// Consecutive lock-worthy frames of a relative lock, frames.
-  int lock_frames = 3;
-  /// Memory of the running log-likelihood mean and deviation, frames.
-  int likelihood_window_frames = 30;
-  /// Smallest running deviation used, log-units.
-  double likelihood_min_sd = 0.5;
-  /// A frame's log-likelihood counts as bad only once the running statistics hold this many
-  /// frames; until then every finite frame joins them. Just after a lock they hold one frame,
-  /// and a lock on an unusually likely frame had every later frame judged bad (and kept out
-  /// of the statistics) until the track was lost, frames.
-  int likelihood_min_frames = 5;
-  /// How far below the running mean a relative lock may be, running deviations.
-  double lock_z = 1.0;
-  /// How far below the running mean a bad frame is, running deviations.
-  double lost_z = 3.0;
 
   template <typename Archive>
   void serialize(Archive& a) {
@@ -145,17 +111,6 @@ struct FilterConfig {
     a("estimate_weight_power", estimate_weight_power, config::Range{0.0, 1.0});
     a("reinit_share", reinit_share, config::Range{0.0, 1.0});
     a("tracking_proposal_share", tracking_proposal_share, config::Range{0.0, 1.0});
-    a("lock_log_likelihood", lock_log_likelihood, config::Range{-1e9, 1e9});
-    a("lock_spread_m", lock_spread_m, config::Range{0.0, 100.0});
-    a("lost_log_likelihood", lost_log_likelihood, config::Range{-1e9, 1e9});
-    a("lost_spread_m", lost_spread_m, config::Range{0.0, 100.0});
-    a("lost_frames", lost_frames, config::Range{1, 10000});
-    a("lock_frames", lock_frames, config::Range{1, 10000});
-    a("likelihood_window_frames", likelihood_window_frames, config::Range{1, 100000});
-    a("likelihood_min_sd", likelihood_min_sd, config::Range{1e-6, 1e6});
-    a("likelihood_min_frames", likelihood_min_frames, config::Range{1, 100000});
-    a("lock_z", lock_z, config::Range{0.0, 100.0});
-    a("lost_z", lost_z, config::Range{0.0, 100.0});
   }
   /// Cross-field checks; throws config::ConfigError naming the field.
   void validate() const;

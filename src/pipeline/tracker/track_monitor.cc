@@ -42,8 +42,8 @@ PersonVerdict TrackMonitor::judge(const cues::PersonMeasurement& person,
   return any_person ? PersonVerdict::kOffPerson : PersonVerdict::kUnknown;
 }
 
-bool TrackMonitor::update(bool tracking, PersonVerdict verdict) {
-  if (!config_.enabled || !tracking) {
+bool TrackMonitor::update_person(PersonVerdict verdict) {
+  if (!config_.enabled || lock_.status() != pf::TrackStatus::kTracking) {
     off_frames_ = 0;
     return false;
   }
@@ -54,6 +54,7 @@ bool TrackMonitor::update(bool tracking, PersonVerdict verdict) {
   }
   if (off_frames_ < config_.off_person_frames) return false;
   off_frames_ = 0;
+  lock_.declare_lost();
   return true;
 }
 

@@ -1,11 +1,13 @@
-// The track monitor (issue 26, item 5): whether the filter's estimate stands on a person. The
-// filter locks and loses by its own likelihood, and a likelihood fed by skin colour can be
-// confident about a skin-coloured wall. The colour-free person detector (cues/person) says where
-// person-sized foreground regions are in depth; an estimate whose upper body (head, shoulders,
-// chest) is not on one of them, while one is seen, for `off_person_frames` consecutive frames
-// is declared lost, so the filter searches again; a searching filter is offered the body under
-// each region's head. Frames: C is the rectified left camera of the frame, W the robot frame;
-// metres. Thread-safety: thread-compatible (the filter node calls it, one frame at a time).
+// The track monitor (issue 26, items 5 and 7): the one place the track's status is decided. Its
+// lock test (pf::LockTest) locks and loses the track by the filter's likelihood statistics, and
+// gives the filter its status for each step; but a likelihood fed by skin colour can be
+// confident about a skin-coloured wall. So the monitor also asks whether the estimate stands on
+// a person: the colour-free person detector (cues/person) says where person-sized foreground
+// regions are in depth; an estimate whose upper body (head, shoulders, chest) is not on one of
+// them, while one is seen, for `off_person_frames` consecutive tracking frames is declared lost,
+// so the filter searches again; a searching filter is offered the body under each region's
+// head. Frames: C is the rectified left camera of the frame, W the robot frame; metres.
+// Thread-safety: thread-compatible (the filter node calls it, one frame at a time).
 #pragma once
 
 #include <array>
@@ -14,12 +16,15 @@
 #include "core/config.h"
 #include "cues/person/person_detector.h"
 #include "model/body_model.h"
+#include "pf/core/lock_test.h"
 
 namespace hmc::pipeline {
 
 struct TrackMonitorConfig {
+  /// The lock test on the filter's likelihood statistics.
+  pf::LockTestConfig likelihood;
   /// Judge the estimate against the person regions of the depth map; off leaves the status to
-  /// the filter alone.
+  /// the lock test alone.
   bool enabled = true;
   /// Consecutive tracking frames whose upper body is on no person region before the track is
   /// declared lost, frames.
@@ -37,6 +42,7 @@ struct TrackMonitorConfig {
 
   template <typename Archive>
   void serialize(Archive& a) {
+    a("likelihood", likelihood);
     a("enabled", enabled);
     a("off_person_frames", off_person_frames, config::Range{1, 1000});
     a("depth_tolerance_m", depth_tolerance_m, config::Range{0.01, 5.0});
@@ -56,7 +62,15 @@ enum class PersonVerdict {
 
 class TrackMonitor {
  public:
-  explicit TrackMonitor(const TrackMonitorConfig& config) : config_(config) {}
+  /// Throws config::ConfigError for an invalid config.
+  explicit TrackMonitor(const TrackMonitorConfig& config)
+      : config_(config), lock_(config.likelihood) {}
+
+  /// The track's status: what the next filter step and the outputs act on.
+  pf::TrackStatus status() const { return lock_.status(); }
+  /// Judges the estimate of the filter step just taken by its likelihood statistics (lock,
+  /// keep, lose); returns the status after it.
+  pf::TrackStatus update_likelihood(const pf::Estimate& e) { return lock_.update(e); }
 
   /// Judges the estimate's joints (W) against `person`, with T_C_W the frame's camera pose.
   /// On a person, `on_candidate` (when given) is set to the index of the candidate it is on.
@@ -64,9 +78,10 @@ class TrackMonitor {
                       const std::array<Eigen::Vector3d, model::kJointCount>& joints_W,
                       const Eigen::Isometry3d& T_C_W, int* on_candidate = nullptr) const;
 
-  /// Counts the verdicts of a tracking filter; true when the track should be declared lost
-  /// (then the count starts again). Frames not tracking reset the count.
-  bool update(bool tracking, PersonVerdict verdict);
+  /// Counts the person verdicts of a tracking track; after `off_person_frames` off-person ones
+  /// the track is lost (status() says so, the count starts again) and this returns true.
+  /// Frames not tracking reset the count.
+  bool update_person(PersonVerdict verdict);
 
   /// Consecutive off-person tracking frames so far.
   int off_frames() const { return off_frames_; }
@@ -74,6 +89,7 @@ class TrackMonitor {
 
  private:
   TrackMonitorConfig config_;
+  pf::LockTest lock_;
   int off_frames_ = 0;
 };
 

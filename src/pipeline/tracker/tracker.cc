@@ -488,7 +488,7 @@ void Tracker::Impl::build_graph() {
 
 void Tracker::Impl::propose(FrameSlot& s) {
   cues::CueLikelihood& likelihood = stages.likelihood();
-  const pf::TrackStatus status = filter->status();
+  const pf::TrackStatus status = monitor.status();
   cues::FrameMeasurements measurements =
       stages.measurements(s.pre, s.ed, s.sd, s.blobs3d, &s.colour, &s.silhouette);
   measurements.mode =
@@ -511,14 +511,16 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   }
   pf::StepContext context;
   context.frame = s.raw.seq;
+  context.status = monitor.status();
   context.proposals = s.proposals.heads();
   context.tracking_proposals = s.proposals.tracking_moves();
-  pf::Estimate e = filter->step(*particles, stages.likelihood(), context);
+  const pf::Estimate e = filter->step(*particles, stages.likelihood(), context);
+  pf::TrackStatus status = monitor.update_likelihood(e);
   last_state = e.state();
   spdlog::debug(
       "frame {}: {} mean log-l {:.2f} max {:.2f}, position spread {:.3f} m, ESS {:.0f}, "
       "{} proposals, {} reinitialised, {} tracking proposals, {} faces",
-      s.raw.seq, pf::track_status_name(e.status), e.mean_log_likelihood, e.max_log_likelihood,
+      s.raw.seq, pf::track_status_name(status), e.mean_log_likelihood, e.max_log_likelihood,
       e.position_spread, e.ess, s.proposals.head_count, e.reinitialised, s.proposals.tracking_count,
       s.blobs3d.faces.count);
 
@@ -526,7 +528,7 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   r.seq = s.raw.seq;
   r.t_device_ns = s.raw.t_left_ns;
   r.t_capture_ns = s.raw.t_capture_ns;
-  r.status = e.status;
+  r.status = status;
   r.state = e.state();
   s.filter_state = r.state;
   pf::joint_estimate(*particles, filter->estimate_weights(), body, r.joints, r.spread);
@@ -540,10 +542,9 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
                 verdict == PersonVerdict::kOnPerson    ? "on a person"
                 : verdict == PersonVerdict::kOffPerson ? "off every person"
                                                        : "not judged");
-  if (monitor.update(e.status == pf::TrackStatus::kTracking, verdict)) {
-    filter->declare_lost();
-    e.status = filter->status();
-    r.status = e.status;
+  if (monitor.update_person(verdict)) {
+    status = monitor.status();
+    r.status = status;
     spdlog::info("frame {}: the estimate has been off every person region for {} frames: lost",
                  s.raw.seq, config.monitor.off_person_frames);
   }
