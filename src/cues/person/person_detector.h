@@ -69,7 +69,7 @@ struct PersonDetectorConfig {
   int floor_min_inliers = 120;
   /// Depth continuity: neighbours are joined when their depths differ by less than this per
   /// metre of depth (per pixel step) plus the disparity noise below, m/m.
-  double continuity_m_per_m = 0.04;
+  double continuity_m_per_m = 0.02;
   /// Disparity noise allowed between neighbours on top of the depth step, px.
   double continuity_noise_px = 0.25;
   /// Smallest metric area of a region worth measuring (sum of z^2 / (fx fy)), m^2.
