@@ -16,8 +16,6 @@ void LockTestConfig::validate() const {
 
 LockTest::LockTest(const LockTestConfig& config) : config_(config) { config_.validate(); }
 
-void LockTest::reset() { enter_status(TrackStatus::kSearching); }
-
 void LockTest::declare_lost() {
   if (status_ == TrackStatus::kTracking) enter_status(TrackStatus::kLost);
 }

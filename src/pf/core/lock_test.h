@@ -80,8 +80,6 @@ class LockTest {
   /// Evidence from elsewhere (the estimate is on no person) says a tracking filter follows
   /// something else: the status becomes lost. No effect unless tracking.
   void declare_lost();
-  /// Back to searching with no statistics (a filter initialised again).
-  void reset();
 
   TrackStatus status() const { return status_; }
   const LockTestConfig& config() const { return config_; }
