@@ -14,10 +14,9 @@ using model::State;
 class ProposalStageTest : public ::testing::Test {
  protected:
   ProposalStageTest() : body_(config_.body) {
-    // A face-labelled head 2.5 m ahead with a second head-sized blob beside it, and two hand
-    // blobs at the test person's hands.
+    // A head 2.5 m ahead with a second head-sized blob beside it, and two hand blobs at the
+    // test person's hands.
     detections_.head_W = Eigen::Vector3d(0.0, -0.5, 2.5);
-    detections_.head_from_face = true;
     detections_.head_candidates_W[0] = *detections_.head_W;
     detections_.head_candidates_W[1] = Eigen::Vector3d(0.8, -0.4, 3.0);
     detections_.head_candidate_count = 2;
@@ -89,8 +88,8 @@ TEST_F(ProposalStageTest, LostProposesLikeSearchingAndTheCountsFollowTheConfig) 
   EXPECT_LT((face_of_mean(out.head[0]) - *detections_.head_W).norm(), 1e-9);
 }
 
-TEST_F(ProposalStageTest, AHeadWithoutAFaceIsProposed) {
-  detections_.head_from_face = false;
+// Whether a face labelled the head does not matter: every head candidate is proposed.
+TEST_F(ProposalStageTest, EveryHeadCandidateIsProposedWhileSearching) {
   config_.monitor.enabled = false;
   const ProposalStage stage(body_, config_);
   ProposalSet out;

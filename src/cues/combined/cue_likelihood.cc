@@ -165,7 +165,6 @@ Detections CueLikelihood::detections() const {
   out.faces = m->faces;
   if (m->head >= 0) {
     out.head_W = m->head_W;
-    out.head_from_face = m->head_from_face;
     out.head_candidates_W = m->head_candidates_W;
     out.head_candidate_count = m->head_candidate_count;
   }

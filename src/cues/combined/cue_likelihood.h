@@ -70,7 +70,6 @@ struct CueTerms {
 /// Detections usable as (re-)initialisation proposals by the filters, in W, m.
 struct Detections {
   std::optional<Eigen::Vector3d> head_W;  ///< triangulated head blob (face-labelled if possible)
-  bool head_from_face = false;            ///< the head blob lies in a detected face box
   /// Head candidates (head_W first, then other head-sized blobs by decreasing metric area), m.
   std::array<Eigen::Vector3d, Blobs3DMeasurement::kMaxPoints> head_candidates_W{};
   int head_candidate_count = 0;  ///< valid entries of head_candidates_W

@@ -515,7 +515,7 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
   context.proposals = s.proposals.heads();
   context.tracking_proposals = s.proposals.tracking_moves();
   const pf::Estimate e = filter->step(*particles, stages.likelihood(), context);
-  pf::TrackStatus status = monitor.update_likelihood(e);
+  const pf::TrackStatus status = monitor.update_likelihood(e);
   last_state = e.state();
   spdlog::debug(
       "frame {}: {} mean log-l {:.2f} max {:.2f}, position spread {:.3f} m, ESS {:.0f}, "
@@ -543,8 +543,7 @@ void Tracker::Impl::filter_step(FrameSlot& s) {
                 : verdict == PersonVerdict::kOffPerson ? "off every person"
                                                        : "not judged");
   if (monitor.update_person(verdict)) {
-    status = monitor.status();
-    r.status = status;
+    r.status = monitor.status();
     spdlog::info("frame {}: the estimate has been off every person region for {} frames: lost",
                  s.raw.seq, config.monitor.off_person_frames);
   }
